@@ -1,0 +1,154 @@
+"""SCARA arm model in the seed paper's convention.
+
+Angles are measured clockwise from the +y axis. With ``q = (theta1, theta2)``,
+base ``b`` and ``a1 = heading + theta1``::
+
+    elbow = b + l1 * (sin a1, cos a1)
+    tip   = elbow + l2 * (sin(a1 + theta2), cos(a1 + theta2))
+
+``elbow = -1`` is the seed's branch ``theta2 in [-pi, 0]``; ``+1`` its mirror.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+FloatArray = NDArray[np.float64]
+
+
+def unit(angle: FloatArray) -> FloatArray:
+    """Unit vectors at clockwise-from-+y angles, shape ``angle.shape + (2,)``."""
+    angle = np.asarray(angle, dtype=float)
+    return np.stack([np.sin(angle), np.cos(angle)], axis=-1)
+
+
+def unit_derivative(angle: FloatArray) -> FloatArray:
+    """Derivative of :func:`unit` with respect to the angle, same shape."""
+    angle = np.asarray(angle, dtype=float)
+    return np.stack([np.cos(angle), -np.sin(angle)], axis=-1)
+
+
+def clockwise_angle(vector: FloatArray) -> FloatArray:
+    """Clockwise angle from +y of vectors of shape (..., 2), in (-pi, pi]."""
+    return np.arctan2(vector[..., 0], vector[..., 1])
+
+
+@dataclass(frozen=True)
+class Arm:
+    """A two-link SCARA arm.
+
+    Parameters
+    ----------
+    name : str
+        Label used in messages (``"robot1"``).
+    base : tuple of float
+        Joint-1 axis in the world frame, length unit.
+    links : tuple of float
+        ``(l1, l2)``, both > 0.
+    heading : float
+        Clockwise rotation of the arm's zero direction, rad.
+    radius : float
+        Capsule radius of both links, length unit.
+    elbow : int
+        -1 (``theta2 in [-pi, 0]``) or +1 (``theta2 in [0, pi]``).
+    velocity_limit, acceleration_limit : tuple of float
+        Per joint, rad/s and rad/s^2.
+    joint_limits : tuple of (lo, hi) pairs or None
+        Optional position limits per joint, rad.
+    """
+
+    name: str
+    base: tuple[float, float]
+    links: tuple[float, float]
+    heading: float = 0.0
+    radius: float = 0.0
+    elbow: int = -1
+    velocity_limit: tuple[float, float] = (1.0, 1.0)
+    acceleration_limit: tuple[float, float] = (1.0, 1.0)
+    joint_limits: tuple[tuple[float, float], tuple[float, float]] | None = None
+
+    @property
+    def base_array(self) -> FloatArray:
+        """Base position, shape (2,)."""
+        return np.asarray(self.base, dtype=float)
+
+    @property
+    def reach(self) -> tuple[float, float]:
+        """Inner and outer radius ``(|l1 - l2|, l1 + l2)`` of the workspace annulus."""
+        l1, l2 = self.links
+        return abs(l1 - l2), l1 + l2
+
+    def forward(self, q: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """Elbow and tip positions.
+
+        Parameters
+        ----------
+        q : ndarray, shape (..., 2)
+            Joint angles, rad.
+
+        Returns
+        -------
+        elbow, tip : ndarray, shape (..., 2)
+            World positions, length unit.
+        """
+        q = np.asarray(q, dtype=float)
+        l1, l2 = self.links
+        a1 = self.heading + q[..., 0]
+        elbow = self.base_array + l1 * unit(a1)
+        tip = elbow + l2 * unit(a1 + q[..., 1])
+        return elbow, tip
+
+    def inverse(self, tip: FloatArray) -> FloatArray:
+        """Joint angles placing the tip at ``tip`` on this arm's elbow branch.
+
+        Parameters
+        ----------
+        tip : ndarray, shape (..., 2)
+            World positions inside the reach annulus.
+
+        Returns
+        -------
+        ndarray, shape (..., 2)
+            ``theta1`` wrapped to (-pi, pi], ``theta2`` in the elbow branch.
+        """
+        l1, l2 = self.links
+        rel = np.asarray(tip, dtype=float) - self.base_array
+        r2 = np.einsum("...i,...i->...", rel, rel)
+        cos_t2 = np.clip((r2 - l1 * l1 - l2 * l2) / (2.0 * l1 * l2), -1.0, 1.0)
+        theta2 = self.elbow * np.arccos(cos_t2)
+        offset = np.arctan2(l2 * np.sin(theta2), l1 + l2 * np.cos(theta2))
+        theta1 = wrap_angle(clockwise_angle(rel) - offset - self.heading)
+        return np.stack([theta1, theta2], axis=-1)
+
+    def jacobian(self, q: FloatArray) -> FloatArray:
+        """Tip Jacobian ``d tip / d q``, shape (..., 2, 2) (rows x, y; columns joints)."""
+        q = np.asarray(q, dtype=float)
+        l1, l2 = self.links
+        a1 = self.heading + q[..., 0]
+        d12 = l2 * unit_derivative(a1 + q[..., 1])
+        d1 = l1 * unit_derivative(a1) + d12
+        return np.stack([d1, d12], axis=-1)
+
+    def link_segments(self, q: FloatArray) -> tuple[tuple[FloatArray, FloatArray], tuple[FloatArray, FloatArray]]:
+        """The two link segments ``((base, elbow), (elbow, tip))``, each end shape (..., 2)."""
+        elbow, tip = self.forward(q)
+        base = np.broadcast_to(self.base_array, elbow.shape)
+        return (base, elbow), (elbow, tip)
+
+    def to_arm_frame(self, points: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """Polar coordinates ``(r, theta)`` of world points in the arm's frame.
+
+        ``theta`` is clockwise from the arm's zero direction, in (-pi, pi],
+        the seed's ``(r_p, theta_p)`` of Fig. 2.
+        """
+        rel = np.asarray(points, dtype=float) - self.base_array
+        return np.hypot(rel[..., 0], rel[..., 1]), wrap_angle(clockwise_angle(rel) - self.heading)
+
+
+def wrap_angle(angle: FloatArray) -> FloatArray:
+    """Wrap angles to (-pi, pi]."""
+    wrapped = np.mod(np.asarray(angle, dtype=float) + np.pi, 2.0 * np.pi) - np.pi
+    return np.where(wrapped <= -np.pi, wrapped + 2.0 * np.pi, wrapped)

@@ -1,0 +1,373 @@
+"""The coordination chart (seed Section 4) and its monotone connectivity.
+
+For each column ``s1``, robot 1's links grown by both radii and the clearance
+are the obstacle; robot 2 shrinks to its end-effector on its path, and the
+collision intervals ``[s2_start, s2_end]`` are the path's intersection with
+the virtual obstacle of those links (Theorem 1: the end-effector is inside
+exactly when robot 2's links touch the grown links).
+
+Interval ends are certified, not merely sampled: the gap between the arms
+changes with ``s2`` no faster than the fastest point of robot 2's links, so a
+grid cell whose two end values are far enough from zero provably holds no
+crossing; other cells are split until they do or a sign change is bracketed,
+and brackets are bisected to :data:`END_TOLERANCE`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from chart.scenario import Scenario
+from chart.virtual import Obstacle, VirtualObstacle, links_obstacle
+
+FloatArray = NDArray[np.float64]
+BoolArray = NDArray[np.bool_]
+
+#: Interval ends are bisected to this width in s2.
+END_TOLERANCE = 1e-9
+#: Safety factor on the sampled speed bound (the speed is sampled, not maximized exactly).
+SPEED_SAFETY = 1.25
+
+
+@dataclass(frozen=True)
+class CoordinationChart:
+    """Collision intervals of ``s2`` for each sampled ``s1``.
+
+    Parameters
+    ----------
+    s1 : ndarray, shape (K,)
+        Column positions, increasing from 0 to 1.
+    intervals : tuple of ndarray, shape (m_k, 2)
+        For column ``k``, the sorted disjoint closed intervals of ``s2`` where
+        the arms collide.
+    name : str
+        Scenario name, for plots and reports.
+    """
+
+    s1: FloatArray
+    intervals: tuple[FloatArray, ...]
+    name: str = "scenario"
+    _occupancy_cache: dict = field(default_factory=dict, init=False, repr=False, compare=False)
+
+    @property
+    def columns(self) -> int:
+        """Number of columns K."""
+        return len(self.s1)
+
+    def is_free(self) -> bool:
+        """Whether no column holds any collision interval."""
+        return all(len(iv) == 0 for iv in self.intervals)
+
+    def blocked(self, k: int, s2: FloatArray) -> BoolArray:
+        """Whether ``s2`` values (any shape) fall in an interval of column ``k``."""
+        s2 = np.asarray(s2, dtype=float)
+        inside = np.zeros(s2.shape, dtype=bool)
+        for lo, hi in self.intervals[k]:
+            inside |= (s2 >= lo) & (s2 <= hi)
+        return inside
+
+    def column_cells(self, edges: FloatArray) -> tuple[BoolArray, BoolArray]:
+        """Per column, which ``s2`` cells touch an interval and which lie wholly inside one.
+
+        Parameters
+        ----------
+        edges : ndarray, shape (n + 1,)
+            Cell edges in s2.
+
+        Returns
+        -------
+        touched, covered : ndarray of bool, shape (K, n)
+        """
+        n = len(edges) - 1
+        touched = np.zeros((self.columns, n), dtype=bool)
+        covered = np.zeros((self.columns, n), dtype=bool)
+        for k, column in enumerate(self.intervals):
+            for lo, hi in column:
+                first = max(int(np.searchsorted(edges, lo, side="right")) - 1, 0)
+                last = min(int(np.searchsorted(edges, hi, side="left")), n)
+                touched[k, first:last] = True
+                inside = (edges[:-1] >= lo) & (edges[1:] <= hi)
+                covered[k] |= inside
+        return touched, covered
+
+    def occupancy(self, cells2: int | None = None, conservative: bool = True) -> BoolArray:
+        """Raster of blocked cells between neighbouring columns.
+
+        Cell ``(i, j)`` spans ``s1`` from column ``i`` to column ``i + 1`` and
+        ``s2`` over the ``j``-th of ``cells2`` equal cells. Conservative: blocked
+        when either bounding column touches it (free cells are free at both
+        columns). Optimistic: blocked only when both columns cover it.
+
+        Returns
+        -------
+        ndarray of bool, shape (K - 1, cells2)
+        """
+        cells2 = cells2 or self.columns - 1
+        key = (cells2, conservative)
+        if key not in self._occupancy_cache:
+            touched, covered = self.column_cells(np.linspace(0.0, 1.0, cells2 + 1))
+            raster = (touched[:-1] | touched[1:]) if conservative else (covered[:-1] & covered[1:])
+            self._occupancy_cache[key] = raster
+        return self._occupancy_cache[key]
+
+    def raster(self, cells1: int, cells2: int) -> BoolArray:
+        """Occupancy sampled at cell centres on an arbitrary ``(cells1, cells2)`` grid, for drawing."""
+        centres2 = (np.arange(cells2) + 0.5) / cells2
+        columns = np.clip(np.round((np.arange(cells1) + 0.5) / cells1 * (self.columns - 1)).astype(int), 0, self.columns - 1)
+        return np.stack([self.blocked(k, centres2) for k in columns])
+
+    def signed_distance(self, s2: FloatArray, column_step: int = 1) -> tuple[FloatArray, FloatArray]:
+        """Euclidean signed distance to the chart obstacles, negative inside.
+
+        Exact for the column-sampled chart: per column the distance along
+        ``s2`` follows from the interval ends; across columns the 2D distance is
+        the least ``hypot(ds1, ds2)`` over columns.
+
+        Parameters
+        ----------
+        s2 : ndarray, shape (n,)
+            Rows at which to evaluate.
+        column_step : int
+            Use every ``column_step``-th column.
+
+        Returns
+        -------
+        s1, distance : ndarray, shapes (K',) and (K', n)
+        """
+        s1 = self.s1[::column_step]
+        columns = self.intervals[::column_step]
+        s2 = np.asarray(s2, dtype=float)
+        to_obstacle = np.stack([_distance_to_set(s2, iv) for iv in columns])
+        to_free = np.stack([_distance_to_set(s2, _complement(iv)) for iv in columns])
+        outside = _spread(s1, to_obstacle)
+        inside = _spread(s1, to_free)
+        return s1, np.where(to_obstacle > 0.0, outside, -inside)
+
+    def to_json(self) -> dict:
+        """The ``chart.json`` object of SCENARIO.md."""
+        return {
+            "s1": [float(v) for v in self.s1],
+            "intervals": [[[float(a), float(b)] for a, b in iv] for iv in self.intervals],
+        }
+
+    def connectivity(self, cells2: int | None = None) -> Connectivity:
+        """Whether a monotone collision-free curve joins (0, 0) to (1, 1)."""
+        return monotone_connectivity(self, cells2)
+
+
+def _distance_to_set(s2: FloatArray, intervals: FloatArray) -> FloatArray:
+    """Distance along s2 from each ``s2`` to a union of closed intervals (inf if empty)."""
+    if len(intervals) == 0:
+        return np.full(s2.shape, np.inf)
+    lo, hi = intervals[:, 0][:, None], intervals[:, 1][:, None]
+    gap = np.maximum(np.maximum(lo - s2, s2 - hi), 0.0)
+    return gap.min(axis=0)
+
+
+def _complement(intervals: FloatArray) -> FloatArray:
+    """Free intervals of [0, 1] between the given collision intervals (unbounded beyond)."""
+    if len(intervals) == 0:
+        return np.array([[-np.inf, np.inf]])
+    edges = np.concatenate([[-np.inf], intervals.ravel(), [np.inf]]).reshape(-1, 2)
+    return edges[edges[:, 1] > edges[:, 0]]
+
+
+def _spread(s1: FloatArray, along: FloatArray) -> FloatArray:
+    """Least ``hypot(s1_k - s1_k', along[k'])`` over ``k'``, shape of ``along``."""
+    result = np.empty_like(along)
+    finite = np.where(np.isfinite(along), along, 1e3)
+    for k in range(len(s1)):
+        result[k] = np.sqrt((s1[k] - s1)[:, None] ** 2 + finite**2).min(axis=0)
+    return result
+
+
+@dataclass(frozen=True)
+class Connectivity:
+    """Monotone connectivity of the chart from (0, 0) to (1, 1).
+
+    Parameters
+    ----------
+    connected : bool
+        A monotone curve through cells free at their bounding columns exists.
+    blocked : bool
+        Not even the optimistic raster holds a monotone curve: no
+        collision-free monotone coordination exists.
+    message : str
+        One sentence; for ``blocked``, why.
+    reachable : ndarray of bool, shape (K - 1, n)
+        Cells reachable from (0, 0) by a monotone curve (conservative raster).
+    """
+
+    connected: bool
+    blocked: bool
+    message: str
+    reachable: BoolArray
+
+
+def monotone_reachable(free: BoolArray, diagonal: bool = False) -> BoolArray:
+    """Cells reachable from cell (0, 0) by steps that never decrease either index.
+
+    Parameters
+    ----------
+    free : ndarray of bool, shape (n1, n2)
+    diagonal : bool
+        Also allow steps through a shared corner, ``(i-1, j-1) -> (i, j)``.
+
+    Returns
+    -------
+    ndarray of bool, shape (n1, n2)
+    """
+    n1, n2 = free.shape
+    reach = np.zeros_like(free)
+    index = np.arange(n2)
+    previous = np.zeros(n2, dtype=bool)
+    previous_seed = np.zeros(n2, dtype=bool)
+    previous_seed[0] = True
+    for i in range(n1):
+        seeds = free[i] & (previous | previous_seed if i == 0 else previous)
+        if diagonal and i > 0:
+            seeds[1:] |= free[i, 1:] & previous[:-1]
+        last_seed = np.maximum.accumulate(np.where(seeds, index, -1))
+        last_block = np.maximum.accumulate(np.where(~free[i], index, -1))
+        reach[i] = free[i] & (last_seed > last_block)
+        previous = reach[i]
+    return reach
+
+
+def monotone_connectivity(chart: CoordinationChart, cells2: int | None = None) -> Connectivity:
+    """Decide whether (0, 0) and (1, 1) are joined by a monotone free curve, and say why not."""
+    conservative = ~chart.occupancy(cells2, conservative=True)
+    reach = monotone_reachable(conservative)
+    if reach[-1, -1]:
+        return Connectivity(True, False, "a monotone collision-free coordination exists", reach)
+    optimistic = ~chart.occupancy(cells2, conservative=False)
+    forward = monotone_reachable(optimistic, diagonal=True)
+    if forward[-1, -1]:
+        message = "the chart is too coarse to decide whether a monotone collision-free coordination exists"
+        return Connectivity(False, False, message, reach)
+    backward = monotone_reachable(optimistic[::-1, ::-1], diagonal=True)[::-1, ::-1]
+    return Connectivity(False, True, _explain(forward, backward), reach)
+
+
+def _explain(forward: BoolArray, backward: BoolArray) -> str:
+    n1, n2 = forward.shape
+    if not forward[0, 0]:
+        return "no monotone collision-free coordination exists: the arms collide as soon as they leave the start"
+    if not backward[-1, -1]:
+        return "no monotone collision-free coordination exists: the arms collide just before the goal"
+    rows, cols = np.nonzero(forward)
+    far1, far2 = (rows.max() + 1) / n1, (cols.max() + 1) / n2
+    rows, cols = np.nonzero(backward)
+    near1, near2 = rows.min() / n1, cols.min() / n2
+    enclosed = "the goal (1, 1) is enclosed" if (1 - near1) * (1 - near2) < far1 * far2 else "the start is enclosed"
+    return (
+        f"no monotone collision-free coordination exists: {enclosed}; from the start the arms get no further "
+        f"than s1 = {far1:.3f}, s2 = {far2:.3f} without one moving backward, and every monotone way into the "
+        f"goal starts beyond s1 = {near1:.3f}, s2 = {near2:.3f}"
+    )
+
+
+def build_chart(scenario: Scenario, columns: int = 401, samples: int = 129) -> CoordinationChart:
+    """Build the coordination chart of a scenario.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    columns : int
+        Number of ``s1`` columns, uniform on [0, 1] (K).
+    samples : int
+        Initial uniform ``s2`` samples per column before certified refinement.
+
+    Returns
+    -------
+    CoordinationChart
+        Interval ends accurate to :data:`END_TOLERANCE` in ``s2``.
+    """
+    s1 = np.linspace(0.0, 1.0, columns)
+    s2 = np.linspace(0.0, 1.0, samples)
+    arm1, arm2 = scenario.arms
+    robot2 = scenario.robots[1]
+    grow = arm1.radius + scenario.clearance
+    cores = links_obstacle(arm1, scenario.robots[0].positions(s1), grow).cores
+
+    def margin_at(column: NDArray[np.intp], q2: FloatArray) -> FloatArray:
+        return VirtualObstacle(arm2, Obstacle("links", cores[column], grow)).margin_at_joints(q2)
+
+    def margin(column: NDArray[np.intp], s2_values: FloatArray) -> FloatArray:
+        return margin_at(column, robot2.positions(s2_values))
+
+    speed = _speed_bound(scenario)
+    q2 = robot2.positions(s2)
+    grid = _margin_lower_bound(cores, links_obstacle(arm2, q2, 0.0).cores, grow + arm2.radius)
+    # Far pairs keep the cheap bound: it is positive and large enough to certify their cells.
+    near = np.nonzero(grid < speed / (samples - 1))
+    grid[near] = margin_at(near[0], q2[near[1]])
+    k_idx = np.repeat(np.arange(columns), samples - 1)
+    a = np.tile(s2[:-1], columns)
+    b = np.tile(s2[1:], columns)
+    brackets = _certify(margin, speed, k_idx, a, b, grid[:, :-1].ravel(), grid[:, 1:].ravel())
+    roots = _bisect(margin, *brackets)
+    starts_inside = grid[:, 0] < 0.0
+    intervals = tuple(_intervals(roots[1][roots[0] == k], bool(starts_inside[k])) for k in range(columns))
+    return CoordinationChart(s1, intervals, scenario.name)
+
+
+def _margin_lower_bound(cores1: FloatArray, cores2: FloatArray, grow: float) -> FloatArray:
+    """Cheap lower bound of the link gap for every column/sample pair, shape (K, N).
+
+    Two segments are no closer than their midpoints' distance less both half lengths.
+    """
+    mid1, half1 = cores1.mean(axis=-2), 0.5 * np.linalg.norm(np.diff(cores1, axis=-2)[..., 0, :], axis=-1)
+    mid2, half2 = cores2.mean(axis=-2), 0.5 * np.linalg.norm(np.diff(cores2, axis=-2)[..., 0, :], axis=-1)
+    delta = mid1[:, None, :, None, :] - mid2[None, :, None, :, :]
+    bound = np.hypot(delta[..., 0], delta[..., 1]) - half1[:, None, :, None] - half2[None, :, None, :]
+    return bound.reshape(*bound.shape[:2], -1).min(axis=-1) - grow
+
+
+def _speed_bound(scenario: Scenario) -> float:
+    """Upper bound of how fast any point of robot 2's links moves per unit ``s2`` (length unit)."""
+    robot2 = scenario.robots[1]
+    s = np.linspace(0.0, 1.0, 4097)
+    _, dq, _ = robot2.evaluate(s)
+    elbow_speed = robot2.arm.links[0] * np.abs(dq[:, 0]).max()
+    return SPEED_SAFETY * max(elbow_speed, robot2.path.length)
+
+
+def _certify(margin, speed, k, a, b, ma, mb):
+    """Split grid cells until each is certified crossing-free or brackets a sign change."""
+    found: list[tuple[FloatArray, ...]] = []
+    while k.size:
+        crossing = (ma < 0.0) != (mb < 0.0)
+        found.append((k[crossing], a[crossing], b[crossing], ma[crossing]))
+        uncertain = ~crossing & (np.abs(ma) + np.abs(mb) <= speed * (b - a)) & (b - a > END_TOLERANCE)
+        k, a, b, ma, mb = k[uncertain], a[uncertain], b[uncertain], ma[uncertain], mb[uncertain]
+        mid = 0.5 * (a + b)
+        mm = margin(k, mid)
+        k = np.concatenate([k, k])
+        a, b = np.concatenate([a, mid]), np.concatenate([mid, b])
+        ma, mb = np.concatenate([ma, mm]), np.concatenate([mm, mb])
+    return tuple(np.concatenate(parts) for parts in zip(*found, strict=True))
+
+
+def _bisect(margin, k, a, b, ma):
+    """Bisect sign-change brackets to :data:`END_TOLERANCE`; returns (column, root) sorted."""
+    while k.size and np.max(b - a) > END_TOLERANCE:
+        mid = 0.5 * (a + b)
+        mm = margin(k, mid)
+        same = (mm < 0.0) == (ma < 0.0)
+        a, ma = np.where(same, mid, a), np.where(same, mm, ma)
+        b = np.where(same, b, mid)
+    roots = 0.5 * (a + b)
+    order = np.lexsort((roots, k))
+    return k[order], roots[order]
+
+
+def _intervals(roots: FloatArray, starts_inside: bool) -> FloatArray:
+    """Collision intervals from the sorted sign changes of one column."""
+    edges = np.concatenate([[0.0] if starts_inside else [], roots])
+    if len(edges) % 2:
+        edges = np.concatenate([edges, [1.0]])
+    return edges.reshape(-1, 2)

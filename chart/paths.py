@@ -1,0 +1,303 @@
+"""Designated paths parametrized by normalized travelled distance ``s``.
+
+A path is a chain of pieces of constant curvature (lines have curvature 0).
+``s`` is the Cartesian arc length of the end-effector divided by the path
+length, so ``s in [0, 1]``. :class:`JointPath` maps a path through an arm's
+inverse kinematics to the exact joint path ``q(s)`` and its derivatives.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from chart.arm import Arm, unit, wrap_angle
+
+FloatArray = NDArray[np.float64]
+
+#: Turning angles below this (rad) are no corner: the points are collinear.
+COLLINEAR_TURN = 1e-9
+
+
+@dataclass(frozen=True)
+class Piece:
+    """A piece of constant signed curvature.
+
+    Parameters
+    ----------
+    start : tuple of float
+        Start point, length unit.
+    direction : float
+        Tangent direction at the start, counter-clockwise from +x, rad.
+    curvature : float
+        Signed curvature, 1/length unit (positive turns left).
+    length : float
+        Arc length, length unit, > 0.
+    """
+
+    start: tuple[float, float]
+    direction: float
+    curvature: float
+    length: float
+
+    def evaluate(self, u: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Point, unit tangent and curvature vector at arc lengths ``u``, each shape (n, 2)."""
+        u = np.asarray(u, dtype=float)
+        heading = self.direction + self.curvature * u
+        tangent = np.stack([np.cos(heading), np.sin(heading)], axis=-1)
+        normal = np.stack([-np.sin(heading), np.cos(heading)], axis=-1)
+        if self.curvature == 0.0:
+            offset = u[:, None] * tangent
+        else:
+            k = self.curvature
+            offset = np.stack(
+                [np.sin(heading) - np.sin(self.direction), np.cos(self.direction) - np.cos(heading)], axis=-1
+            ) / k
+        return np.asarray(self.start) + offset, tangent, self.curvature * normal
+
+    def radius_range(self, centre: FloatArray) -> tuple[float, float]:
+        """Exact least and greatest distance from ``centre`` to this piece."""
+        ends = self.evaluate(np.array([0.0, self.length]))[0]
+        end_dist = np.hypot(*(ends - centre).T)
+        if self.curvature == 0.0:
+            a, b = ends
+            ab = b - a
+            t = np.clip(np.dot(centre - a, ab) / np.dot(ab, ab), 0.0, 1.0)
+            return float(np.hypot(*(a + t * ab - centre))), float(end_dist.max())
+        radius = 1.0 / abs(self.curvature)
+        circle_centre = np.asarray(self.start) + np.array([-np.sin(self.direction), np.cos(self.direction)]) / self.curvature
+        to_centre = circle_centre - centre
+        d = float(np.hypot(*to_centre))
+        lo, hi = float(end_dist.min()), float(end_dist.max())
+        if d > 0.0:
+            for sign, extreme in ((1.0, abs(d - radius)), (-1.0, d + radius)):
+                # The nearest (sign +1) and farthest circle points lie on the line through both centres.
+                point = circle_centre - sign * radius * to_centre / d if sign > 0 else circle_centre + radius * to_centre / d
+                if self._contains_point(point):
+                    lo, hi = (min(lo, extreme), hi) if sign > 0 else (lo, max(hi, extreme))
+        return lo, hi
+
+    def _contains_point(self, point: FloatArray) -> bool:
+        """Whether a point of this piece's circle lies on the piece's sweep."""
+        radial = point - (np.asarray(self.start) + np.array([-np.sin(self.direction), np.cos(self.direction)]) / self.curvature)
+        start_radial = -np.array([-np.sin(self.direction), np.cos(self.direction)]) / self.curvature
+        angle = np.arctan2(start_radial[0] * radial[1] - start_radial[1] * radial[0], np.dot(start_radial, radial))
+        swept = np.sign(self.curvature) * angle
+        swept = swept if swept >= 0.0 else swept + 2.0 * np.pi
+        return bool(swept <= abs(self.curvature) * self.length + 1e-12)
+
+
+@dataclass(frozen=True)
+class CartesianPath:
+    """A designated path: a chain of pieces, parametrized by normalized arc length.
+
+    Parameters
+    ----------
+    pieces : tuple of Piece
+        Consecutive pieces, each starting where the previous one ends.
+    corners : tuple of float
+        ``s`` values of sharp corners (the tangent jumps there), sorted.
+    kind : str
+        The scenario's path type, for messages and plots.
+    """
+
+    pieces: tuple[Piece, ...]
+    corners: tuple[float, ...] = ()
+    kind: str = "line"
+    _breaks: FloatArray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        lengths = np.array([piece.length for piece in self.pieces])
+        object.__setattr__(self, "_breaks", np.concatenate([[0.0], np.cumsum(lengths)]))
+
+    @property
+    def length(self) -> float:
+        """Total arc length, length unit."""
+        return float(self._breaks[-1])
+
+    def evaluate(self, s: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Position and its first two derivatives with respect to ``s``.
+
+        Parameters
+        ----------
+        s : array_like, shape (n,)
+            Normalized travelled distance, clipped to [0, 1].
+
+        Returns
+        -------
+        p, dp, ddp : ndarray, shape (n, 2)
+            ``p(s)``, ``dp/ds`` (length unit) and ``d2p/ds2`` (length unit).
+        """
+        s = np.clip(np.atleast_1d(np.asarray(s, dtype=float)), 0.0, 1.0)
+        arc = s * self.length
+        index = np.clip(np.searchsorted(self._breaks, arc, side="right") - 1, 0, len(self.pieces) - 1)
+        p = np.empty((s.size, 2))
+        dp = np.empty((s.size, 2))
+        ddp = np.empty((s.size, 2))
+        for k in np.unique(index):
+            mask = index == k
+            pk, tk, nk = self.pieces[k].evaluate(arc[mask] - self._breaks[k])
+            p[mask], dp[mask], ddp[mask] = pk, tk * self.length, nk * self.length**2
+        return p, dp, ddp
+
+    def points(self, s: FloatArray) -> FloatArray:
+        """Positions at ``s``, shape (n, 2)."""
+        return self.evaluate(s)[0]
+
+    def radius_range(self, centre: FloatArray) -> tuple[float, float]:
+        """Exact least and greatest distance from ``centre`` to the path."""
+        ranges = np.array([piece.radius_range(np.asarray(centre, dtype=float)) for piece in self.pieces])
+        return float(ranges[:, 0].min()), float(ranges[:, 1].max())
+
+
+def line_path(start: FloatArray, end: FloatArray) -> CartesianPath:
+    """Straight segment from ``start`` to ``end`` (distinct points)."""
+    start, end = np.asarray(start, dtype=float), np.asarray(end, dtype=float)
+    delta = end - start
+    length = float(np.hypot(*delta))
+    if length <= 0.0:
+        raise ValueError("a line path needs two distinct points")
+    return CartesianPath((Piece(_point(start), float(np.arctan2(delta[1], delta[0])), 0.0, length),), kind="line")
+
+
+def arc_path(start: FloatArray, via: FloatArray, end: FloatArray) -> CartesianPath:
+    """The circular arc from ``start`` through ``via`` to ``end`` (not collinear)."""
+    a, b, c = (np.asarray(v, dtype=float) for v in (start, via, end))
+    turn = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
+    scale = max(np.hypot(*(b - a)), np.hypot(*(c - a)), np.hypot(*(c - b)))
+    if abs(turn) <= 1e-12 * scale * scale:
+        raise ValueError("the three points of an arc are collinear")
+    # Circumcentre from the perpendicular bisectors.
+    d = 2.0 * (a[0] * (b[1] - c[1]) + b[0] * (c[1] - a[1]) + c[0] * (a[1] - b[1]))
+    sq = [np.dot(v, v) for v in (a, b, c)]
+    centre = np.array(
+        [
+            (sq[0] * (b[1] - c[1]) + sq[1] * (c[1] - a[1]) + sq[2] * (a[1] - b[1])) / d,
+            (sq[0] * (c[0] - b[0]) + sq[1] * (a[0] - c[0]) + sq[2] * (b[0] - a[0])) / d,
+        ]
+    )
+    radius = float(np.hypot(*(a - centre)))
+    orientation = 1.0 if turn > 0 else -1.0  # +1: counter-clockwise from start through via to end
+    start_angle = np.arctan2(*(a - centre)[::-1])
+    end_angle = np.arctan2(*(c - centre)[::-1])
+    sweep = np.mod(orientation * (end_angle - start_angle), 2.0 * np.pi)
+    direction = start_angle + orientation * np.pi / 2.0
+    return CartesianPath((Piece(_point(a), float(direction), orientation / radius, radius * float(sweep)),), kind="arc")
+
+
+def polyline_path(points: FloatArray, blend: float = 0.0) -> CartesianPath:
+    """Straight segments through ``points``, inner corners blended by arcs of radius ``blend``.
+
+    Parameters
+    ----------
+    points : array_like, shape (m, 2)
+        At least two points, no two consecutive equal.
+    blend : float
+        Blend radius, length unit; 0 keeps sharp corners (the arm rests there).
+
+    Raises
+    ------
+    ValueError
+        If consecutive points coincide, a blend does not fit on its segments,
+        or a blended corner turns back on itself.
+    """
+    pts = np.asarray(points, dtype=float)
+    seg = np.diff(pts, axis=0)
+    seg_len = np.hypot(seg[:, 0], seg[:, 1])
+    if np.any(seg_len <= 0.0):
+        raise ValueError(f"points {int(np.argmin(seg_len))} and {int(np.argmin(seg_len)) + 1} are equal")
+    direction = np.arctan2(seg[:, 1], seg[:, 0])
+    turn = wrap_angle(np.diff(direction))  # signed, counter-clockwise positive
+    is_corner = np.abs(turn) > COLLINEAR_TURN
+    if blend > 0.0 and np.any(is_corner & (np.abs(turn) >= np.pi - 1e-9)):
+        raise ValueError("a blended corner turns back on itself (180 degrees)")
+    tangent = np.where(is_corner, blend * np.tan(np.abs(turn) / 2.0), 0.0)
+    trim = np.concatenate([[0.0], tangent]), np.concatenate([tangent, [0.0]])
+    straight = seg_len - trim[0] - trim[1]
+    if np.any(straight < -1e-9 * seg_len):
+        bad = int(np.argmin(straight))
+        raise ValueError(f"blend {blend} does not fit on segment {bad} (length {seg_len[bad]:.6g})")
+    pieces: list[Piece] = []
+    corner_arcs: list[float] = []
+    travelled = 0.0
+    for k in range(len(seg)):
+        start = pts[k] + trim[0][k] * seg[k] / seg_len[k]
+        if straight[k] > 1e-12 * seg_len[k]:
+            pieces.append(Piece(_point(start), float(direction[k]), 0.0, float(straight[k])))
+            travelled += float(straight[k])
+        if k < len(turn) and is_corner[k]:
+            if blend > 0.0:
+                arc_start = pts[k + 1] - tangent[k] * seg[k] / seg_len[k]
+                arc_len = blend * abs(float(turn[k]))
+                pieces.append(Piece(_point(arc_start), float(direction[k]), float(np.sign(turn[k])) / blend, arc_len))
+                travelled += arc_len
+            else:
+                corner_arcs.append(travelled)
+    length = travelled
+    return CartesianPath(tuple(pieces), tuple(c / length for c in corner_arcs), kind="polyline")
+
+
+@dataclass(frozen=True)
+class JointPath:
+    """An arm following a designated path: the exact joint path ``q(s)``.
+
+    Parameters
+    ----------
+    arm : Arm
+    path : CartesianPath
+    """
+
+    arm: Arm
+    path: CartesianPath
+    _reference: FloatArray = field(init=False, repr=False, compare=False)
+
+    #: Samples of the unwrapped joint-1 angle used to keep ``q(s)`` continuous.
+    REFERENCE_SAMPLES = 2049
+
+    def __post_init__(self) -> None:
+        s = np.linspace(0.0, 1.0, self.REFERENCE_SAMPLES)
+        theta1 = self.arm.inverse(self.path.points(s))[:, 0]
+        object.__setattr__(self, "_reference", np.unwrap(theta1))
+
+    @property
+    def corners(self) -> tuple[float, ...]:
+        """``s`` values where the arm must rest (sharp corners)."""
+        return self.path.corners
+
+    def evaluate(self, s: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Joint path and its derivatives.
+
+        Parameters
+        ----------
+        s : array_like, shape (n,)
+
+        Returns
+        -------
+        q, dq, ddq : ndarray, shape (n, 2)
+            ``q(s)`` in rad (continuous along the path), ``dq/ds`` and
+            ``d2q/ds2`` in rad. At a sharp corner the one-sided derivative
+            after the corner is returned.
+        """
+        s = np.clip(np.atleast_1d(np.asarray(s, dtype=float)), 0.0, 1.0)
+        p, dp, ddp = self.path.evaluate(s)
+        q = self.arm.inverse(p)
+        reference = np.interp(s, np.linspace(0.0, 1.0, self.REFERENCE_SAMPLES), self._reference)
+        q[:, 0] += 2.0 * np.pi * np.round((reference - q[:, 0]) / (2.0 * np.pi))
+        jac = self.arm.jacobian(q)
+        inv = np.linalg.inv(jac)
+        dq = np.einsum("nij,nj->ni", inv, dp)
+        l1, l2 = self.arm.links
+        a1 = self.arm.heading + q[:, 0]
+        centripetal = -l1 * unit(a1) * dq[:, :1] ** 2 - l2 * unit(a1 + q[:, 1]) * (dq[:, :1] + dq[:, 1:]) ** 2
+        ddq = np.einsum("nij,nj->ni", inv, ddp - centripetal)
+        return q, dq, ddq
+
+    def positions(self, s: FloatArray) -> FloatArray:
+        """``q(s)``, shape (n, 2), rad."""
+        return self.evaluate(s)[0]
+
+
+def _point(p: FloatArray) -> tuple[float, float]:
+    return float(p[0]), float(p[1])

@@ -1,0 +1,362 @@
+"""The scenario file (TOML): two arms, their designated paths, static obstacles.
+
+:func:`load_scenario` reads and validates a file; :func:`parse_scenario` does
+the same for an already-parsed mapping. Every problem raises
+:class:`~chart.errors.ScenarioError` with one sentence naming the robot, the
+key and the value.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from chart.arm import Arm
+from chart.errors import ScenarioError
+from chart.paths import CartesianPath, JointPath, arc_path, line_path, polyline_path
+from chart.virtual import (
+    Obstacle,
+    VirtualObstacle,
+    disc_obstacle,
+    links_obstacle,
+    point_obstacle,
+    polygon_obstacle,
+    segment_obstacle,
+)
+
+FloatArray = NDArray[np.float64]
+
+ROBOTS = ("robot1", "robot2")
+ROBOT_KEYS = {
+    "base", "heading", "links", "radius", "elbow", "velocity_limit", "acceleration_limit", "joint_limits", "path",
+}
+PATH_KEYS = {"line": {"start", "end"}, "arc": {"start", "via", "end"}, "polyline": {"points", "blend"}}
+OBSTACLE_KEYS = {"point": {"at"}, "segment": {"start", "end"}, "polygon": {"points"}, "disc": {"centre", "radius"}}
+#: Samples of ``s`` used to check joint limits and static obstacles along a path.
+CHECK_SAMPLES = 2001
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A validated two-arm cell.
+
+    Parameters
+    ----------
+    robots : tuple of JointPath
+        Robot 1 and robot 2, each an arm on its designated path.
+    clearance : float
+        Extra distance kept between link surfaces, length unit.
+    obstacles : tuple of Obstacle
+        Static obstacles both designated paths were checked against.
+    name : str
+        Label for plots and reports (the file stem).
+    """
+
+    robots: tuple[JointPath, JointPath]
+    clearance: float = 0.0
+    obstacles: tuple[Obstacle, ...] = ()
+    name: str = "scenario"
+
+    @property
+    def arms(self) -> tuple[Arm, Arm]:
+        """The two arms."""
+        return self.robots[0].arm, self.robots[1].arm
+
+    @property
+    def safe_distance(self) -> float:
+        """Least allowed distance between link centre lines: both radii plus the clearance."""
+        return self.arms[0].radius + self.arms[1].radius + self.clearance
+
+    def margin(self, s1: FloatArray, s2: FloatArray) -> FloatArray:
+        """Signed gap between link surfaces minus the clearance at ``(s1, s2)`` (broadcast).
+
+        Negative where the arms collide. Computed as robot 2's end-effector
+        against the virtual obstacle of robot 1's grown links.
+        """
+        s1, s2 = np.broadcast_arrays(np.asarray(s1, dtype=float), np.asarray(s2, dtype=float))
+        q1 = self.robots[0].positions(s1.ravel())
+        q2 = self.robots[1].positions(s2.ravel())
+        arm1, arm2 = self.arms
+        obstacle = links_obstacle(arm1, q1, arm1.radius + self.clearance)
+        return VirtualObstacle(arm2, obstacle).margin_at_joints(q2).reshape(s1.shape)
+
+    def swapped(self) -> Scenario:
+        """The same cell with robot 1 and robot 2 exchanged."""
+        return Scenario((self.robots[1], self.robots[0]), self.clearance, self.obstacles, self.name + "_swapped")
+
+
+def default_scenario_path() -> Path:
+    """The built-in default scenario file (``transit_a.toml``)."""
+    return bundled_scenario_path("transit_a")
+
+
+def bundled_scenario_path(name: str) -> Path:
+    """Path of a scenario shipped with the package (``chart/scenarios/NAME.toml``)."""
+    path = Path(str(resources.files("chart") / "scenarios" / f"{name}.toml"))
+    if not path.is_file():
+        raise ScenarioError(f"there is no bundled scenario named {name!r}")
+    return path
+
+
+def bundled_scenarios() -> list[str]:
+    """Names of the scenarios shipped with the package, sorted."""
+    return sorted(p.stem for p in Path(str(resources.files("chart") / "scenarios")).glob("*.toml"))
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read and validate a scenario TOML file.
+
+    Raises
+    ------
+    ScenarioError
+        If the file is missing, is not TOML, or is invalid (see SCENARIO.md).
+    """
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ScenarioError(f"scenario file {str(path)!r} does not exist") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ScenarioError(f"scenario file {str(path)!r} cannot be read: {exc}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"scenario file {str(path)!r} is not valid TOML: {exc}") from None
+    return parse_scenario(data, name=path.stem)
+
+
+def parse_scenario(data: Mapping[str, Any], name: str = "scenario") -> Scenario:
+    """Validate a parsed scenario mapping and build the :class:`Scenario`."""
+    _reject_unknown("the scenario", "section", data, {"schedule", "robot1", "robot2", "obstacle"})
+    settings = _table(data, "schedule", "the scenario", required=False)
+    _reject_unknown("[schedule]", "key", settings, {"clearance"})
+    clearance = _number(settings, "clearance", "[schedule]", default=0.0, minimum=0.0)
+    obstacles = tuple(_obstacle(entry, k + 1) for k, entry in enumerate(_obstacle_list(data)))
+    robots = tuple(_robot(_table(data, robot, "the scenario"), robot) for robot in ROBOTS)
+    scenario = Scenario((robots[0], robots[1]), clearance, obstacles, name)
+    for robot in scenario.robots:
+        _check_obstacles(robot, obstacles)
+    _check_ends(scenario)
+    return scenario
+
+
+def _robot(table: Mapping[str, Any], robot: str) -> JointPath:
+    _reject_unknown(robot, "key", table, ROBOT_KEYS)
+    links = _vector(table, "links", robot, positive=True)
+    arm = Arm(
+        name=robot,
+        base=_vector(table, "base", robot),
+        links=links,
+        heading=_number(table, "heading", robot, default=0.0),
+        radius=_number(table, "radius", robot, default=0.0, minimum=0.0),
+        elbow=_elbow(table, robot),
+        velocity_limit=_vector(table, "velocity_limit", robot, positive=True),
+        acceleration_limit=_vector(table, "acceleration_limit", robot, positive=True),
+        joint_limits=_joint_limits(table, robot),
+    )
+    path = _path(table, robot)
+    _check_reach(arm, path)
+    joint_path = JointPath(arm, path)
+    _check_joint_limits(joint_path)
+    return joint_path
+
+
+def _path(table: Mapping[str, Any], robot: str) -> CartesianPath:
+    spec = _table(table, "path", robot)
+    kind = spec.get("type")
+    if kind not in PATH_KEYS:
+        raise ScenarioError(f"{robot}: key 'path.type' must be one of {sorted(PATH_KEYS)}, got {kind!r}")
+    _reject_unknown(f"{robot} path", "key", spec, PATH_KEYS[kind] | {"type"})
+    where = f"{robot}: key 'path"
+    try:
+        if kind == "line":
+            start, end = (_vector(spec, key, robot, prefix="path.") for key in ("start", "end"))
+            if start == end:
+                raise ScenarioError(f"{where}' has zero length: start and end are both {list(start)}")
+            return line_path(start, end)
+        if kind == "arc":
+            return arc_path(*(_vector(spec, key, robot, prefix="path.") for key in ("start", "via", "end")))
+        points = _points(spec, "points", robot, minimum=2, prefix="path.")
+        blend = _number(spec, "blend", robot, default=0.0, minimum=0.0, prefix="path.")
+        return polyline_path(points, blend)
+    except ValueError as exc:
+        if isinstance(exc, ScenarioError):
+            raise
+        raise ScenarioError(f"{where}' ({kind}) is invalid: {exc}") from None
+
+
+def _check_reach(arm: Arm, path: CartesianPath) -> None:
+    inner, outer = arm.reach
+    lo, hi = path.radius_range(arm.base_array)
+    if inner < lo and hi < outer:
+        return
+    s = np.linspace(0.0, 1.0, CHECK_SAMPLES)
+    radius = np.hypot(*(path.points(s) - arm.base_array).T)
+    bad = np.flatnonzero((radius <= inner) | (radius >= outer))
+    k = int(bad[0]) if bad.size else int(np.argmin(radius) if lo <= inner else np.argmax(radius))
+    point = path.points(s[k : k + 1])[0]
+    raise ScenarioError(
+        f"{arm.name}: key 'path' leaves the arm's reach at s = {s[k]:.4f}, point ({point[0]:.4g}, {point[1]:.4g}) "
+        f"is {radius[k]:.4g} from the base, reach is the open annulus ({inner:.4g}, {outer:.4g})"
+    )
+
+
+def _check_joint_limits(joint_path: JointPath) -> None:
+    limits = joint_path.arm.joint_limits
+    if limits is None:
+        return
+    s = np.linspace(0.0, 1.0, CHECK_SAMPLES)
+    q = joint_path.positions(s)
+    for j, (lo, hi) in enumerate(limits):
+        bad = np.flatnonzero((q[:, j] < lo) | (q[:, j] > hi))
+        if bad.size:
+            k = int(bad[0])
+            raise ScenarioError(
+                f"{joint_path.arm.name}: key 'joint_limits' [{lo}, {hi}] of joint {j + 1} is violated at "
+                f"s = {s[k]:.4f}, where q{j + 1} = {q[k, j]:.6g} rad"
+            )
+
+
+def _check_obstacles(robot: JointPath, obstacles: tuple[Obstacle, ...]) -> None:
+    if not obstacles:
+        return
+    s = np.linspace(0.0, 1.0, CHECK_SAMPLES)
+    q = robot.positions(s)
+    for k, obstacle in enumerate(obstacles):
+        hits = VirtualObstacle(robot.arm, obstacle).margin_at_joints(q) < 0.0
+        if hits.any():
+            lo, hi = s[np.flatnonzero(hits)[[0, -1]]]
+            raise ScenarioError(
+                f"{robot.arm.name}: key 'path' hits obstacle {k + 1} ({obstacle.kind}) for s in [{lo:.4f}, {hi:.4f}]"
+            )
+
+
+def _check_ends(scenario: Scenario) -> None:
+    for label, s in (("start (s1, s2) = (0, 0)", 0.0), ("goal (s1, s2) = (1, 1)", 1.0)):
+        margin = float(scenario.margin(s, s))
+        if margin < 0.0:
+            gap = margin + scenario.clearance
+            raise ScenarioError(
+                f"robot1 and robot2 collide at the {label}: their link surfaces are {gap:.4g} apart, "
+                f"key 'clearance' asks for {scenario.clearance:.4g}"
+            )
+
+
+def _obstacle_list(data: Mapping[str, Any]) -> list[Mapping[str, Any]]:
+    entries = data.get("obstacle", [])
+    if not isinstance(entries, list) or not all(isinstance(e, Mapping) for e in entries):
+        raise ScenarioError(f"the scenario: key 'obstacle' must be a list of tables ([[obstacle]]), got {entries!r}")
+    return entries
+
+
+def _obstacle(entry: Mapping[str, Any], number: int) -> Obstacle:
+    where = f"obstacle {number}"
+    kind = entry.get("type")
+    if kind not in OBSTACLE_KEYS:
+        raise ScenarioError(f"{where}: key 'type' must be one of {sorted(OBSTACLE_KEYS)}, got {kind!r}")
+    _reject_unknown(where, "key", entry, OBSTACLE_KEYS[kind] | {"type"})
+    if kind == "point":
+        return point_obstacle(_vector(entry, "at", where))
+    if kind == "segment":
+        return segment_obstacle(_vector(entry, "start", where), _vector(entry, "end", where))
+    if kind == "disc":
+        return disc_obstacle(_vector(entry, "centre", where), _number(entry, "radius", where, positive=True))
+    return polygon_obstacle(_points(entry, "points", where, minimum=3))
+
+
+def _reject_unknown(where: str, what: str, table: Mapping[str, Any], allowed: set[str]) -> None:
+    unknown = sorted(set(table) - allowed)
+    if unknown:
+        raise ScenarioError(f"{where}: unknown {what} {unknown[0]!r} (allowed: {', '.join(sorted(allowed))})")
+
+
+def _table(data: Mapping[str, Any], key: str, where: str, required: bool = True) -> Mapping[str, Any]:
+    if key not in data:
+        if required:
+            raise ScenarioError(f"{where}: key {key!r} is missing")
+        return {}
+    value = data[key]
+    if not isinstance(value, Mapping):
+        raise ScenarioError(f"{where}: key {key!r} must be a table, got {value!r}")
+    return value
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def _number(
+    table: Mapping[str, Any],
+    key: str,
+    where: str,
+    default: float | None = None,
+    minimum: float | None = None,
+    positive: bool = False,
+    prefix: str = "",
+) -> float:
+    if key not in table:
+        if default is None:
+            raise ScenarioError(f"{where}: key '{prefix}{key}' is missing")
+        return default
+    value = table[key]
+    if not _is_number(value):
+        raise ScenarioError(f"{where}: key '{prefix}{key}' must be a finite number, got {value!r}")
+    if positive and value <= 0:
+        raise ScenarioError(f"{where}: key '{prefix}{key}' must be positive, got {value!r}")
+    if minimum is not None and value < minimum:
+        raise ScenarioError(f"{where}: key '{prefix}{key}' must be >= {minimum}, got {value!r}")
+    return float(value)
+
+
+def _vector(
+    table: Mapping[str, Any], key: str, where: str, positive: bool = False, prefix: str = ""
+) -> tuple[float, float]:
+    if key not in table:
+        raise ScenarioError(f"{where}: key '{prefix}{key}' is missing")
+    value = table[key]
+    if not (isinstance(value, list) and len(value) == 2 and all(_is_number(v) for v in value)):
+        raise ScenarioError(f"{where}: key '{prefix}{key}' must be two finite numbers, got {value!r}")
+    if positive and min(value) <= 0:
+        raise ScenarioError(f"{where}: key '{prefix}{key}' must be positive, got {value!r}")
+    return float(value[0]), float(value[1])
+
+
+def _points(table: Mapping[str, Any], key: str, where: str, minimum: int, prefix: str = "") -> FloatArray:
+    value = table.get(key)
+    if not (
+        isinstance(value, list)
+        and len(value) >= minimum
+        and all(isinstance(p, list) and len(p) == 2 and all(_is_number(v) for v in p) for p in value)
+    ):
+        raise ScenarioError(
+            f"{where}: key '{prefix}{key}' must be a list of at least {minimum} [x, y] pairs of finite numbers, "
+            f"got {value!r}"
+        )
+    return np.asarray(value, dtype=float)
+
+
+def _elbow(table: Mapping[str, Any], robot: str) -> int:
+    value = table.get("elbow", -1)
+    if isinstance(value, bool) or value not in (-1, 1):
+        raise ScenarioError(f"{robot}: key 'elbow' must be -1 or +1, got {value!r}")
+    return int(value)
+
+
+def _joint_limits(table: Mapping[str, Any], robot: str) -> tuple[tuple[float, float], tuple[float, float]] | None:
+    if "joint_limits" not in table:
+        return None
+    value = table["joint_limits"]
+    ok = (
+        isinstance(value, list)
+        and len(value) == 2
+        and all(isinstance(p, list) and len(p) == 2 and all(_is_number(v) for v in p) and p[0] < p[1] for p in value)
+    )
+    if not ok:
+        raise ScenarioError(f"{robot}: key 'joint_limits' must be [[lo1, hi1], [lo2, hi2]] with lo < hi, got {value!r}")
+    return (float(value[0][0]), float(value[0][1])), (float(value[1][0]), float(value[1][1]))
