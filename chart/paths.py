@@ -117,6 +117,11 @@ class CartesianPath:
         """Total arc length, length unit."""
         return float(self._breaks[-1])
 
+    @property
+    def joints(self) -> FloatArray:
+        """``s`` values where one piece meets the next (curvature may jump there), shape (n_pieces - 1,)."""
+        return self._breaks[1:-1] / self.length
+
     def evaluate(self, s: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
         """Position and its first two derivatives with respect to ``s``.
 

@@ -1,0 +1,161 @@
+"""Drawing with matplotlib: arms, paths, virtual obstacles and the chart.
+
+Every function takes an optional ``Axes`` and returns the ``Axes`` it drew
+on; matplotlib is imported only when a function runs without one.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from chart.coordination import CoordinationChart
+from chart.scenario import Scenario
+from chart.virtual import Obstacle, VirtualObstacle, point_virtual_obstacle
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+
+FloatArray = NDArray[np.float64]
+ROBOT_COLOURS = ("tab:blue", "tab:orange")
+
+
+def _axes(ax: Axes | None, equal: bool = True) -> Axes:
+    if ax is None:
+        import matplotlib.pyplot as plt
+
+        _, ax = plt.subplots(figsize=(6, 5))
+    if equal:
+        ax.set_aspect("equal")
+    return ax
+
+
+def draw_paths(scenario: Scenario, ax: Axes | None = None) -> Axes:
+    """Both designated paths, start (circle) and goal (square) marked."""
+    ax = _axes(ax)
+    s = np.linspace(0.0, 1.0, 400)
+    for k, (robot, colour) in enumerate(zip(scenario.robots, ROBOT_COLOURS, strict=True)):
+        pts = robot.path.points(s)
+        ax.plot(pts[:, 0], pts[:, 1], color=colour, lw=1.5, ls="--", label=f"robot {k + 1} path")
+        ax.plot(*pts[0], "o", color=colour)
+        ax.plot(*pts[-1], "s", color=colour)
+        ax.plot(*robot.arm.base, "k^", ms=8)
+    return ax
+
+
+def draw_arms(scenario: Scenario, s1: float, s2: float, ax: Axes | None = None, alpha: float = 1.0) -> Axes:
+    """Both arms at ``(s1, s2)``, links drawn as capsules of their radius."""
+    ax = _axes(ax)
+    for robot, s, colour in zip(scenario.robots, (s1, s2), ROBOT_COLOURS, strict=True):
+        draw_arm(robot.arm, robot.positions([s])[0], ax, colour=colour, alpha=alpha)
+    return ax
+
+
+def draw_arm(arm: Any, q: FloatArray, ax: Axes | None = None, colour: str = "tab:blue", alpha: float = 1.0) -> Axes:
+    """One arm at joint angles ``q`` (shape (2,), rad)."""
+    ax = _axes(ax)
+    elbow, tip = arm.forward(np.asarray(q, dtype=float))
+    xs = [arm.base[0], elbow[0], tip[0]]
+    ys = [arm.base[1], elbow[1], tip[1]]
+    # A capsule of radius r drawn as a thick round-capped line: the width is in points, so convert.
+    width = _data_to_points(ax, 2.0 * arm.radius) if arm.radius > 0 else 2.0
+    ax.plot(xs, ys, "-", color=colour, lw=max(width, 2.0), alpha=0.35 * alpha, solid_capstyle="round")
+    ax.plot(xs, ys, "o-", color=colour, lw=1.5, ms=3, alpha=alpha)
+    return ax
+
+
+def _data_to_points(ax: Axes, length: float) -> float:
+    fig = ax.figure
+    bbox = ax.get_window_extent().transformed(fig.dpi_scale_trans.inverted())
+    x0, x1 = ax.get_xlim()
+    span = abs(x1 - x0) or 1.0
+    return float(length / span * bbox.width * 72.0)
+
+
+def draw_point_virtual_obstacle(arm: Any, p: FloatArray, ax: Axes | None = None, colour: str = "tab:red") -> Axes:
+    """The explicit ``V(p)`` of a point obstacle (seed Figs. 3b-5b) and the arm's workspace."""
+    ax = _axes(ax)
+    _draw_workspace(arm, ax)
+    vo = point_virtual_obstacle(arm, p)
+    for curve in vo.curves:
+        ax.plot(curve[:, 0], curve[:, 1], color=colour, lw=2)
+    ax.plot(*p, "kx", ms=8)
+    ax.set_title(f"V(p), case {vo.case}")
+    return ax
+
+
+def draw_virtual_obstacle(vo: VirtualObstacle, ax: Axes | None = None, colour: str = "tab:red", samples: int = 220) -> Axes:
+    """``V(A)`` filled (membership on a grid, Theorem 1) and the obstacle ``A``."""
+    ax = _axes(ax)
+    arm = vo.arm
+    inner, outer = arm.reach
+    lin = np.linspace(-outer, outer, samples)
+    x, y = np.meshgrid(lin + arm.base[0], lin + arm.base[1])
+    pts = np.stack([x, y], axis=-1)
+    radius = np.hypot(x - arm.base[0], y - arm.base[1])
+    inside = vo.contains(pts) & (radius > inner) & (radius < outer)
+    ax.contourf(x, y, inside.astype(float), levels=[0.5, 1.5], colors=[colour], alpha=0.35)
+    _draw_workspace(arm, ax)
+    draw_obstacle(vo.obstacle, ax)
+    return ax
+
+
+def draw_obstacle(obstacle: Obstacle, ax: Axes | None = None, colour: str = "k") -> Axes:
+    """A static obstacle, filled where it has an interior."""
+    ax = _axes(ax)
+    boundary = obstacle.boundary(400)
+    if obstacle.kind == "point":
+        ax.plot(*boundary[0], "x", color=colour, ms=8)
+    elif obstacle.kind == "segment":
+        ax.plot(boundary[:, 0], boundary[:, 1], color=colour, lw=2)
+    else:
+        ax.fill(*_ordered(obstacle, boundary).T, color=colour, alpha=0.6)
+    return ax
+
+
+def _ordered(obstacle: Obstacle, boundary: FloatArray) -> FloatArray:
+    if obstacle.kind == "polygon":
+        return obstacle.cores[:, 0, :]
+    centre = boundary.mean(axis=0)
+    return boundary[np.argsort(np.arctan2(*(boundary - centre).T[::-1]))]
+
+
+def _draw_workspace(arm: Any, ax: Axes) -> None:
+    angle = np.linspace(0.0, 2.0 * np.pi, 300)
+    for r in arm.reach:
+        ax.plot(arm.base[0] + r * np.cos(angle), arm.base[1] + r * np.sin(angle), color="0.6", lw=0.8)
+
+
+def draw_chart(chart: CoordinationChart, ax: Axes | None = None, colour: str = "0.35") -> Axes:
+    """The coordination chart (seed Fig. 9): ``s1`` across, ``s2`` up, collisions shaded."""
+    ax = _axes(ax)
+    segments = [
+        ((s1, lo), (s1, hi)) for s1, column in zip(chart.s1, chart.intervals, strict=True) for lo, hi in column
+    ]
+    width = 1.0 / max(chart.columns - 1, 1)
+    for (s1, lo), (_, hi) in segments:
+        ax.add_patch(_rectangle((s1 - width / 2, lo), width, hi - lo, colour))
+    ax.plot([0, 1], [0, 1], ":", color="0.6", lw=0.8)
+    ax.plot(0, 0, "go")
+    ax.plot(1, 1, "rs")
+    ax.set_xlim(0, 1)
+    ax.set_ylim(0, 1)
+    ax.set_xlabel("s1 (robot 1, normalized travelled distance)")
+    ax.set_ylabel("s2 (robot 2)")
+    ax.set_title(f"coordination chart: {chart.name}")
+    return ax
+
+
+def _rectangle(corner: tuple[float, float], width: float, height: float, colour: str) -> Any:
+    from matplotlib.patches import Rectangle
+
+    return Rectangle(corner, width, height, color=colour, lw=0)
+
+
+def draw_curve(s1: FloatArray, s2: FloatArray, ax: Axes | None = None, label: str | None = None, **style: Any) -> Axes:
+    """A coordination curve ``(s1, s2)`` on a chart's axes."""
+    ax = _axes(ax)
+    ax.plot(s1, s2, label=label, **style)
+    return ax

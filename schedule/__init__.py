@@ -1,0 +1,1 @@
+"""coordchart's planning half: minimum-time coordination of two arms on their paths."""
