@@ -79,8 +79,8 @@ class TimeLaw:
         return TimeLaw(self.t + delay, self.x, self.v)
 
     def scaled(self, factor: float) -> TimeLaw:
-        """The same motion slowed uniformly by ``factor`` >= 1 (rates / factor, accelerations / factor**2)."""
-        return TimeLaw(self.start + (self.t - self.start) * factor, self.x, self.v / factor)
+        """The motion slowed uniformly about t = 0 by ``factor`` >= 1 (rates / factor, accelerations / factor**2)."""
+        return TimeLaw(self.t * factor, self.x, self.v / factor)
 
     def then(self, other: TimeLaw) -> TimeLaw:
         """This motion followed by ``other`` started at this one's end (both at rest there)."""
@@ -101,9 +101,11 @@ class TimeLaw:
         x = self.x[k] + self.v[k] * tau + 0.5 * accel[k] * tau**2
         v = self.v[k] + accel[k] * tau
         a = accel[k].copy()
-        outside = (times < self.t[0]) | (times > self.t[-1])
-        x = np.where(times < self.t[0], self.x[0], np.where(times > self.t[-1], self.x[-1], x))
-        return x, np.where(outside, 0.0, v), np.where(outside, 0.0, a)
+        # The ends are set exactly, so a law that starts and ends at rest gives exact zeros there.
+        before, after = times <= self.t[0], times >= self.t[-1]
+        x = np.where(before, self.x[0], np.where(after, self.x[-1], x))
+        v = np.where(before, self.v[0], np.where(after, self.v[-1], v))
+        return x, v, np.where(before | after, 0.0, a)
 
     def time_at(self, x: float) -> float:
         """First time the parameter reaches ``x`` (clipped to the law's range), s."""

@@ -1,0 +1,245 @@
+"""Coordinations of the two arms and their sampled joint trajectories.
+
+A coordination tells, for every time, how far each arm has travelled along
+its path: ``s_i(t)`` with its first two time derivatives. Two kinds exist:
+
+- :class:`IndependentMotion`: each arm on its own time law (the baselines:
+  delays, interlocks, sequences);
+- :class:`CurveMotion`: one time law ``sigma(t)`` along a monotone curve
+  ``(s1(sigma), s2(sigma))`` of the chart (synchronized, searched and NLP
+  schedules), timed by TOPPRA on the combined four-joint path.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.interpolate import PchipInterpolator
+
+from chart.scenario import Scenario
+from schedule.timelaw import TimeLaw
+from schedule.toppra_step import rest_to_rest_law
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class IndependentMotion:
+    """Each arm follows its own time law of ``s``.
+
+    Parameters
+    ----------
+    laws : tuple of TimeLaw
+        ``s1(t)`` and ``s2(t)``; each starts at rest at 0 and ends at rest at 1.
+    """
+
+    laws: tuple[TimeLaw, TimeLaw]
+
+    @property
+    def duration(self) -> float:
+        """Time until both arms rest at ``s = 1``, s."""
+        return max(law.end for law in self.laws)
+
+    def progress(self, times: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """``s``, ``ds/dt``, ``d2s/dt2`` at ``times`` (shape (n,)), each shape (n, 2)."""
+        parts = [law.evaluate(times) for law in self.laws]
+        return tuple(np.stack([p[i] for p in parts], axis=1) for i in range(3))  # type: ignore[return-value]
+
+    def scaled(self, factor: float) -> IndependentMotion:
+        """Both arms slowed uniformly by ``factor`` about t = 0."""
+        return IndependentMotion((self.laws[0].scaled(factor), self.laws[1].scaled(factor)))
+
+
+@dataclass(frozen=True)
+class MonotoneCurve:
+    """A monotone coordination curve through chart points, C1 (PCHIP in chord length).
+
+    Parameters
+    ----------
+    points : ndarray, shape (m, 2)
+        ``(s1, s2)`` from (0, 0) to (1, 1), non-decreasing in both.
+    """
+
+    points: FloatArray
+    sigma: FloatArray = field(init=False, repr=False)
+    _splines: tuple = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        pts = np.maximum.accumulate(np.clip(np.asarray(self.points, dtype=float), 0.0, 1.0), axis=0)
+        pts[0], pts[-1] = 0.0, 1.0
+        chord = np.hypot(*np.diff(pts, axis=0).T)
+        keep = np.concatenate([[True], chord > 1e-9])
+        pts = pts[keep]
+        sigma = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(pts, axis=0).T))])
+        sigma /= sigma[-1]
+        object.__setattr__(self, "points", pts)
+        object.__setattr__(self, "sigma", sigma)
+        object.__setattr__(self, "_splines", tuple(PchipInterpolator(sigma, pts[:, i]) for i in range(2)))
+
+    def evaluate(self, sigma: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """``s(sigma)``, ``ds/dsigma`` and ``d2s/dsigma2``, each shape (n, 2)."""
+        sigma = np.clip(np.atleast_1d(np.asarray(sigma, dtype=float)), 0.0, 1.0)
+        values = [np.stack([spline(sigma, nu) for spline in self._splines], axis=1) for nu in range(3)]
+        values[0] = np.clip(values[0], 0.0, 1.0)
+        return values[0], values[1], values[2]
+
+    def crossings(self, arm: int, levels: FloatArray) -> FloatArray:
+        """``sigma`` where ``s_arm`` first reaches each level in ``levels`` (inside (0, 1)), sorted."""
+        sigma = np.linspace(0.0, 1.0, 4001)
+        s = self.evaluate(sigma)[0][:, arm]
+        found = []
+        for level in levels:
+            k = int(np.searchsorted(s, level, side="left"))
+            if 0 < k < len(sigma):
+                lo, hi = sigma[k - 1], sigma[k]
+                for _ in range(50):
+                    mid = 0.5 * (lo + hi)
+                    lo, hi = (mid, hi) if self.evaluate(mid)[0][0, arm] < level else (lo, mid)
+                found.append(0.5 * (lo + hi))
+        return np.unique(np.asarray(found, dtype=float))
+
+
+@dataclass(frozen=True)
+class CurveMotion:
+    """Both arms along one monotone curve, timed by one law ``sigma(t)``.
+
+    Parameters
+    ----------
+    curve : MonotoneCurve
+    law : TimeLaw
+        ``sigma(t)`` from 0 to 1, at rest at both ends.
+    """
+
+    curve: MonotoneCurve
+    law: TimeLaw
+
+    @property
+    def duration(self) -> float:
+        """Time until both arms rest at ``s = 1``, s."""
+        return self.law.end
+
+    def progress(self, times: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """``s``, ``ds/dt``, ``d2s/dt2`` at ``times`` (shape (n,)), each shape (n, 2)."""
+        sigma, rate, accel = self.law.evaluate(times)
+        s, ds, dds = self.curve.evaluate(sigma)
+        return s, ds * rate[:, None], dds * rate[:, None] ** 2 + ds * accel[:, None]
+
+    def scaled(self, factor: float) -> CurveMotion:
+        """Slowed uniformly by ``factor`` about t = 0."""
+        return CurveMotion(self.curve, self.law.scaled(factor))
+
+
+Motion = IndependentMotion | CurveMotion
+
+
+def combined_path(scenario: Scenario, curve: MonotoneCurve):
+    """The four-joint path ``sigma -> (q1(s1(sigma)), q2(s2(sigma)))`` with exact chain-rule derivatives."""
+    robots = scenario.robots
+
+    def evaluate(sigma: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        s, ds, dds = curve.evaluate(sigma)
+        parts = [robot.evaluate(s[:, i]) for i, robot in enumerate(robots)]
+        q = np.concatenate([p[0] for p in parts], axis=1)
+        dq = np.concatenate([p[1] * ds[:, i : i + 1] for i, p in enumerate(parts)], axis=1)
+        ddq = np.concatenate(
+            [p[2] * ds[:, i : i + 1] ** 2 + p[1] * dds[:, i : i + 1] for i, p in enumerate(parts)], axis=1
+        )
+        return q, dq, ddq
+
+    return evaluate
+
+
+def time_curve(scenario: Scenario, curve: MonotoneCurve) -> CurveMotion:
+    """TOPPRA along a coordination curve, resting wherever an arm passes a sharp corner."""
+    stops = [0.0, 1.0]
+    joints = [curve.sigma[1:-1]]
+    for i, robot in enumerate(scenario.robots):
+        stops.extend(curve.crossings(i, np.asarray(robot.corners)))
+        joints.append(curve.crossings(i, robot.path.joints))
+    limits = [np.concatenate([np.asarray(getattr(arm, key)) for arm in scenario.arms]) for key in (
+        "velocity_limit", "acceleration_limit")]
+    law = rest_to_rest_law(
+        combined_path(scenario, curve), np.unique(stops), limits[0], limits[1], np.unique(np.concatenate(joints))
+    )
+    return CurveMotion(curve, law)
+
+
+def arm_law(
+    scenario: Scenario,
+    arm: int,
+    interval: tuple[float, float] = (0.0, 1.0),
+    limit_share: float | None = None,
+) -> TimeLaw:
+    """Arm ``arm``'s own time-optimal rest-to-rest law over ``interval`` of s, resting at its sharp corners."""
+    robot = scenario.robots[arm]
+    lo, hi = interval
+    corners = [c for c in robot.corners if lo < c < hi]
+    kwargs = {} if limit_share is None else {"limit_share": limit_share}
+    return rest_to_rest_law(
+        robot.evaluate,
+        np.array([lo, *corners, hi]),
+        robot.arm.velocity_limit,
+        robot.arm.acceleration_limit,
+        robot.path.joints,
+        **kwargs,
+    )
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """Joint trajectories of both arms sampled uniformly in time.
+
+    Parameters
+    ----------
+    t : ndarray, shape (n,)
+        Times, s, step ``dt`` from 0; ``t[-1]`` is the duration.
+    s : ndarray, shape (n, 2)
+        Normalized travelled distance of each arm.
+    q, qd, qdd : ndarray, shape (n, 4)
+        ``(robot1_q1, robot1_q2, robot2_q1, robot2_q2)`` in rad, rad/s, rad/s^2.
+    """
+
+    t: FloatArray
+    s: FloatArray
+    q: FloatArray
+    qd: FloatArray
+    qdd: FloatArray
+
+    @property
+    def duration(self) -> float:
+        """Last sample time, s."""
+        return float(self.t[-1])
+
+    @property
+    def dt(self) -> float:
+        """Sample step, s."""
+        return float(self.t[1] - self.t[0])
+
+
+def sample(scenario: Scenario, motion: Motion, dt: float) -> tuple[Trajectory, Motion]:
+    """Sample a coordination every ``dt`` seconds, ending exactly at its duration.
+
+    The motion is first slowed by the least factor >= 1 that makes its
+    duration a whole number of steps, so the last row falls on the grid and
+    the limits still hold.
+
+    Returns
+    -------
+    Trajectory, Motion
+        The samples and the (slightly slowed) motion they were taken from.
+    """
+    steps = max(int(np.ceil(motion.duration / dt - 1e-9)), 1)
+    motion = motion.scaled(steps * dt / motion.duration)
+    t = np.arange(steps + 1) * dt
+    t[-1] = motion.duration  # equal up to rounding; exact so the arms are exactly at rest in the last row
+    s, sd, sdd = motion.progress(t)
+    s[0], s[-1] = 0.0, 1.0
+    q, qd, qdd = [], [], []
+    for i, robot in enumerate(scenario.robots):
+        qi, dqi, ddqi = robot.evaluate(s[:, i])
+        q.append(qi)
+        qd.append(dqi * sd[:, i : i + 1])
+        qdd.append(ddqi * sd[:, i : i + 1] ** 2 + dqi * sdd[:, i : i + 1])
+    return Trajectory(t, s, np.hstack(q), np.hstack(qd), np.hstack(qdd)), motion
