@@ -93,23 +93,28 @@ class CoordinationChart:
                 covered[k] |= inside
         return touched, covered
 
-    def occupancy(self, cells2: int | None = None, conservative: bool = True) -> BoolArray:
-        """Raster of blocked cells between neighbouring columns.
+    def occupancy(self, cells2: int | None = None, conservative: bool = True, cells1: int | None = None) -> BoolArray:
+        """Raster of blocked cells between columns.
 
-        Cell ``(i, j)`` spans ``s1`` from column ``i`` to column ``i + 1`` and
+        Cell ``(i, j)`` spans ``s1`` over ``(K - 1) / cells1`` column gaps and
         ``s2`` over the ``j``-th of ``cells2`` equal cells. Conservative: blocked
-        when either bounding column touches it (free cells are free at both
-        columns). Optimistic: blocked only when both columns cover it.
+        when any column bounding or inside it touches it (free cells are free
+        at all those columns). Optimistic: blocked only when all of them cover it.
 
         Returns
         -------
-        ndarray of bool, shape (K - 1, cells2)
+        ndarray of bool, shape (cells1, cells2)
         """
-        cells2 = cells2 or self.columns - 1
-        key = (cells2, conservative)
+        cells1 = cells1 or self.columns - 1
+        cells2 = cells2 or cells1
+        if (self.columns - 1) % cells1:
+            raise ValueError(f"cells1 = {cells1} does not divide the {self.columns - 1} column gaps")
+        key = (cells1, cells2, conservative)
         if key not in self._occupancy_cache:
             touched, covered = self.column_cells(np.linspace(0.0, 1.0, cells2 + 1))
-            raster = (touched[:-1] | touched[1:]) if conservative else (covered[:-1] & covered[1:])
+            group = (self.columns - 1) // cells1
+            windows = np.arange(cells1)[:, None] * group + np.arange(group + 1)[None, :]
+            raster = touched[windows].any(axis=1) if conservative else covered[windows].all(axis=1)
             self._occupancy_cache[key] = raster
         return self._occupancy_cache[key]
 
@@ -153,9 +158,9 @@ class CoordinationChart:
             "intervals": [[[float(a), float(b)] for a, b in iv] for iv in self.intervals],
         }
 
-    def connectivity(self, cells2: int | None = None) -> Connectivity:
+    def connectivity(self) -> Connectivity:
         """Whether a monotone collision-free curve joins (0, 0) to (1, 1)."""
-        return monotone_connectivity(self, cells2)
+        return monotone_connectivity(self)
 
 
 def _distance_to_set(s2: FloatArray, intervals: FloatArray) -> FloatArray:
@@ -237,13 +242,13 @@ def monotone_reachable(free: BoolArray, diagonal: bool = False) -> BoolArray:
     return reach
 
 
-def monotone_connectivity(chart: CoordinationChart, cells2: int | None = None) -> Connectivity:
+def monotone_connectivity(chart: CoordinationChart) -> Connectivity:
     """Decide whether (0, 0) and (1, 1) are joined by a monotone free curve, and say why not."""
-    conservative = ~chart.occupancy(cells2, conservative=True)
+    conservative = ~chart.occupancy(conservative=True)
     reach = monotone_reachable(conservative)
     if reach[-1, -1]:
         return Connectivity(True, False, "a monotone collision-free coordination exists", reach)
-    optimistic = ~chart.occupancy(cells2, conservative=False)
+    optimistic = ~chart.occupancy(conservative=False)
     forward = monotone_reachable(optimistic, diagonal=True)
     if forward[-1, -1]:
         message = "the chart is too coarse to decide whether a monotone collision-free coordination exists"

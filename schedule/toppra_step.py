@@ -124,7 +124,22 @@ def default_grid(a: float, b: float, joints: FloatArray = np.empty(0)) -> FloatA
     """
     grid = np.linspace(a, b, max(int(GRID_DENSITY * (b - a)), 40) + 1)
     inner = joints[(joints > a + 2 * JOINT_GAP) & (joints < b - 2 * JOINT_GAP)]
-    return np.unique(np.concatenate([grid, inner - JOINT_GAP, inner + JOINT_GAP]))
+    return _thinned(np.unique(np.concatenate([grid, inner - JOINT_GAP, inner + JOINT_GAP])), 0.5 * JOINT_GAP)
+
+
+def _thinned(points: FloatArray, gap: float) -> FloatArray:
+    """Sorted points without any closer than ``gap`` to the previous one; both ends kept.
+
+    Joints closer than the gap would give TOPPRA stages of almost no length.
+    """
+    kept = [points[0]]
+    for p in points[1:-1]:
+        if p - kept[-1] >= gap:
+            kept.append(p)
+    if len(kept) > 1 and points[-1] - kept[-1] < gap:
+        kept.pop()
+    kept.append(points[-1])
+    return np.asarray(kept)
 
 
 def rest_to_rest_law(

@@ -1,0 +1,206 @@
+"""The result of :func:`schedule.solve`: the chosen schedule, the alternatives, and how they were found."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from chart.coordination import CoordinationChart
+from chart.scenario import Scenario
+from schedule.export import commit_all, json_writer, trajectory_writer
+from schedule.motion import Motion, Trajectory
+from schedule.nlp import NlpSolution
+from schedule.verify import Verification
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+
+#: Baseline names always present in ``summary.json``'s ``baselines`` object.
+BASELINE_NAMES = (
+    "min_delay_robot1_first",
+    "min_delay_robot2_first",
+    "sequential_robot1_first",
+    "sequential_robot2_first",
+    "interlock_robot1_first",
+    "interlock_robot2_first",
+    "synchronized",
+)
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """A complete schedule that passed verification.
+
+    Parameters
+    ----------
+    name : str
+        How it was made (``"min_delay_robot1_first"``, ``"search route 1"``, ``"nlp from ..."``).
+    duration : float
+        Duration of its sampled trajectory, s.
+    trajectory : Trajectory
+    verification : Verification
+    motion : Motion
+        The continuous coordination the samples were taken from.
+    """
+
+    name: str
+    duration: float
+    trajectory: Trajectory
+    verification: Verification
+    motion: Motion = field(repr=False)
+
+
+@dataclass(frozen=True)
+class Result:
+    """The fastest verified coordination of a scenario, in the scipy ``OptimizeResult`` spirit.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    chart : CoordinationChart
+    best : Candidate
+        The returned schedule.
+    bounds : tuple of float
+        ``(T1*, T2*)``, each arm's own time-optimal duration, s.
+    candidates : tuple of Candidate
+        Every verified schedule, fastest first.
+    rejected : dict
+        Name -> why the candidate gave no verified schedule.
+    nlp : tuple of NlpSolution
+        Solver statistics of each NLP solve.
+    stages : dict
+        Wall time per stage (chart, toppra, baselines, search, nlp, verification), s.
+    dt : float
+        Sample step, s.
+    """
+
+    scenario: Scenario
+    chart: CoordinationChart
+    best: Candidate
+    bounds: tuple[float, float]
+    candidates: tuple[Candidate, ...]
+    rejected: dict[str, str]
+    nlp: tuple[NlpSolution, ...]
+    stages: dict[str, float]
+    dt: float
+    success: bool = True
+    status: int = 0
+    message: str = "a verified collision-free coordination was found"
+
+    @property
+    def duration(self) -> float:
+        """Duration of the exported trajectory, s."""
+        return self.best.duration
+
+    @property
+    def trajectory(self) -> Trajectory:
+        """The chosen schedule's samples."""
+        return self.best.trajectory
+
+    @property
+    def verification(self) -> Verification:
+        """The chosen schedule's verification figures."""
+        return self.best.verification
+
+    @property
+    def lower_bound(self) -> float:
+        """``max(T1*, T2*)``, s."""
+        return max(self.bounds)
+
+    @property
+    def method(self) -> str:
+        """Name of the chosen candidate."""
+        return self.best.name
+
+    def baseline(self, name: str) -> float | None:
+        """Verified duration of a baseline, or ``None`` if it gave no verified schedule."""
+        return next((c.duration for c in self.candidates if c.name == name), None)
+
+    @property
+    def baselines(self) -> dict[str, float | None]:
+        """Every baseline's verified duration (``None``: not possible here)."""
+        return {name: self.baseline(name) for name in BASELINE_NAMES}
+
+    @property
+    def sequential(self) -> float | None:
+        """The better of the two one-after-the-other schedules, or ``None``."""
+        durations = [d for d in (self.baseline("sequential_robot1_first"), self.baseline("sequential_robot2_first")) if d]
+        return min(durations) if durations else None
+
+    def summary(self) -> dict[str, Any]:
+        """The ``summary.json`` object."""
+        return {
+            "duration": self.duration,
+            "lower_bound": self.lower_bound,
+            "sequential": self.sequential,
+            "baselines": self.baselines,
+            "min_clearance": self.verification.min_clearance,
+            "method": self.method,
+            "dt": self.dt,
+            "scenario": self.scenario.name,
+            "robot_optimal_durations": list(self.bounds),
+            "verification": self.verification.as_dict(),
+            "candidates": {c.name: c.duration for c in self.candidates},
+            "rejected": self.rejected,
+            "nlp": [
+                {"success": s.success, "status": s.status, "iterations": s.iterations, "seconds": s.seconds,
+                 "estimated_duration": s.duration}
+                for s in self.nlp
+            ],
+            "stage_seconds": self.stages,
+        }
+
+    def write(self, folder: str | Path) -> list[Path]:
+        """Write ``trajectory.csv`` and ``summary.json`` into ``folder`` atomically."""
+        folder = Path(folder)
+        return commit_all(
+            [(folder / "trajectory.csv", trajectory_writer(self.trajectory)), (folder / "summary.json", json_writer(self.summary()))]
+        )
+
+    def to_csv(self, path: str | Path) -> Path:
+        """Write the chosen trajectory as ``trajectory.csv`` (atomically)."""
+        return commit_all([(Path(path), trajectory_writer(self.trajectory))])[0]
+
+    def to_json(self, path: str | Path) -> Path:
+        """Write :meth:`summary` as JSON (atomically)."""
+        return commit_all([(Path(path), json_writer(self.summary()))])[0]
+
+    def plot_chart(self, ax: Axes | None = None, baselines: bool = True) -> Axes:
+        """The chart with the chosen curve (thick) and the other verified schedules."""
+        from chart.plot import draw_chart, draw_curve
+
+        ax = draw_chart(self.chart, ax)
+        if baselines:
+            for candidate in self.candidates[1:]:
+                s = candidate.trajectory.s
+                draw_curve(s[:, 0], s[:, 1], ax, label=f"{candidate.name} ({candidate.duration:.3f} s)", lw=1, alpha=0.7)
+        s = self.trajectory.s
+        draw_curve(s[:, 0], s[:, 1], ax, label=f"{self.method} ({self.duration:.3f} s)", lw=3, color="tab:red")
+        ax.legend(fontsize=7, loc="lower right")
+        return ax
+
+    def plot_joints(self, axes: np.ndarray | None = None) -> np.ndarray:
+        """Joint velocities and accelerations of both arms against their limits, a (2, 2) grid of Axes."""
+        if axes is None:
+            import matplotlib.pyplot as plt
+
+            _, axes = plt.subplots(2, 2, figsize=(10, 6), sharex=True)
+        trajectory = self.trajectory
+        for i, arm in enumerate(self.scenario.arms):
+            for row, (values, limits, unit) in enumerate(
+                ((trajectory.qd, arm.velocity_limit, "rad/s"), (trajectory.qdd, arm.acceleration_limit, "rad/s²"))
+            ):
+                ax = axes[row, i]
+                for j in range(2):
+                    line = ax.plot(trajectory.t, values[:, 2 * i + j], label=f"joint {j + 1}")[0]
+                    ax.axhline(limits[j], color=line.get_color(), ls=":", lw=0.8)
+                    ax.axhline(-limits[j], color=line.get_color(), ls=":", lw=0.8)
+                ax.set_title(f"robot {i + 1} {'velocity' if row == 0 else 'acceleration'}")
+                ax.set_ylabel(unit)
+                ax.legend(fontsize=7)
+        for ax in axes[-1]:
+            ax.set_xlabel("t (s)")
+        return axes

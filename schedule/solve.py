@@ -1,0 +1,193 @@
+"""The planning pipeline: chart, baselines, route search, NLP, TOPPRA, verification.
+
+``result = schedule.solve(scenario)`` returns the fastest schedule that passed
+independent verification, among the NLP results, the searched routes and
+the baselines, so it is never slower than a verified baseline.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from chart.coordination import CoordinationChart, build_chart
+from chart.errors import NoCoordinationError, PlanningError
+from chart.scenario import Scenario, load_scenario
+from schedule import baselines
+from schedule.motion import Motion, Trajectory, sample, time_curve
+from schedule.nlp import CoordinationNlp, NlpSolution
+from schedule.result import Candidate, Result
+from schedule.search import find_routes
+from schedule.verify import Verification, verify_trajectory
+
+#: Chart-distance margins (units of s) tried by the NLP, in order, until its schedule verifies.
+NLP_MARGINS = (0.008, 0.02)
+#: Routes handed to the NLP, cheapest first.
+NLP_ROUTES = 3
+
+
+@dataclass
+class _Stages:
+    """Wall time per pipeline stage, s."""
+
+    seconds: dict[str, float]
+
+    def timed(self, stage: str, work: Callable):
+        started = time.perf_counter()
+        try:
+            return work()
+        finally:
+            self.seconds[stage] = self.seconds.get(stage, 0.0) + time.perf_counter() - started
+
+
+def solve(scenario: Scenario | str, dt: float = 1e-3, columns: int = 401) -> Result:
+    """Plan the minimum-time collision-free coordination of a scenario.
+
+    Parameters
+    ----------
+    scenario : Scenario or path
+        A scenario, or the path of its TOML file.
+    dt : float
+        Sample step of the exported trajectory, s.
+    columns : int
+        Chart columns in s1.
+
+    Returns
+    -------
+    Result
+
+    Raises
+    ------
+    ScenarioError
+        The scenario is invalid.
+    NoCoordinationError
+        No monotone collision-free coordination exists.
+    PlanningError
+        No candidate passed verification.
+    """
+    if not isinstance(scenario, Scenario):
+        scenario = load_scenario(scenario)
+    if not dt > 0.0:
+        raise ValueError(f"dt must be positive, got {dt!r}")
+    stages = _Stages({})
+    chart = stages.timed("chart", lambda: build_chart(scenario, columns=columns))
+    connectivity = stages.timed("chart", chart.connectivity)
+    if connectivity.blocked:
+        raise NoCoordinationError(connectivity.message)
+    profiles = stages.timed("toppra", lambda: baselines.arm_profiles(scenario))
+    accepted: list[Candidate] = []
+    rejected: dict[str, str] = {}
+
+    def consider(name: str, motion: Motion | None, reason: str = "the rule gives no collision-free schedule") -> None:
+        if motion is None:
+            rejected[name] = reason
+            return
+        candidate = stages.timed("verification", lambda: realize(scenario, name, motion, dt))
+        if isinstance(candidate, Candidate):
+            accepted.append(candidate)
+        else:
+            rejected[name] = candidate
+
+    for name, make in _baseline_rules(scenario, chart, profiles).items():
+        consider(name, _attempt(stages, "baselines", make))
+    routes = stages.timed("search", lambda: find_routes(scenario, chart, profiles.bounds))
+    route_motions = {}
+    for route in routes:
+        motion = _attempt(stages, "toppra", lambda r=route: time_curve(scenario, r.curve))
+        route_motions[route.label] = motion
+        consider(f"search {route.label}", motion, "TOPPRA found no time law on the route's curve")
+    solutions = _run_nlp(scenario, chart, stages, accepted, route_motions, consider)
+    if not accepted:
+        raise PlanningError(
+            "no candidate schedule passed verification: " + "; ".join(f"{k}: {v}" for k, v in rejected.items())
+        )
+    best = min(accepted, key=lambda c: c.duration)
+    return Result(
+        scenario=scenario,
+        chart=chart,
+        best=best,
+        bounds=profiles.bounds,
+        candidates=tuple(sorted(accepted, key=lambda c: c.duration)),
+        rejected=rejected,
+        nlp=tuple(solutions),
+        stages=dict(stages.seconds),
+        dt=dt,
+    )
+
+
+def _attempt(stages: _Stages, stage: str, make: Callable[[], Motion | None]) -> Motion | None:
+    try:
+        return stages.timed(stage, make)
+    except PlanningError:
+        return None
+
+
+def _baseline_rules(scenario: Scenario, chart: CoordinationChart, profiles) -> dict[str, Callable]:
+    rules: dict[str, Callable] = {}
+    for first, label in ((0, "robot1_first"), (1, "robot2_first")):
+        rules[f"min_delay_{label}"] = lambda f=first: baselines.min_delay(scenario, profiles, f)
+        rules[f"sequential_{label}"] = lambda f=first: _if_clear(scenario, baselines.sequential(profiles, f))
+        rules[f"interlock_{label}"] = lambda f=first: _if_clear(scenario, baselines.interlock(scenario, chart, profiles, f))
+    rules["synchronized"] = lambda: baselines.synchronized(scenario)
+    return rules
+
+
+def _if_clear(scenario: Scenario, motion: Motion | None) -> Motion | None:
+    """The motion if the chart margin says it is collision-free, else ``None``."""
+    if motion is None or baselines.least_margin(scenario, motion) < baselines.PLAN_MARGIN:
+        return None
+    return motion
+
+
+def _run_nlp(scenario, chart, stages, accepted, route_motions, consider) -> list[NlpSolution]:
+    warm = [(label, m) for label, m in route_motions.items() if m is not None][:NLP_ROUTES]
+    best_baseline = min((c for c in accepted if not c.name.startswith("search")), key=lambda c: c.duration, default=None)
+    if best_baseline is not None:
+        warm.append((best_baseline.name, best_baseline.motion))
+    solutions: list[NlpSolution] = []
+    if not warm:
+        return solutions
+    pending = list(warm)
+    for margin in NLP_MARGINS:
+        nlp = stages.timed("nlp", lambda m=margin: CoordinationNlp(scenario, chart, margin=m))
+        failed = []
+        for label, motion in pending:
+            solution = stages.timed("nlp", lambda mo=motion: nlp.solve(mo))
+            solutions.append(solution)
+            name = f"nlp from {label}"
+            if solution.curve is None:
+                consider(name, None, f"IPOPT: {solution.status}")
+                continue
+            before = len(accepted)
+            consider(name, _attempt(stages, "toppra", lambda c=solution.curve: time_curve(scenario, c)))
+            if len(accepted) == before:
+                failed.append((label, motion))
+        pending = failed
+        if not pending:
+            break
+    return solutions
+
+
+def realize(scenario: Scenario, name: str, motion: Motion, dt: float) -> Candidate | str:
+    """Sample a motion, fit it to the limits, and verify it; a :class:`Candidate` or the reason it failed.
+
+    TOPPRA enforces limits at its grid points only; when the finite
+    differences of the sampled motion exceed a limit anyway, the motion is
+    slowed uniformly by the exact factor that brings it back inside (the
+    chart curve, hence collision-freedom, is unchanged by a time scaling).
+    """
+    trajectory, timed = sample(scenario, motion, dt)
+    verification = verify_trajectory(scenario, trajectory)
+    excess = max(verification.velocity_ratio, np.sqrt(max(verification.acceleration_ratio, 0.0)))
+    if not verification.passed and excess > 1.0:
+        trajectory, timed = sample(scenario, timed.scaled(excess / 0.999), dt)
+        verification = verify_trajectory(scenario, trajectory)
+    if not verification.passed:
+        return "; ".join(verification.failures)
+    return Candidate(name, trajectory.duration, trajectory, verification, timed)
+
+
+__all__ = ["Trajectory", "Verification", "realize", "solve"]
