@@ -263,15 +263,18 @@ def _explain(forward: BoolArray, backward: BoolArray) -> str:
         return "no monotone collision-free coordination exists: the arms collide as soon as they leave the start"
     if not backward[-1, -1]:
         return "no monotone collision-free coordination exists: the arms collide just before the goal"
-    rows, cols = np.nonzero(forward)
-    far1, far2 = (rows.max() + 1) / n1, (cols.max() + 1) / n2
     rows, cols = np.nonzero(backward)
     near1, near2 = rows.min() / n1, cols.min() / n2
-    enclosed = "the goal (1, 1) is enclosed" if (1 - near1) * (1 - near2) < far1 * far2 else "the start is enclosed"
+    rows, cols = np.nonzero(forward)
+    far1, far2 = (rows.max() + 1) / n1, (cols.max() + 1) / n2
+    if backward.sum() <= forward.sum():
+        return (
+            "no monotone collision-free coordination exists: the goal (1, 1) is enclosed; every monotone way into it "
+            f"starts beyond s1 = {near1:.3f}, s2 = {near2:.3f}, and no monotone curve from the start gets there"
+        )
     return (
-        f"no monotone collision-free coordination exists: {enclosed}; from the start the arms get no further "
-        f"than s1 = {far1:.3f}, s2 = {far2:.3f} without one moving backward, and every monotone way into the "
-        f"goal starts beyond s1 = {near1:.3f}, s2 = {near2:.3f}"
+        "no monotone collision-free coordination exists: the start is enclosed; no monotone curve from it gets "
+        f"beyond s1 = {far1:.3f}, s2 = {far2:.3f} without one arm moving backward"
     )
 
 

@@ -1,1 +1,23 @@
-"""coordchart's planning half: minimum-time coordination of two arms on their paths."""
+"""coordchart's planning half: minimum-time coordination of two arms on their paths.
+
+>>> import schedule
+>>> result = schedule.solve("scenario.toml")  # doctest: +SKIP
+>>> result.duration, result.method  # doctest: +SKIP
+"""
+
+from schedule.motion import CurveMotion, IndependentMotion, MonotoneCurve, Trajectory
+from schedule.result import Candidate, Result
+from schedule.solve import solve
+from schedule.verify import Verification, verify_trajectory
+
+__all__ = [
+    "Candidate",
+    "CurveMotion",
+    "IndependentMotion",
+    "MonotoneCurve",
+    "Result",
+    "Trajectory",
+    "Verification",
+    "solve",
+    "verify_trajectory",
+]

@@ -1,9 +1,168 @@
-"""The ``coordchart`` command line (placeholder until the schedule package lands)."""
+"""The ``coordchart`` command line: ``solve``, ``chart`` and ``check`` (see SCENARIO.md).
 
+Exit status: 0 success; 2 invalid scenario; 3 no monotone collision-free
+coordination exists; 1 planning failed otherwise. Errors are one sentence on
+stderr, never a traceback, and no output file of a failed run is written.
+"""
+
+from __future__ import annotations
+
+import argparse
 import sys
+from pathlib import Path
+
+from chart.errors import CoordChartError, NoCoordinationError, ScenarioError
+from chart.scenario import Scenario, default_scenario_path, load_scenario
+
+EXIT_INVALID = 2
+EXIT_NO_COORDINATION = 3
+EXIT_PLANNING = 1
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="coordchart", description=__doc__.splitlines()[0])
+    commands = parser.add_subparsers(dest="command", required=True)
+    for name, text in (
+        ("solve", "plan the minimum-time collision-free coordination"),
+        ("chart", "write the coordination chart"),
+        ("check", "validate a scenario without planning"),
+    ):
+        command = commands.add_parser(name, help=text, description=text)
+        command.add_argument(
+            "scenario", nargs="?", type=Path, help="scenario TOML file (default: the built-in default scenario)"
+        )
+        if name != "check":
+            command.add_argument("--out", type=Path, required=True, help="output folder")
+            command.add_argument("--no-figures", action="store_true", help="write no PNG figures")
+        if name == "solve":
+            command.add_argument("--dt", type=float, default=1e-3, help="sample step of trajectory.csv, s")
+            command.add_argument("--animate", action="store_true", help="also write animation.gif")
+    return parser
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point."""
-    print("coordchart: not yet implemented", file=sys.stderr)
-    return 1
+    """Run the command line; returns the exit status."""
+    args = _parser().parse_args(argv)
+    try:
+        scenario = _load(args.scenario)
+        if args.command == "check":
+            print(f"ok: {scenario.name} is a valid scenario")
+            return 0
+        if args.command == "chart":
+            return _chart(scenario, args)
+        return _solve(scenario, args)
+    except ScenarioError as exc:
+        return _fail(EXIT_INVALID, f"invalid scenario: {exc}")
+    except NoCoordinationError as exc:
+        return _fail(EXIT_NO_COORDINATION, str(exc))
+    except CoordChartError as exc:
+        return _fail(EXIT_PLANNING, f"planning failed: {exc}")
+    except ValueError as exc:
+        return _fail(EXIT_INVALID, str(exc))
+
+
+def _fail(code: int, message: str) -> int:
+    print(f"coordchart: {message}", file=sys.stderr)
+    return code
+
+
+def _load(path: Path | None) -> Scenario:
+    if path is None:
+        path = default_scenario_path()
+        print(f"using the built-in default scenario {path.stem} ({path})")
+    return load_scenario(path)
+
+
+def _chart(scenario: Scenario, args: argparse.Namespace) -> int:
+    from chart.coordination import build_chart
+    from schedule.export import commit_all, json_writer
+
+    chart = build_chart(scenario)
+    connectivity = chart.connectivity()
+    written = commit_all([(args.out / "chart.json", json_writer(chart.to_json()))])
+    if not args.no_figures:
+        written += _figures(args.out, {"chart.png": lambda ax: _draw_chart(chart, ax)})
+    print(connectivity.message)
+    _report(written)
+    return 0
+
+
+def _draw_chart(chart, ax) -> None:
+    from chart.plot import draw_chart
+
+    draw_chart(chart, ax)
+
+
+def _solve(scenario: Scenario, args: argparse.Namespace) -> int:
+    from schedule.solve import solve
+
+    if not args.dt > 0.0:
+        raise ValueError(f"--dt must be positive, got {args.dt!r}")
+    result = solve(scenario, dt=args.dt)
+    written = result.write(args.out)
+    if not args.no_figures:
+        written += _figures(args.out, {"chart.png": result.plot_chart})
+        written += _joint_figure(result, args.out)
+    if args.animate:
+        from schedule.animate import animate
+
+        written.append(animate(result, args.out / "animation.gif"))
+    print(
+        f"{scenario.name}: {result.duration:.4f} s by {result.method} "
+        f"(lower bound {result.lower_bound:.4f} s, best baseline "
+        f"{_best_baseline(result)}), min clearance {result.verification.min_clearance:.4g}"
+    )
+    _report(written)
+    return 0
+
+
+def _best_baseline(result) -> str:
+    durations = [(d, name) for name, d in result.baselines.items() if d is not None]
+    if not durations:
+        return "none possible"
+    duration, name = min(durations)
+    return f"{duration:.4f} s by {name}"
+
+
+def _figures(folder: Path, drawings: dict) -> list[Path]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    written = []
+    for name, draw in drawings.items():
+        fig, ax = plt.subplots(figsize=(6.5, 6))
+        draw(ax)
+        written.append(_save(fig, folder / name))
+        plt.close(fig)
+    return written
+
+
+def _joint_figure(result, folder: Path) -> list[Path]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(2, 2, figsize=(11, 6.5), sharex=True)
+    result.plot_joints(axes)
+    fig.tight_layout()
+    path = _save(fig, folder / "joints.png")
+    plt.close(fig)
+    return [path]
+
+
+def _save(fig, path: Path) -> Path:
+    temporary = path.with_name(f".{path.stem}.tmp.png")
+    fig.savefig(temporary, dpi=110)
+    temporary.replace(path)
+    return path
+
+
+def _report(paths: list[Path]) -> None:
+    print("wrote " + ", ".join(str(p) for p in paths))
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -49,7 +49,8 @@ def commit_all(files: Iterable[tuple[Path, Callable[[IO[str]], None]]]) -> list[
 
 def trajectory_writer(trajectory: Trajectory) -> Callable[[IO[str]], None]:
     """A writer of ``trajectory.csv``: the contract's columns, 12 significant digits."""
-    table = np.column_stack([trajectory.t, trajectory.s, trajectory.q, trajectory.qd, trajectory.qdd])
+    # Adding 0.0 turns -0.0 into 0.0, so a controller reading "at rest" sees plain zeros.
+    table = np.column_stack([trajectory.t, trajectory.s, trajectory.q, trajectory.qd, trajectory.qdd]) + 0.0
 
     def write(handle: IO[str]) -> None:
         handle.write(CSV_COLUMNS + "\n")

@@ -24,7 +24,7 @@ from schedule.search import find_routes
 from schedule.verify import Verification, verify_trajectory
 
 #: Chart-distance margins (units of s) tried by the NLP, in order, until its schedule verifies.
-NLP_MARGINS = (0.008, 0.02)
+NLP_MARGINS = (0.003, 0.01)
 #: Routes handed to the NLP, cheapest first.
 NLP_ROUTES = 3
 
