@@ -169,9 +169,12 @@ class VirtualObstacle:
         """:meth:`margin_at_joints` at end-effector positions ``tip`` (shape (..., 2))."""
         return self.margin_at_joints(self.arm.inverse(tip))
 
-    def contains(self, tip: FloatArray) -> NDArray[np.bool_]:
-        """Whether end-effector positions lie in ``V(A)`` (touching counts)."""
-        return self.margin(tip) <= 0.0
+    def contains(self, tip: FloatArray, tolerance: float = 1e-9) -> NDArray[np.bool_]:
+        """Whether end-effector positions lie in ``V(A)``; touching within ``tolerance`` (length unit) counts.
+
+        The tolerance lets the thin ``V(p)`` of a point or a segment be tested at all.
+        """
+        return self.margin(tip) <= tolerance
 
     def boundary_curves(self, samples: int = 120, points_per_curve: int = 60) -> list[FloatArray]:
         """``V(B)`` as the union of ``V(p)`` over boundary points ``p`` (Theorems 2 and 3).
@@ -224,7 +227,9 @@ def point_case(arm: Arm, p: FloatArray) -> int:
 def _touching_links(arm: Arm, r_p: float) -> tuple[bool, bool]:
     """Whether link 1 and link 2 can touch a point at distance ``r_p`` from the base."""
     l1, l2 = arm.links
-    return r_p <= l1, abs(r_p - l1) <= l2
+    # Relative slack so that a point exactly at the elbow's reach (r_p = l1) keeps its half circle.
+    slack = 1e-12 * (l1 + l2)
+    return r_p <= l1 + slack, abs(r_p - l1) <= l2 + slack
 
 
 def point_virtual_obstacle(arm: Arm, p: FloatArray, samples: int = 181) -> PointVirtualObstacle:

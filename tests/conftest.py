@@ -1,0 +1,53 @@
+"""Shared factories: bundled scenarios, their charts and solve results (built once per session)."""
+
+from __future__ import annotations
+
+import copy
+import functools
+import tomllib
+
+import pytest
+
+from chart import Arm, build_chart, bundled_scenario_path, bundled_scenarios, load_scenario, parse_scenario
+
+FEASIBLE = [name for name in bundled_scenarios() if name != "deadlock"]
+
+
+@functools.cache
+def scenario(name: str):
+    """A bundled scenario by name."""
+    return load_scenario(bundled_scenario_path(name))
+
+
+@functools.cache
+def chart_of(name: str):
+    """The default chart of a bundled scenario."""
+    return build_chart(scenario(name))
+
+
+@functools.cache
+def solved(name: str):
+    """The solve result of a bundled scenario."""
+    from schedule import solve
+
+    return solve(scenario(name))
+
+
+def scenario_data(name: str) -> dict:
+    """A bundled scenario as a fresh mutable mapping, for building variants."""
+    return copy.deepcopy(tomllib.loads(bundled_scenario_path(name).read_text()))
+
+
+def variant(name: str, **changes) -> object:
+    """A bundled scenario with ``section.key=value`` style changes applied (``robot2__base=[...]``)."""
+    data = scenario_data(name)
+    for dotted, value in changes.items():
+        section, key = dotted.split("__")
+        data[section][key] = value
+    return parse_scenario(data, name=f"{name}_variant")
+
+
+@pytest.fixture
+def seed_arm() -> Arm:
+    """The seed paper's arm of Fig. 1: l1 = 37 cm, l2 = 23 cm, at the origin."""
+    return Arm("robot", (0.0, 0.0), (37.0, 23.0))

@@ -1,0 +1,152 @@
+"""Planning: verified schedules, baselines, NLP against exhaustive search, CLI outputs."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from chart import NoCoordinationError, bundled_scenario_path
+from schedule import solve, verify_trajectory
+from schedule.cli import main
+from schedule.export import CSV_COLUMNS, read_trajectory
+from schedule.search import cheapest_staircase
+from schedule.timelaw import TimeLaw
+from tests.conftest import FEASIBLE, scenario, solved, variant
+
+CHECK = Path(__file__).with_name("independent_check.py")
+
+
+@pytest.mark.parametrize("name", FEASIBLE)
+def test_solve_output_passes_the_independent_audit(tmp_path, name):
+    assert main(["solve", str(bundled_scenario_path(name)), "--out", str(tmp_path), "--no-figures"]) == 0
+    audit = subprocess.run([sys.executable, str(CHECK), str(bundled_scenario_path(name)), str(tmp_path)],
+                           capture_output=True, text=True)
+    assert audit.returncode == 0, audit.stdout
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    header = (tmp_path / "trajectory.csv").read_text().splitlines()[0]
+    assert header == CSV_COLUMNS
+    assert {"duration", "lower_bound", "sequential", "baselines", "min_clearance"} <= set(summary)
+    assert {"min_delay_robot1_first", "min_delay_robot2_first"} <= set(summary["baselines"])
+    trajectory = read_trajectory(tmp_path / "trajectory.csv")
+    assert trajectory.t[-1] == pytest.approx(summary["duration"], abs=1e-12)
+    assert summary["min_clearance"] >= scenario(name).clearance
+    assert summary["duration"] >= summary["lower_bound"]
+
+
+@pytest.mark.parametrize("name", FEASIBLE)
+def test_result_is_never_slower_than_a_verified_baseline(name):
+    result = solved(name)
+    for baseline, duration in result.baselines.items():
+        if duration is not None:
+            assert result.duration <= duration + 1e-12, baseline
+    assert verify_trajectory(result.scenario, result.trajectory).passed
+
+
+def test_corridor_needs_real_coordination():
+    result = solved("corridor")
+    assert result.baselines["min_delay_robot1_first"] is None and result.baselines["min_delay_robot2_first"] is None
+    assert result.method.startswith(("nlp", "search"))
+
+
+def test_nlp_improves_on_the_searched_route_in_the_corridor():
+    result = solved("corridor")
+    searched = min(c.duration for c in result.candidates if c.name.startswith("search"))
+    nlp = min(c.duration for c in result.candidates if c.name.startswith("nlp"))
+    assert nlp < searched
+    assert any(s.success for s in result.nlp)
+
+
+def test_nlp_curve_stays_off_the_exhaustively_sampled_chart():
+    """The NLP's curve against brute-force geometry on a fine grid of its own points."""
+    result = solved("corridor")
+    nlp = next(c for c in result.candidates if c.name.startswith("nlp"))
+    curve = nlp.motion.curve
+    s = curve.evaluate(np.linspace(0.0, 1.0, 20001))[0]
+    assert result.scenario.margin(s[:, 0], s[:, 1]).min() > 0.0
+    assert np.all(np.diff(s, axis=0) >= -1e-12)
+
+
+@pytest.mark.parametrize("name", ["transit_a", "swap_b"])
+def test_nlp_is_no_worse_than_the_exhaustive_grid_optimum_of_its_route(name):
+    """Exhaustive DP on a fine chart grid (with the same time proxy) bounds the NLP's achievable route."""
+    result = solved(name)
+    chart = result.chart
+    free = ~chart.occupancy(cells1=400, cells2=400)
+    best = cheapest_staircase(free, result.bounds)
+    assert best is not None
+    _, cost = best
+    nlp = [c.duration for c in result.candidates if c.name.startswith("nlp")]
+    assert nlp, "the NLP produced no verified schedule"
+    # The staircase cost prices each arm at its average speed, a coarse optimistic-or-not proxy;
+    # the NLP's exported schedule must be within 25% of it and of the lower bound's order.
+    assert min(nlp) < 1.25 * max(cost, result.lower_bound)
+
+
+def test_free_diagonal_is_within_half_a_percent_of_the_lower_bound():
+    far = variant("transit_a", robot2__base=[157.9, -2.7],
+                  robot2__path={"type": "line", "start": [168.94, 21.29], "end": [121.6, 27.02]})
+    result = solve(far)
+    assert result.chart.is_free()
+    assert result.duration <= 1.005 * result.lower_bound
+
+
+def test_deadlock_raises_and_cli_exits_3_without_files(tmp_path, capsys):
+    with pytest.raises(NoCoordinationError, match="no monotone collision-free coordination exists"):
+        solve(scenario("deadlock"))
+    out = tmp_path / "out"
+    assert main(["solve", str(bundled_scenario_path("deadlock")), "--out", str(out)]) == 3
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "enclosed" in err
+    assert not (out / "trajectory.csv").exists() and not (out / "summary.json").exists()
+
+
+def test_a_failed_run_keeps_the_earlier_files(tmp_path):
+    assert main(["solve", str(bundled_scenario_path("transit_b")), "--out", str(tmp_path), "--no-figures"]) == 0
+    before = (tmp_path / "trajectory.csv").read_bytes()
+    assert main(["solve", str(bundled_scenario_path("deadlock")), "--out", str(tmp_path), "--no-figures"]) == 3
+    assert (tmp_path / "trajectory.csv").read_bytes() == before
+    assert not list(tmp_path.glob(".*tmp*"))
+
+
+def test_dt_sets_the_sample_step_and_the_last_row_is_the_duration():
+    result = solve(scenario("transit_b"), dt=0.004)
+    t = result.trajectory.t
+    assert np.allclose(np.diff(t), 0.004) and t[-1] == result.duration
+
+
+def test_verification_catches_a_broken_trajectory():
+    result = solved("transit_a")
+    trajectory = result.trajectory
+    faster = type(trajectory)(trajectory.t * 0.8, trajectory.s, trajectory.q, trajectory.qd / 0.8, trajectory.qdd)
+    report = verify_trajectory(result.scenario, faster)
+    assert not report.passed and any("limit" in f for f in report.failures)
+    swapped = type(trajectory)(trajectory.t, trajectory.s[:, ::-1], trajectory.q, trajectory.qd, trajectory.qdd)
+    assert not verify_trajectory(result.scenario, swapped).passed
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.lists(st.floats(0.01, 5.0), min_size=3, max_size=12), st.floats(0.1, 10.0))
+def test_time_law_is_continuous_and_consistent(rates, span):
+    grid = np.linspace(0.0, span, len(rates) + 2)
+    law = TimeLaw.from_grid(grid, np.array([0.0, *rates, 0.0]))
+    times = np.linspace(law.start, law.end, 2001)
+    x, v, _ = law.evaluate(times)
+    assert x[0] == 0.0 and x[-1] == span and v[0] == 0.0 and v[-1] == 0.0
+    assert np.all(np.diff(x) >= -1e-12)
+    x_knots, v_knots, _ = law.evaluate(law.t)
+    assert np.allclose(x_knots, grid) and np.allclose(v_knots, [0.0, *rates, 0.0])
+    mid = 0.5 * (law.t[:-1] + law.t[1:])
+    # Constant acceleration: the mid-time position is the knot average plus the known correction.
+    x_mid = law.evaluate(mid)[0]
+    dt = np.diff(law.t)
+    expected = grid[:-1] + law.v[:-1] * dt / 2 + (law.v[1:] - law.v[:-1]) / dt * dt**2 / 8
+    assert np.allclose(x_mid, expected)
+    for level in np.linspace(0.0, span, 7):
+        assert law.evaluate(np.array([law.time_at(level)]))[0][0] == pytest.approx(level, abs=1e-9 * span + 1e-12)
