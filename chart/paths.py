@@ -52,9 +52,10 @@ class Piece:
             offset = u[:, None] * tangent
         else:
             k = self.curvature
-            offset = np.stack(
-                [np.sin(heading) - np.sin(self.direction), np.cos(self.direction) - np.cos(heading)], axis=-1
-            ) / k
+            offset = (
+                np.stack([np.sin(heading) - np.sin(self.direction), np.cos(self.direction) - np.cos(heading)], axis=-1)
+                / k
+            )
         return np.asarray(self.start) + offset, tangent, self.curvature * normal
 
     def radius_range(self, centre: FloatArray) -> tuple[float, float]:
@@ -67,21 +68,29 @@ class Piece:
             t = np.clip(np.dot(centre - a, ab) / np.dot(ab, ab), 0.0, 1.0)
             return float(np.hypot(*(a + t * ab - centre))), float(end_dist.max())
         radius = 1.0 / abs(self.curvature)
-        circle_centre = np.asarray(self.start) + np.array([-np.sin(self.direction), np.cos(self.direction)]) / self.curvature
+        circle_centre = (
+            np.asarray(self.start) + np.array([-np.sin(self.direction), np.cos(self.direction)]) / self.curvature
+        )
         to_centre = circle_centre - centre
         d = float(np.hypot(*to_centre))
         lo, hi = float(end_dist.min()), float(end_dist.max())
         if d > 0.0:
             for sign, extreme in ((1.0, abs(d - radius)), (-1.0, d + radius)):
                 # The nearest (sign +1) and farthest circle points lie on the line through both centres.
-                point = circle_centre - sign * radius * to_centre / d if sign > 0 else circle_centre + radius * to_centre / d
+                point = (
+                    circle_centre - sign * radius * to_centre / d
+                    if sign > 0
+                    else circle_centre + radius * to_centre / d
+                )
                 if self._contains_point(point):
                     lo, hi = (min(lo, extreme), hi) if sign > 0 else (lo, max(hi, extreme))
         return lo, hi
 
     def _contains_point(self, point: FloatArray) -> bool:
         """Whether a point of this piece's circle lies on the piece's sweep."""
-        radial = point - (np.asarray(self.start) + np.array([-np.sin(self.direction), np.cos(self.direction)]) / self.curvature)
+        radial = point - (
+            np.asarray(self.start) + np.array([-np.sin(self.direction), np.cos(self.direction)]) / self.curvature
+        )
         start_radial = -np.array([-np.sin(self.direction), np.cos(self.direction)]) / self.curvature
         angle = np.arctan2(start_radial[0] * radial[1] - start_radial[1] * radial[0], np.dot(start_radial, radial))
         swept = np.sign(self.curvature) * angle

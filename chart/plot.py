@@ -86,7 +86,9 @@ def draw_point_virtual_obstacle(arm: Any, p: FloatArray, ax: Axes | None = None,
     return ax
 
 
-def draw_virtual_obstacle(vo: VirtualObstacle, ax: Axes | None = None, colour: str = "tab:red", samples: int = 220) -> Axes:
+def draw_virtual_obstacle(
+    vo: VirtualObstacle, ax: Axes | None = None, colour: str = "tab:red", samples: int = 220
+) -> Axes:
     """``V(A)`` filled (membership on a grid, Theorem 1) and the obstacle ``A``."""
     ax = _axes(ax)
     arm = vo.arm
@@ -131,9 +133,7 @@ def _draw_workspace(arm: Any, ax: Axes) -> None:
 def draw_chart(chart: CoordinationChart, ax: Axes | None = None, colour: str = "0.35") -> Axes:
     """The coordination chart (seed Fig. 9): ``s1`` across, ``s2`` up, collisions shaded."""
     ax = _axes(ax)
-    segments = [
-        ((s1, lo), (s1, hi)) for s1, column in zip(chart.s1, chart.intervals, strict=True) for lo, hi in column
-    ]
+    segments = [((s1, lo), (s1, hi)) for s1, column in zip(chart.s1, chart.intervals, strict=True) for lo, hi in column]
     width = 1.0 / max(chart.columns - 1, 1)
     for (s1, lo), (_, hi) in segments:
         ax.add_patch(_rectangle((s1 - width / 2, lo), width, hi - lo, colour))

@@ -36,7 +36,15 @@ FloatArray = NDArray[np.float64]
 
 ROBOTS = ("robot1", "robot2")
 ROBOT_KEYS = {
-    "base", "heading", "links", "radius", "elbow", "velocity_limit", "acceleration_limit", "joint_limits", "path",
+    "base",
+    "heading",
+    "links",
+    "radius",
+    "elbow",
+    "velocity_limit",
+    "acceleration_limit",
+    "joint_limits",
+    "path",
 }
 PATH_KEYS = {"line": {"start", "end"}, "arc": {"start", "via", "end"}, "polyline": {"points", "blend"}}
 OBSTACLE_KEYS = {"point": {"at"}, "segment": {"start", "end"}, "polygon": {"points"}, "disc": {"centre", "radius"}}

@@ -158,8 +158,10 @@ def time_curve(scenario: Scenario, curve: MonotoneCurve) -> CurveMotion:
     for i, robot in enumerate(scenario.robots):
         stops.extend(curve.crossings(i, np.asarray(robot.corners)))
         joints.append(curve.crossings(i, robot.path.joints))
-    limits = [np.concatenate([np.asarray(getattr(arm, key)) for arm in scenario.arms]) for key in (
-        "velocity_limit", "acceleration_limit")]
+    limits = [
+        np.concatenate([np.asarray(getattr(arm, key)) for arm in scenario.arms])
+        for key in ("velocity_limit", "acceleration_limit")
+    ]
     law = rest_to_rest_law(
         combined_path(scenario, curve), np.unique(stops), limits[0], limits[1], np.unique(np.concatenate(joints))
     )

@@ -149,8 +149,10 @@ class CoordinationNlp:
         v_lo, v_hi = np.zeros((2, n + 1)), np.full((2, n + 1), np.inf)
         v_hi[:, [0, -1]] = 0.0
         a_lo, a_hi = np.full((2, n), -np.inf), np.full((2, n), np.inf)
-        pack = [np.concatenate([[lo_t], *(x.ravel(order="F") for x in parts)]) for lo_t, parts in (
-            (1e-3, (s_lo, v_lo, a_lo)), (np.inf, (s_hi, v_hi, a_hi)))]
+        pack = [
+            np.concatenate([[lo_t], *(x.ravel(order="F") for x in parts)])
+            for lo_t, parts in ((1e-3, (s_lo, v_lo, a_lo)), (np.inf, (s_hi, v_hi, a_hi)))
+        ]
         return pack[0], pack[1]
 
     def solve(self, warm_start: Motion) -> NlpSolution:
@@ -211,7 +213,9 @@ def _signed_distance_function(chart: CoordinationChart):
     s1, distance = chart.signed_distance(rows, column_step=SD_COLUMN_STEP)
     # "smooth_linear" takes the samples as B-spline coefficients: smooth and built in milliseconds,
     # where fitting an interpolating B-spline costs most of a second.
-    spline = ca.interpolant("chart_sd", "bspline", [s1, rows], distance.ravel(order="F"), {"algorithm": "smooth_linear"})
+    spline = ca.interpolant(
+        "chart_sd", "bspline", [s1, rows], distance.ravel(order="F"), {"algorithm": "smooth_linear"}
+    )
     point = ca.MX.sym("p", 2, 1)
     return _columnwise(ca.Function("sd", [point], [spline(ca.fmin(ca.fmax(point, 0.0), 1.0))]))
 

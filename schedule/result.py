@@ -127,7 +127,9 @@ class Result:
     @property
     def sequential(self) -> float | None:
         """The better of the two one-after-the-other schedules, or ``None``."""
-        durations = [d for d in (self.baseline("sequential_robot1_first"), self.baseline("sequential_robot2_first")) if d]
+        durations = [
+            d for d in (self.baseline("sequential_robot1_first"), self.baseline("sequential_robot2_first")) if d
+        ]
         return min(durations) if durations else None
 
     def summary(self) -> dict[str, Any]:
@@ -146,8 +148,13 @@ class Result:
             "candidates": {c.name: c.duration for c in self.candidates},
             "rejected": self.rejected,
             "nlp": [
-                {"success": s.success, "status": s.status, "iterations": s.iterations, "seconds": s.seconds,
-                 "estimated_duration": s.duration}
+                {
+                    "success": s.success,
+                    "status": s.status,
+                    "iterations": s.iterations,
+                    "seconds": s.seconds,
+                    "estimated_duration": s.duration,
+                }
                 for s in self.nlp
             ],
             "stage_seconds": self.stages,
@@ -157,7 +164,10 @@ class Result:
         """Write ``trajectory.csv`` and ``summary.json`` into ``folder`` atomically."""
         folder = Path(folder)
         return commit_all(
-            [(folder / "trajectory.csv", trajectory_writer(self.trajectory)), (folder / "summary.json", json_writer(self.summary()))]
+            [
+                (folder / "trajectory.csv", trajectory_writer(self.trajectory)),
+                (folder / "summary.json", json_writer(self.summary())),
+            ]
         )
 
     def to_csv(self, path: str | Path) -> Path:
@@ -176,7 +186,9 @@ class Result:
         if baselines:
             for candidate in self.candidates[1:]:
                 s = candidate.trajectory.s
-                draw_curve(s[:, 0], s[:, 1], ax, label=f"{candidate.name} ({candidate.duration:.3f} s)", lw=1, alpha=0.7)
+                draw_curve(
+                    s[:, 0], s[:, 1], ax, label=f"{candidate.name} ({candidate.duration:.3f} s)", lw=1, alpha=0.7
+                )
         s = self.trajectory.s
         draw_curve(s[:, 0], s[:, 1], ax, label=f"{self.method} ({self.duration:.3f} s)", lw=3, color="tab:red")
         ax.legend(fontsize=7, loc="lower right")

@@ -130,7 +130,9 @@ def _baseline_rules(scenario: Scenario, chart: CoordinationChart, profiles) -> d
     for first, label in ((0, "robot1_first"), (1, "robot2_first")):
         rules[f"min_delay_{label}"] = lambda f=first: baselines.min_delay(scenario, profiles, f)
         rules[f"sequential_{label}"] = lambda f=first: _if_clear(scenario, baselines.sequential(profiles, f))
-        rules[f"interlock_{label}"] = lambda f=first: _if_clear(scenario, baselines.interlock(scenario, chart, profiles, f))
+        rules[f"interlock_{label}"] = lambda f=first: _if_clear(
+            scenario, baselines.interlock(scenario, chart, profiles, f)
+        )
     rules["synchronized"] = lambda: baselines.synchronized(scenario)
     return rules
 
@@ -144,7 +146,9 @@ def _if_clear(scenario: Scenario, motion: Motion | None) -> Motion | None:
 
 def _run_nlp(scenario, chart, stages, accepted, route_motions, consider) -> list[NlpSolution]:
     warm = [(label, m) for label, m in route_motions.items() if m is not None][:NLP_ROUTES]
-    best_baseline = min((c for c in accepted if not c.name.startswith("search")), key=lambda c: c.duration, default=None)
+    best_baseline = min(
+        (c for c in accepted if not c.name.startswith("search")), key=lambda c: c.duration, default=None
+    )
     if best_baseline is not None:
         warm.append((best_baseline.name, best_baseline.motion))
     solutions: list[NlpSolution] = []
@@ -155,7 +159,7 @@ def _run_nlp(scenario, chart, stages, accepted, route_motions, consider) -> list
         nlp = stages.timed("nlp", lambda m=margin: CoordinationNlp(scenario, chart, margin=m))
         failed = []
         for label, motion in pending:
-            solution = stages.timed("nlp", lambda mo=motion: nlp.solve(mo))
+            solution = stages.timed("nlp", lambda mo=motion, solver=nlp: solver.solve(mo))
             solutions.append(solution)
             name = f"nlp from {label}"
             if solution.curve is None:

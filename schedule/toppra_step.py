@@ -7,6 +7,7 @@ coordination curve (for both arms), never from a spline through samples.
 
 from __future__ import annotations
 
+import itertools
 import logging
 from collections.abc import Callable
 
@@ -25,6 +26,7 @@ PathFunction = Callable[[FloatArray], tuple[FloatArray, FloatArray, FloatArray]]
 #: TOPPRA enforces limits at grid points only; this share of each limit is used so that the motion
 #: between grid points stays inside the true limit.
 LIMIT_SHARE = 0.998
+NO_JOINTS = np.empty(0)
 #: Half-width of the grid-point pair placed around each path joint.
 JOINT_GAP = 1e-7
 #: Grid points per unit of path parameter.
@@ -41,17 +43,17 @@ class _CallablePath(toppra.interpolator.AbstractGeometricPath):
         self._interval = np.array(interval, dtype=float)
         self._dof = dof
 
-    def __call__(self, path_positions, order: int = 0):  # noqa: D102 - toppra's interface
+    def __call__(self, path_positions, order: int = 0):
         scalar = np.isscalar(path_positions) or np.ndim(path_positions) == 0
         values = self._evaluate(np.atleast_1d(np.asarray(path_positions, dtype=float)))[order]
         return values[0] if scalar else values
 
     @property
-    def dof(self) -> int:  # noqa: D102
+    def dof(self) -> int:
         return self._dof
 
     @property
-    def path_interval(self):  # noqa: D102
+    def path_interval(self):
         return self._interval
 
 
@@ -116,7 +118,7 @@ def time_optimal_law(
     return TimeLaw.from_grid(grid, rate, start_time)
 
 
-def default_grid(a: float, b: float, joints: FloatArray = np.empty(0)) -> FloatArray:
+def default_grid(a: float, b: float, joints: FloatArray = NO_JOINTS) -> FloatArray:
     """Uniform TOPPRA grid on ``[a, b]`` with a close pair of points around each path joint.
 
     Curvature, hence ``d2q/ds2``, may jump where two path pieces meet; grid
@@ -147,7 +149,7 @@ def rest_to_rest_law(
     stops: FloatArray,
     velocity_limit: FloatArray,
     acceleration_limit: FloatArray,
-    joints: FloatArray = np.empty(0),
+    joints: FloatArray = NO_JOINTS,
     limit_share: float = LIMIT_SHARE,
 ) -> TimeLaw:
     """Time-optimal law over ``[stops[0], stops[-1]]`` resting at every inner stop.
@@ -165,7 +167,7 @@ def rest_to_rest_law(
             grid=default_grid(float(lo), float(hi), joints),
             limit_share=limit_share,
         )
-        for lo, hi in zip(stops[:-1], stops[1:], strict=True)
+        for lo, hi in itertools.pairwise(stops)
         if hi > lo
     ]
     law = laws[0]

@@ -127,7 +127,8 @@ def verify_trajectory(scenario: Scenario, trajectory: Trajectory) -> Verificatio
     if clearance.min() < scenario.clearance - 1e-9:
         k = int(np.argmin(clearance))
         failures.append(
-            f"the arms come {clearance[k]:.4g} apart at t = {t[k]:.4f} s, less than the clearance {scenario.clearance:.4g}"
+            f"the arms come {clearance[k]:.4g} apart at t = {t[k]:.4f} s, "
+            f"less than the clearance {scenario.clearance:.4g}"
         )
     path_error = _path_error(scenario, s, q)
     if path_error > PATH_TOLERANCE * max(r.path.length for r in scenario.robots):

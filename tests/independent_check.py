@@ -99,8 +99,10 @@ def segment_distance(a, b, c, d) -> np.ndarray:
         return np.sign((q - p)[:, 0] * (r - p)[:, 1] - (q - p)[:, 1] * (r - p)[:, 0])
 
     crossing = (orient(a, b, c) * orient(a, b, d) < 0) & (orient(c, d, a) * orient(c, d, b) < 0)
-    ends = np.min([point_to_segment(a, c, d), point_to_segment(b, c, d), point_to_segment(c, a, b),
-                   point_to_segment(d, a, b)], axis=0)
+    ends = np.min(
+        [point_to_segment(a, c, d), point_to_segment(b, c, d), point_to_segment(c, a, b), point_to_segment(d, a, b)],
+        axis=0,
+    )
     return np.where(crossing, 0.0, ends)
 
 
@@ -137,16 +139,20 @@ def audit(scenario_file: Path, folder: Path) -> list[str]:
         print(f"{name}: velocity {vratio:.4f} of limit, acceleration {aratio:.4f} of limit")
         if vratio > 1 + TOLERANCE or aratio > 1 + TOLERANCE:
             problems.append(f"{name} exceeds a joint limit (velocity {vratio:.4f}, acceleration {aratio:.4f})")
-        if np.abs(velocity[0]).max() > np.max(robot["acceleration_limit"]) * dt or np.abs(velocity[-1]).max() > np.max(
-                robot["acceleration_limit"]) * dt:
+        if (
+            np.abs(velocity[0]).max() > np.max(robot["acceleration_limit"]) * dt
+            or np.abs(velocity[-1]).max() > np.max(robot["acceleration_limit"]) * dt
+        ):
             problems.append(f"{name} is not at rest at the ends")
         for corner in corners:
             k = int(np.argmin(np.abs(s - corner)))
             if np.abs(velocity[max(k - 1, 0)]).max() > 2 * np.max(robot["acceleration_limit"]) * dt:
                 problems.append(f"{name} does not stop at its sharp corner s = {corner:.4f}")
         gaps.append(arm_points(robot, q))
-    distance = np.min([segment_distance(gaps[0][a], gaps[0][a + 1], gaps[1][b], gaps[1][b + 1])
-                       for a in range(2) for b in range(2)], axis=0)
+    distance = np.min(
+        [segment_distance(gaps[0][a], gaps[0][a + 1], gaps[1][b], gaps[1][b + 1]) for a in range(2) for b in range(2)],
+        axis=0,
+    )
     surface = distance - robots[0].get("radius", 0.0) - robots[1].get("radius", 0.0)
     print(f"duration {t[-1]:.4f} s, least link-surface gap {surface.min():.4f} (clearance {clearance})")
     if surface.min() < clearance - 1e-6:

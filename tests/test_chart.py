@@ -117,7 +117,7 @@ def test_reachability_agrees_with_brute_force(free):
 def test_signed_distance_is_negative_inside_and_positive_outside():
     chart = chart_of("transit_a")
     rows = np.linspace(0, 1, 101)
-    s1, distance = chart.signed_distance(rows, column_step=4)
+    _, distance = chart.signed_distance(rows, column_step=4)
     for k, column in enumerate(range(0, 401, 4)):
         blocked = chart.blocked(column, rows)
         assert np.all(distance[k][blocked] <= 0.0) and np.all(distance[k][~blocked] >= 0.0)

@@ -14,8 +14,13 @@ angles = st.floats(-np.pi + 1e-3, np.pi, allow_nan=False)
 
 
 @settings(max_examples=200, deadline=None)
-@given(theta1=angles, theta2=st.floats(0.05, np.pi - 0.05), elbow=st.sampled_from([-1, 1]), heading=angles,
-       l2=st.floats(5.0, 60.0))
+@given(
+    theta1=angles,
+    theta2=st.floats(0.05, np.pi - 0.05),
+    elbow=st.sampled_from([-1, 1]),
+    heading=angles,
+    l2=st.floats(5.0, 60.0),
+)
 def test_inverse_undoes_forward_on_the_elbow_branch(theta1, theta2, elbow, heading, l2):
     arm = Arm("r", (3.0, -2.0), (37.0, l2), heading=heading, elbow=elbow)
     q = np.array([theta1, elbow * theta2])
@@ -35,7 +40,9 @@ def test_angles_are_clockwise_from_plus_y(seed_arm):
 def test_jacobian_matches_finite_differences(seed_arm):
     q = np.array([0.3, -1.1])
     h = 1e-6
-    numeric = np.column_stack([(seed_arm.forward(q + h * e)[1] - seed_arm.forward(q - h * e)[1]) / (2 * h) for e in np.eye(2)])
+    numeric = np.column_stack(
+        [(seed_arm.forward(q + h * e)[1] - seed_arm.forward(q - h * e)[1]) / (2 * h) for e in np.eye(2)]
+    )
     assert np.allclose(seed_arm.jacobian(q), numeric, atol=1e-6)
 
 
@@ -61,8 +68,13 @@ def test_s_is_normalized_arc_length(name):
 def test_joint_path_derivatives_match_finite_differences(name):
     joint_path = JointPath(Arm("r", (0.0, 0.0), (37.0, 25.0)), PATHS[name])
     s = np.linspace(0.02, 0.98, 97)
-    s = s[np.min(np.abs(s[:, None] - np.array([*joint_path.path.joints, *joint_path.corners])[None, :]), axis=1, initial=1.0) > 1e-3]
-    q, dq, ddq = joint_path.evaluate(s)
+    s = s[
+        np.min(
+            np.abs(s[:, None] - np.array([*joint_path.path.joints, *joint_path.corners])[None, :]), axis=1, initial=1.0
+        )
+        > 1e-3
+    ]
+    _, dq, ddq = joint_path.evaluate(s)
     h = 1e-5
     q_plus, dq_plus, _ = joint_path.evaluate(s + h)
     q_minus, dq_minus, _ = joint_path.evaluate(s - h)

@@ -21,26 +21,43 @@ BAD = {
     "unknown key": ({"robot1__colour": "red"}, r"robot1: unknown key 'colour'"),
     "clearance": ({"schedule__clearance": -0.5}, r"\[schedule\]: key 'clearance' must be >= 0.0, got -0.5"),
     "path type": ({"robot1__path": {"type": "spiral"}}, r"robot1: key 'path.type' must be one of"),
-    "zero length": ({"robot1__path": {"type": "line", "start": [30.0, 30.0], "end": [30.0, 30.0]}},
-                    r"robot1: key 'path' has zero length: start and end are both \[30.0, 30.0\]"),
-    "collinear arc": ({"robot1__path": {"type": "arc", "start": [20.0, 30.0], "via": [25.0, 30.0], "end": [30.0, 30.0]}},
-                      r"robot1: key 'path' \(arc\) is invalid: the three points of an arc are collinear"),
-    "unreachable end": ({"robot1__path": {"type": "line", "start": [41.14, 20.66], "end": [90.0, 26.69]}},
-                        r"robot1: key 'path' leaves the arm's reach at s = "),
-    "unreachable middle": ({"robot1__path": {"type": "line", "start": [-20.0, 10.0], "end": [20.0, 10.0]}},
-                           r"robot1: key 'path' leaves the arm's reach at s = 0\.\d+, point .* is \d.* from the base"),
-    "blend does not fit": ({"robot2__path": {"type": "polyline", "points": [[68.94, 21.29], [60.0, 27.0], [21.6, 27.02]],
-                                             "blend": 50.0}}, r"robot2: key 'path' \(polyline\) is invalid: blend 50.0"),
-    "equal points": ({"robot2__path": {"type": "polyline", "points": [[68.94, 21.29], [68.94, 21.29], [21.6, 27.02]]}},
-                     r"robot2: key 'path' \(polyline\) is invalid: points 0 and 1 are equal"),
-    "one point": ({"robot2__path": {"type": "polyline", "points": [[68.94, 21.29]]}},
-                  r"robot2: key 'path.points' must be a list of at least 2"),
-    "joint limits": ({"robot1__joint_limits": [[-0.5, 0.5], [-3.1416, 0.0]]},
-                     r"robot1: key 'joint_limits' \[-0.5, 0.5\] of joint 1 is violated at s = "),
+    "zero length": (
+        {"robot1__path": {"type": "line", "start": [30.0, 30.0], "end": [30.0, 30.0]}},
+        r"robot1: key 'path' has zero length: start and end are both \[30.0, 30.0\]",
+    ),
+    "collinear arc": (
+        {"robot1__path": {"type": "arc", "start": [20.0, 30.0], "via": [25.0, 30.0], "end": [30.0, 30.0]}},
+        r"robot1: key 'path' \(arc\) is invalid: the three points of an arc are collinear",
+    ),
+    "unreachable end": (
+        {"robot1__path": {"type": "line", "start": [41.14, 20.66], "end": [90.0, 26.69]}},
+        r"robot1: key 'path' leaves the arm's reach at s = ",
+    ),
+    "unreachable middle": (
+        {"robot1__path": {"type": "line", "start": [-20.0, 10.0], "end": [20.0, 10.0]}},
+        r"robot1: key 'path' leaves the arm's reach at s = 0\.\d+, point .* is \d.* from the base",
+    ),
+    "blend does not fit": (
+        {"robot2__path": {"type": "polyline", "points": [[68.94, 21.29], [60.0, 27.0], [21.6, 27.02]], "blend": 50.0}},
+        r"robot2: key 'path' \(polyline\) is invalid: blend 50.0",
+    ),
+    "equal points": (
+        {"robot2__path": {"type": "polyline", "points": [[68.94, 21.29], [68.94, 21.29], [21.6, 27.02]]}},
+        r"robot2: key 'path' \(polyline\) is invalid: points 0 and 1 are equal",
+    ),
+    "one point": (
+        {"robot2__path": {"type": "polyline", "points": [[68.94, 21.29]]}},
+        r"robot2: key 'path.points' must be a list of at least 2",
+    ),
+    "joint limits": (
+        {"robot1__joint_limits": [[-0.5, 0.5], [-3.1416, 0.0]]},
+        r"robot1: key 'joint_limits' \[-0.5, 0.5\] of joint 1 is violated at s = ",
+    ),
     "joint limits shape": ({"robot1__joint_limits": [[1.0, -1.0], [-3.0, 0.0]]}, r"robot1: key 'joint_limits' must be"),
-    "start collision": ({"robot2__base": [45.0, -2.7], "robot2__path": {"type": "line", "start": [41.0, 22.0],
-                                                                          "end": [21.6, 27.02]}},
-                        r"collide at the start \(s1, s2\) = \(0, 0\)"),
+    "start collision": (
+        {"robot2__base": [45.0, -2.7], "robot2__path": {"type": "line", "start": [41.0, 22.0], "end": [21.6, 27.02]}},
+        r"collide at the start \(s1, s2\) = \(0, 0\)",
+    ),
 }
 
 
@@ -60,8 +77,11 @@ def test_invalid_scenarios_are_refused_with_a_clear_sentence(case):
 
 def test_goal_collision_is_refused():
     with pytest.raises(ScenarioError, match=r"collide at the goal \(s1, s2\) = \(1, 1\)"):
-        variant("transit_a", robot1__path={"type": "line", "start": [41.14, 20.66], "end": [38.0, 20.0]},
-                robot2__path={"type": "line", "start": [68.94, 21.29], "end": [40.0, 22.0]})
+        variant(
+            "transit_a",
+            robot1__path={"type": "line", "start": [41.14, 20.66], "end": [38.0, 20.0]},
+            robot2__path={"type": "line", "start": [68.94, 21.29], "end": [40.0, 22.0]},
+        )
 
 
 def test_missing_robot_and_unknown_section():

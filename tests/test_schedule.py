@@ -26,8 +26,9 @@ CHECK = Path(__file__).with_name("independent_check.py")
 @pytest.mark.parametrize("name", FEASIBLE)
 def test_solve_output_passes_the_independent_audit(tmp_path, name):
     assert main(["solve", str(bundled_scenario_path(name)), "--out", str(tmp_path), "--no-figures"]) == 0
-    audit = subprocess.run([sys.executable, str(CHECK), str(bundled_scenario_path(name)), str(tmp_path)],
-                           capture_output=True, text=True)
+    audit = subprocess.run(
+        [sys.executable, str(CHECK), str(bundled_scenario_path(name)), str(tmp_path)], capture_output=True, text=True
+    )
     assert audit.returncode == 0, audit.stdout
     summary = json.loads((tmp_path / "summary.json").read_text())
     header = (tmp_path / "trajectory.csv").read_text().splitlines()[0]
@@ -90,8 +91,11 @@ def test_nlp_is_no_worse_than_the_exhaustive_grid_optimum_of_its_route(name):
 
 
 def test_free_diagonal_is_within_half_a_percent_of_the_lower_bound():
-    far = variant("transit_a", robot2__base=[157.9, -2.7],
-                  robot2__path={"type": "line", "start": [168.94, 21.29], "end": [121.6, 27.02]})
+    far = variant(
+        "transit_a",
+        robot2__base=[157.9, -2.7],
+        robot2__path={"type": "line", "start": [168.94, 21.29], "end": [121.6, 27.02]},
+    )
     result = solve(far)
     assert result.chart.is_free()
     assert result.duration <= 1.005 * result.lower_bound

@@ -63,8 +63,12 @@ def test_case_2_is_the_half_circle_of_eq_4(seed_arm):
 
 
 @settings(max_examples=150, deadline=None)
-@given(theta1=st.floats(-np.pi, np.pi), theta2=st.floats(-np.pi + 0.01, -0.01), where=st.floats(0.0, 1.0),
-       link=st.sampled_from([0, 1]))
+@given(
+    theta1=st.floats(-np.pi, np.pi),
+    theta2=st.floats(-np.pi + 0.01, -0.01),
+    where=st.floats(0.0, 1.0),
+    link=st.sampled_from([0, 1]),
+)
 def test_every_arm_touching_p_has_its_tip_on_v_p(theta1, theta2, where, link):
     """Theorem 1, other way: pick a configuration and a point p on one of its links; X lies on V(p)."""
     seed_arm = Arm("robot", (0.0, 0.0), (37.0, 23.0))
@@ -107,7 +111,9 @@ def test_polygon_virtual_obstacle_union_of_boundary_points(seed_arm):
     (base, elbow), (_, tip) = seed_arm.link_segments(seed_arm.inverse(tips))
     dense = np.linspace(0, 1, 400)[:, None, None]
     points = np.concatenate([base + dense * (elbow - base), elbow + dense * (tip - elbow)])
-    in_square = ((points[..., 0] >= 10) & (points[..., 0] <= 20) & (points[..., 1] >= 30) & (points[..., 1] <= 40)).any(axis=0)
+    in_square = ((points[..., 0] >= 10) & (points[..., 0] <= 20) & (points[..., 1] >= 30) & (points[..., 1] <= 40)).any(
+        axis=0
+    )
     assert np.mean(inside == in_square) > 0.995
     assert inside.any() and (~inside).any()
 
