@@ -38,6 +38,7 @@ def commit_all(files: Iterable[tuple[Path, Callable[[IO[str]], None]]]) -> list[
             staged.append((temporary, path))
             with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as handle:
                 write(handle)
+            os.chmod(temporary, 0o666 & ~_umask())
         for temporary, path in staged:
             os.replace(temporary, path)
     finally:
@@ -45,6 +46,13 @@ def commit_all(files: Iterable[tuple[Path, Callable[[IO[str]], None]]]) -> list[
             if os.path.exists(temporary):
                 os.unlink(temporary)
     return [path for _, path in staged]
+
+
+def _umask() -> int:
+    """The process umask (mkstemp creates files private; outputs get the usual permissions)."""
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
 
 
 def trajectory_writer(trajectory: Trajectory) -> Callable[[IO[str]], None]:
