@@ -51,7 +51,8 @@ def animate(result: Result, path: str | Path, frames: int = 48) -> Path:
         draw_arms(result.scenario, s1, s2, ax_arms)
         ax_arms.set_xlim(*limits[0])
         ax_arms.set_ylim(*limits[1])
-        ax_arms.set_title(f"t = {trajectory.t[picks[k]]:.3f} s of {result.duration:.3f} s ({result.method})", fontsize=9)
+        now = trajectory.t[picks[k]]
+        ax_arms.set_title(f"t = {now:.3f} s of {result.duration:.3f} s ({result.method})", fontsize=9)
         cursor.set_data([s1], [s2])
         return (cursor,)
 
