@@ -118,14 +118,6 @@ class CoordinationChart:
             self._occupancy_cache[key] = raster
         return self._occupancy_cache[key]
 
-    def raster(self, cells1: int, cells2: int) -> BoolArray:
-        """Occupancy sampled at cell centres on an arbitrary ``(cells1, cells2)`` grid, for drawing."""
-        centres2 = (np.arange(cells2) + 0.5) / cells2
-        columns = np.clip(
-            np.round((np.arange(cells1) + 0.5) / cells1 * (self.columns - 1)).astype(int), 0, self.columns - 1
-        )
-        return np.stack([self.blocked(k, centres2) for k in columns])
-
     def signed_distance(self, s2: FloatArray, column_step: int = 1) -> tuple[FloatArray, FloatArray]:
         """Euclidean signed distance to the chart obstacles, negative inside.
 

@@ -17,11 +17,11 @@ from chart.coordination import CoordinationChart, build_chart
 from chart.errors import NoCoordinationError, PlanningError
 from chart.scenario import Scenario, load_scenario
 from schedule import baselines
-from schedule.motion import Motion, Trajectory, sample, time_curve
+from schedule.motion import Motion, sample, time_curve
 from schedule.nlp import CoordinationNlp, NlpSolution
 from schedule.result import Candidate, Result
 from schedule.search import find_routes
-from schedule.verify import Verification, verify_trajectory
+from schedule.verify import verify_trajectory
 
 #: Chart-distance margins (units of s) tried by the NLP, in order, until its schedule verifies.
 NLP_MARGINS = (0.003, 0.01)
@@ -193,5 +193,3 @@ def realize(scenario: Scenario, name: str, motion: Motion, dt: float) -> Candida
         return "; ".join(verification.failures)
     return Candidate(name, trajectory.duration, trajectory, verification, timed)
 
-
-__all__ = ["Trajectory", "Verification", "realize", "solve"]
