@@ -69,6 +69,31 @@ class CoordinationChart:
             inside |= (s2 >= lo) & (s2 <= hi)
         return inside
 
+    def collides(self, s1: FloatArray, s2: FloatArray) -> BoolArray:
+        """Whether points ``(s1, s2)`` (same shape) are blocked in either column bracketing ``s1``.
+
+        Conservative between columns: a fast screen for planning; schedules
+        are still checked on the exact geometry and verified.
+        """
+        s1, s2 = np.broadcast_arrays(np.asarray(s1, dtype=float), np.asarray(s2, dtype=float))
+        table = self._interval_table()
+        position = np.clip(s1, 0.0, 1.0) * (self.columns - 1)
+        blocked = np.zeros(s1.shape, dtype=bool)
+        for column in (np.floor(position), np.ceil(position)):
+            bounds = table[column.astype(int)]
+            blocked |= ((s2[..., None] >= bounds[..., 0]) & (s2[..., None] <= bounds[..., 1])).any(axis=-1)
+        return blocked
+
+    def _interval_table(self) -> FloatArray:
+        """Intervals padded with empty ones into one array, shape (K, max m, 2)."""
+        if "table" not in self._occupancy_cache:
+            width = max((len(iv) for iv in self.intervals), default=0) or 1
+            table = np.tile(np.array([np.inf, -np.inf]), (self.columns, width, 1))
+            for k, column in enumerate(self.intervals):
+                table[k, : len(column)] = column
+            self._occupancy_cache["table"] = table
+        return self._occupancy_cache["table"]
+
     def column_cells(self, edges: FloatArray) -> tuple[BoolArray, BoolArray]:
         """Per column, which ``s2`` cells touch an interval and which lie wholly inside one.
 

@@ -24,7 +24,9 @@ PLAN_MARGIN = 1e-3
 #: Time samples per second used to check a planned motion against the chart's margin.
 CHECK_RATE = 1000.0
 #: Delays tried before bisecting to the least safe one.
-DELAY_STEPS = 24
+DELAY_STEPS = 48
+#: Lengthenings of a chart-screened delay tried until the exact geometry confirms it.
+CONFIRM_STEPS = 20
 
 
 @dataclass(frozen=True)
@@ -66,22 +68,50 @@ def _ordered(first: int, lead: TimeLaw, follow: TimeLaw) -> IndependentMotion:
     return IndependentMotion((lead, follow) if first == 0 else (follow, lead))
 
 
-def min_delay(scenario: Scenario, profiles: ArmProfiles, first: int) -> Motion | None:
-    """Robot ``first`` runs its own optimal motion; the other the same, the least safe delay later."""
+def min_delay(scenario: Scenario, chart: CoordinationChart, profiles: ArmProfiles, first: int) -> Motion | None:
+    """Robot ``first`` runs its own optimal motion; the other the same, the least safe delay later.
+
+    Delays are screened on the chart (fast, conservative between columns),
+    bisected there, then confirmed on the exact geometry; a delay the
+    geometry rejects is lengthened in small steps.
+    """
     lead, follow = profiles.laws[first], profiles.laws[1 - first]
 
-    def safe(delay: float) -> bool:
-        return least_margin(scenario, _ordered(first, lead, follow.delayed(delay))) >= PLAN_MARGIN
+    def motion(delay: float) -> IndependentMotion:
+        return _ordered(first, lead, follow.delayed(delay))
+
+    def clear_on_chart(delay: float) -> bool:
+        moving = motion(delay)
+        times = np.linspace(0.0, moving.duration, max(int(moving.duration * CHECK_RATE), 2) + 1)
+        s = moving.progress(times)[0]
+        return not chart.collides(s[:, 0], s[:, 1]).any()
 
     delays = np.linspace(0.0, lead.end, DELAY_STEPS + 1)
-    ok = next((k for k, d in enumerate(delays) if safe(float(d))), None)
+    ok = next((k for k, d in enumerate(delays) if clear_on_chart(float(d))), None)
     if ok is None:
         return None
     lo, hi = (float(delays[ok - 1]), float(delays[ok])) if ok > 0 else (0.0, 0.0)
     while hi - lo > 1e-5:
         mid = 0.5 * (lo + hi)
-        lo, hi = (lo, mid) if safe(mid) else (mid, hi)
-    return _ordered(first, lead, follow.delayed(hi))
+        lo, hi = (lo, mid) if clear_on_chart(mid) else (mid, hi)
+    def clear(delay: float) -> bool:
+        return least_margin(scenario, motion(delay)) >= PLAN_MARGIN
+
+    step = 1e-3 * lead.duration
+    for _ in range(CONFIRM_STEPS):
+        if clear(hi):
+            break
+        hi += step
+    else:
+        return None
+    # The chart screen is conservative between columns: bisect the last stretch on the exact geometry.
+    lo = max(hi - 10 * step, 0.0)
+    if clear(lo):
+        return motion(lo)
+    while hi - lo > 1e-5:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if clear(mid) else (mid, hi)
+    return motion(hi)
 
 
 def sequential(profiles: ArmProfiles, first: int) -> Motion:

@@ -24,6 +24,9 @@ from schedule.toppra_step import rest_to_rest_law
 
 FloatArray = NDArray[np.float64]
 
+#: Below this ``ds/dsigma`` an arm counts as at rest where it passes a sharp corner.
+CORNER_SLOPE = 1e-9
+
 
 @dataclass(frozen=True)
 class IndependentMotion:
@@ -102,6 +105,54 @@ class MonotoneCurve:
 
 
 @dataclass(frozen=True)
+class QuadraticCurve:
+    """A monotone coordination curve, quadratic in ``sigma`` between knots (C1).
+
+    The form the NLP's solution takes, and the exact form of any schedule
+    written against its own normalized time: between knots ``ds/dsigma`` is
+    linear, so ``s`` is quadratic and ``d2s/dsigma2`` constant.
+
+    Parameters
+    ----------
+    sigma : ndarray, shape (K + 1,)
+        Knots from 0 to 1, increasing.
+    points : ndarray, shape (K + 1, 2)
+        ``s`` at the knots.
+    slopes : ndarray, shape (K + 1, 2)
+        ``ds/dsigma`` at the knots, >= 0.
+    """
+
+    sigma: FloatArray
+    points: FloatArray
+    slopes: FloatArray
+
+    def evaluate(self, sigma: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """``s(sigma)``, ``ds/dsigma`` and ``d2s/dsigma2``, each shape (n, 2)."""
+        sigma = np.clip(np.atleast_1d(np.asarray(sigma, dtype=float)), 0.0, 1.0)
+        k = np.clip(np.searchsorted(self.sigma, sigma, side="right") - 1, 0, len(self.sigma) - 2)
+        h = np.diff(self.sigma)[k][:, None]
+        tau = (sigma - self.sigma[k])[:, None]
+        curvature = (self.slopes[k + 1] - self.slopes[k]) / h
+        s = self.points[k] + self.slopes[k] * tau + 0.5 * curvature * tau**2
+        return np.clip(s, 0.0, 1.0), self.slopes[k] + curvature * tau, curvature
+
+    def crossings(self, arm: int, levels: FloatArray) -> FloatArray:
+        """``sigma`` where ``s_arm`` first reaches each level inside (0, 1), sorted."""
+        found = []
+        s, ds = self.points[:, arm], self.slopes[:, arm]
+        for level in levels:
+            k = int(np.searchsorted(s, level, side="left")) - 1
+            if not 0 <= k < len(s) - 1:
+                continue
+            h = self.sigma[k + 1] - self.sigma[k]
+            a, b, c = 0.5 * (ds[k + 1] - ds[k]) / h, ds[k], s[k] - level
+            roots = np.roots([a, b, c]) if abs(a) > 1e-14 else np.array([-c / b]) if b > 0 else np.array([0.0])
+            tau = min((r.real for r in roots if abs(r.imag) < 1e-12 and -1e-12 <= r.real <= h + 1e-12), default=h)
+            found.append(self.sigma[k] + float(np.clip(tau, 0.0, h)))
+        return np.unique(np.asarray(found, dtype=float))
+
+
+@dataclass(frozen=True)
 class CurveMotion:
     """Both arms along one monotone curve, timed by one law ``sigma(t)``.
 
@@ -112,7 +163,7 @@ class CurveMotion:
         ``sigma(t)`` from 0 to 1, at rest at both ends.
     """
 
-    curve: MonotoneCurve
+    curve: MonotoneCurve | QuadraticCurve
     law: TimeLaw
 
     @property
@@ -134,7 +185,7 @@ class CurveMotion:
 Motion = IndependentMotion | CurveMotion
 
 
-def combined_path(scenario: Scenario, curve: MonotoneCurve):
+def combined_path(scenario: Scenario, curve: MonotoneCurve | QuadraticCurve):
     """The four-joint path ``sigma -> (q1(s1(sigma)), q2(s2(sigma)))`` with exact chain-rule derivatives."""
     robots = scenario.robots
 
@@ -151,12 +202,20 @@ def combined_path(scenario: Scenario, curve: MonotoneCurve):
     return evaluate
 
 
-def time_curve(scenario: Scenario, curve: MonotoneCurve) -> CurveMotion:
-    """TOPPRA along a coordination curve, resting wherever an arm passes a sharp corner."""
+def time_curve(scenario: Scenario, curve: MonotoneCurve | QuadraticCurve) -> CurveMotion:
+    """TOPPRA along a coordination curve, resting wherever an arm passes a sharp corner while moving.
+
+    An arm whose ``ds/dsigma`` vanishes where it reaches its corner is already
+    at rest there, so the combined path has no kink and the other arm need not stop.
+    """
     stops = [0.0, 1.0]
     joints = [curve.sigma[1:-1]]
     for i, robot in enumerate(scenario.robots):
-        stops.extend(curve.crossings(i, np.asarray(robot.corners)))
+        crossing = curve.crossings(i, np.asarray(robot.corners))
+        if crossing.size:
+            moving = curve.evaluate(crossing)[1][:, i] > CORNER_SLOPE
+            stops.extend(crossing[moving])
+            joints.append(crossing[~moving])
         joints.append(curve.crossings(i, robot.path.joints))
     limits = [
         np.concatenate([np.asarray(getattr(arm, key)) for arm in scenario.arms])

@@ -1,17 +1,27 @@
-"""The CasADi NLP: minimum-time monotone coordination that avoids the chart obstacles.
+"""The CasADi NLP: minimum-time monotone coordination curve that avoids the chart obstacles.
 
-Direct transcription in time with ``N`` intervals of equal length ``T / N``:
-each arm's ``s`` is a double integrator with piecewise-constant acceleration;
-``ds/dt >= 0`` keeps the curve monotone; all four joints keep their velocity
-and acceleration limits at every node (through exact ``dq/ds`` and
-``d2q/ds2`` sampled into B-spline interpolants); the chart's signed distance
-(negative inside obstacles, so it has a gradient there) stays above a margin
-at nodes and interval midpoints. The problem is built once per scenario
-(``casadi.Function`` objects inside one ``nlpsol``) and re-solved from each
-warm start.
+The curve and its time law are optimized together, in TOPPRA's own terms so
+that the NLP's duration is what TOPPRA will export. The curve is
+parametrized by ``sigma = (s1 + s2) / 2`` (its L1 arc length, which fixes the
+parametrization and needs only ``s1`` as a variable), quadratic between
+``K + 1`` uniform knots; ``c = dsigma/dt`` is the path rate at the knots, with
+constant ``d2sigma/dt2`` between them (TOPPRA's constant-acceleration law).
 
-The NLP only shapes the curve: its timing is an estimate, and the exported
-duration always comes from TOPPRA on the exact combined path.
+- monotone: ``0 <= ds1/dsigma <= 2`` (so both ``s1`` and ``s2`` never decrease);
+- limits: ``dq_i/dt = q_i'(s_i) s_i' c`` and
+  ``d2q_i/dt2 = (q_i'' s_i'^2 + q_i' s_i'') c^2 + q_i' s_i' dc/dt`` within
+  every joint's limits at both ends of every interval, with the exact
+  ``q'(s)`` and ``q''(s)`` sampled into B-spline interpolants;
+- an arm reaching a sharp corner slows to rest there
+  (``(ds/dt)^2 <= 2 A |s - s_c|``, ``A`` its largest path deceleration);
+- clearance: the chart's signed distance (negative inside obstacles, so the
+  constraint has a gradient back out) at least a margin at knots and
+  interval midpoints;
+- duration: ``sum 2 h / (c_k + c_{k+1})``.
+
+The problem is built once per scenario (one ``nlpsol`` of ``casadi.Function``
+objects) and solved from each warm start. The exported duration is always
+TOPPRA's on the exact combined path, never this estimate.
 """
 
 from __future__ import annotations
@@ -25,20 +35,24 @@ from numpy.typing import NDArray
 
 from chart.coordination import CoordinationChart
 from chart.scenario import Scenario
-from schedule.motion import MonotoneCurve, Motion
+from schedule.motion import Motion, QuadraticCurve
 
 FloatArray = NDArray[np.float64]
 
-#: Time intervals of the transcription.
-INTERVALS = 30
+#: Curve intervals K.
+KNOTS = 40
 #: Grid of the joint-derivative interpolants in s.
 DERIVATIVE_SAMPLES = 257
 #: Every this many chart columns feed the signed-distance interpolant.
-SD_COLUMN_STEP = 4
+SD_COLUMN_STEP = 2
 #: Rows of the signed-distance interpolant in s2.
 SD_ROWS = 101
-#: Weight of the acceleration smoothing term relative to the duration.
-SMOOTHING = 1e-5
+#: Weight of the curve-bending term relative to the duration.
+SMOOTHING = 1e-6
+#: Smoothing of |s - s_c| in the corner-rest constraint, units of s.
+CORNER_SMOOTHING = 1e-4
+#: Least path rate inside the curve, 1/s (keeps the duration finite and differentiable).
+MIN_RATE = 1e-3
 
 
 @dataclass(frozen=True)
@@ -55,8 +69,8 @@ class NlpSolution:
     seconds : float
         Wall time of the solve, s.
     duration : float
-        The NLP's own estimate of the duration, s (not exported).
-    curve : MonotoneCurve or None
+        The NLP's own duration, s (not exported).
+    curve : QuadraticCurve or None
         The optimized coordination curve.
     """
 
@@ -65,7 +79,7 @@ class NlpSolution:
     iterations: int
     seconds: float
     duration: float
-    curve: MonotoneCurve | None
+    curve: QuadraticCurve | None
 
 
 class CoordinationNlp:
@@ -75,10 +89,8 @@ class CoordinationNlp:
     ----------
     scenario : Scenario
     chart : CoordinationChart
-    margin : float
-        Least signed chart distance kept from obstacles, in units of s.
-    intervals : int
-        ``N``, the number of time intervals.
+    knots : int
+        ``K``, the number of curve intervals.
     options : dict, optional
         Extra ``nlpsol`` options (``"ipopt.*"``).
     """
@@ -87,109 +99,135 @@ class CoordinationNlp:
         self,
         scenario: Scenario,
         chart: CoordinationChart,
-        margin: float,
-        intervals: int = INTERVALS,
+        knots: int = KNOTS,
         options: dict | None = None,
     ):
-        self.intervals = intervals
-        self.options = options or {}
-        self.margin = margin
+        self.knots = knots
+        self.sigma = np.linspace(0.0, 1.0, knots + 1)
         started = time.perf_counter()
-        self._solver, self._bounds = self._build(scenario, chart)
+        self._solver, self._bounds = self._build(scenario, chart, options or {})
         self.build_seconds = time.perf_counter() - started
 
-    def _build(self, scenario: Scenario, chart: CoordinationChart):
-        n = self.intervals
-        sd = _signed_distance_function(chart)
-        derivatives = [_derivative_function(robot) for robot in scenario.robots]
-        vlim = [np.asarray(arm.velocity_limit) for arm in scenario.arms]
-        alim = [np.asarray(arm.acceleration_limit) for arm in scenario.arms]
-        duration = ca.MX.sym("T")
-        s = ca.MX.sym("s", 2, n + 1)
-        v = ca.MX.sym("v", 2, n + 1)
-        a = ca.MX.sym("a", 2, n)
-        h = duration / n
+    def _build(self, scenario: Scenario, chart: CoordinationChart, extra: dict):
+        n, h = self.knots, 1.0 / self.knots
+        sd = _columnwise(_signed_distance(chart))
+        derivatives = [_columnwise(_derivatives(robot)) for robot in scenario.robots]
+        s1, d1, c = ca.MX.sym("s1", 1, n + 1), ca.MX.sym("d1", 1, n + 1), ca.MX.sym("c", 1, n + 1)
+        s = ca.vertcat(s1, ca.DM(2.0 * self.sigma).T - s1)
+        d = ca.vertcat(d1, 2.0 - d1)
+        bend = (d[:, 1:] - d[:, :-1]) / h
+        rate_change = (c[1:] ** 2 - c[:-1] ** 2) / (2.0 * h)
         g, lbg, ubg = [], [], []
 
         def bound(expr, lo, hi):
-            g.append(expr)
+            g.append(ca.vec(expr))
             lbg.append(np.broadcast_to(lo, expr.shape).ravel(order="F"))
             ubg.append(np.broadcast_to(hi, expr.shape).ravel(order="F"))
 
-        bound(s[:, 1:] - s[:, :-1] - v[:, :-1] * h - a * h**2 / 2, 0.0, 0.0)
-        bound(v[:, 1:] - v[:, :-1] - a * h, 0.0, 0.0)
-        for i in range(2):
+        bound(s1[1:] - s1[:-1] - (d1[1:] + d1[:-1]) * h / 2, 0.0, 0.0)
+        mid = s[:, :-1] + d[:, :-1] * h / 2 + bend * h**2 / 8
+        for i, arm in enumerate(scenario.arms):
+            vlim = np.asarray(arm.velocity_limit)[:, None]
+            alim = np.asarray(arm.acceleration_limit)[:, None]
             dq, ddq = derivatives[i](s[i, :])
-            bound(dq * ca.repmat(v[i, :], 2, 1), -vlim[i][:, None], vlim[i][:, None])
-            for shift in (0, 1):
-                nodes = slice(shift, n + shift)
-                accel = ddq[:, nodes] * ca.repmat(v[i, nodes] ** 2, 2, 1) + dq[:, nodes] * ca.repmat(a[i, :], 2, 1)
-                bound(accel, -alim[i][:, None], alim[i][:, None])
-        mid = s[:, :-1] + v[:, :-1] * h / 2 + a * h**2 / 8
-        bound(sd(s), self.margin, np.inf)
-        bound(sd(mid), self.margin, np.inf)
-        w = ca.vertcat(duration, ca.vec(s), ca.vec(v), ca.vec(a))
-        options = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.max_iter": 400}
-        options.update(self.options)
-        objective = duration + SMOOTHING * h * ca.sumsqr(a)
-        solver = ca.nlpsol(
-            "coordination",
-            "ipopt",
-            {"x": w, "f": objective, "g": ca.vertcat(*[ca.vec(e) for e in g])},
-            options,
-        )
+            slope = ca.repmat(d[i, :], 2, 1)
+            bound(dq * slope * ca.repmat(c, 2, 1), -vlim, vlim)
+            for end in (0, 1):
+                at = slice(end, n + end)
+                geometric = ddq[:, at] * slope[:, at] ** 2 + dq[:, at] * ca.repmat(bend[i, :], 2, 1)
+                tangential = dq[:, at] * slope[:, at] * ca.repmat(rate_change, 2, 1)
+                accel = geometric * ca.repmat(c[at] ** 2, 2, 1) + tangential
+                bound(accel, -alim, alim)
+        for i, robot in enumerate(scenario.robots):
+            for corner, deceleration in _corner_decelerations(robot):
+                # An arm reaching a sharp corner must be at rest there: (ds/dt)^2 <= 2 A |s - s_c|,
+                # A the largest path deceleration its joints allow at the corner (smoothed |.|).
+                speed2 = (d[i, :] * c) ** 2
+                distance = ca.sqrt((s[i, :] - corner) ** 2 + CORNER_SMOOTHING**2) - CORNER_SMOOTHING
+                bound(speed2 - 2.0 * deceleration * distance, -np.inf, 0.0)
+        clearance_rows = sum(int(np.prod(e.shape)) for e in g)
+        bound(sd(s), 0.0, np.inf)
+        bound(sd(mid), 0.0, np.inf)
+        self._clearance_rows = slice(clearance_rows, None)
+        duration = ca.sum2(2.0 * h / (c[:-1] + c[1:]))
+        objective = duration + SMOOTHING * h * ca.sumsqr(bend)
+        # The NLP only shapes the curve (TOPPRA times it), so a loose tolerance loses nothing exported.
+        options = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.max_iter": 300,
+                   "ipopt.tol": 1e-4, "ipopt.acceptable_tol": 1e-3}
+        options.update(extra)
+        w = ca.vertcat(s1.T, d1.T, c.T)
+        solver = ca.nlpsol("coordination", "ipopt", {"x": w, "f": objective, "g": ca.vertcat(*g)}, options)
+        self._duration = ca.Function("duration", [w], [duration])
         lbx, ubx = self._variable_bounds()
         return solver, (lbx, ubx, np.concatenate(lbg), np.concatenate(ubg))
 
     def _variable_bounds(self) -> tuple[FloatArray, FloatArray]:
-        n = self.intervals
-        s_lo, s_hi = np.zeros((2, n + 1)), np.ones((2, n + 1))
-        s_hi[:, 0] = 0.0
-        s_lo[:, -1] = 1.0
-        v_lo, v_hi = np.zeros((2, n + 1)), np.full((2, n + 1), np.inf)
-        v_hi[:, [0, -1]] = 0.0
-        a_lo, a_hi = np.full((2, n), -np.inf), np.full((2, n), np.inf)
-        pack = [
-            np.concatenate([[lo_t], *(x.ravel(order="F") for x in parts)])
-            for lo_t, parts in ((1e-3, (s_lo, v_lo, a_lo)), (np.inf, (s_hi, v_hi, a_hi)))
-        ]
-        return pack[0], pack[1]
+        s_lo = np.maximum(0.0, 2.0 * self.sigma - 1.0)
+        s_hi = np.minimum(1.0, 2.0 * self.sigma)
+        c_lo = np.full(self.knots + 1, MIN_RATE)
+        c_hi = np.full(self.knots + 1, np.inf)
+        c_lo[[0, -1]] = c_hi[[0, -1]] = 0.0
+        d_lo, d_hi = np.zeros(self.knots + 1), np.full(self.knots + 1, 2.0)
+        return np.concatenate([s_lo, d_lo, c_lo]), np.concatenate([s_hi, d_hi, c_hi])
 
-    def solve(self, warm_start: Motion) -> NlpSolution:
-        """Solve from a feasible schedule sampled at the transcription's nodes."""
-        n = self.intervals
-        times = np.linspace(0.0, warm_start.duration, n + 1)
-        s, v, _ = warm_start.progress(times)
-        h = warm_start.duration / n
-        a = np.diff(v, axis=0) / h
-        x0 = np.concatenate([[warm_start.duration], s.T.ravel(order="F"), v.T.ravel(order="F"), a.T.ravel(order="F")])
+    def warm_start(self, motion: Motion) -> FloatArray:
+        """A schedule rewritten in the NLP's variables (curve by L1 arc length, path rate)."""
+        times = np.linspace(0.0, motion.duration, 4001)
+        s, sd, _ = motion.progress(times)
+        along = 0.5 * (s[:, 0] + s[:, 1]) + 1e-12 * times  # strictly increasing for interpolation
+        at = np.interp(self.sigma, along, times)
+        s1 = np.interp(at, times, s[:, 0])
+        rate = np.interp(at, times, 0.5 * (sd[:, 0] + sd[:, 1]))
+        slope = np.clip(np.gradient(s1, self.sigma), 0.0, 2.0)
+        lbx, ubx, _, _ = self._bounds
+        return np.clip(np.concatenate([s1, slope, rate]), lbx, ubx)
+
+    def solve(self, warm_start: Motion, margin: float) -> NlpSolution:
+        """Solve from a feasible schedule, keeping a signed chart distance of at least ``margin`` (units of s)."""
         lbx, ubx, lbg, ubg = self._bounds
+        lbg = lbg.copy()
+        lbg[self._clearance_rows] = margin
         started = time.perf_counter()
-        result = self._solver(x0=np.clip(x0, lbx, ubx), lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+        result = self._solver(x0=self.warm_start(warm_start), lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
         seconds = time.perf_counter() - started
         stats = self._solver.stats()
         status = str(stats.get("return_status", "unknown"))
         success = bool(stats.get("success", False)) or status == "Solved_To_Acceptable_Level"
         x = np.asarray(result["x"]).ravel()
-        curve = _curve(x, n) if success else None
-        return NlpSolution(success, status, int(stats.get("iter_count", -1)), seconds, float(x[0]), curve)
+        duration = float(self._duration(x))
+        curve = self._curve(x) if success else None
+        return NlpSolution(success, status, int(stats.get("iter_count", -1)), seconds, duration, curve)
+
+    def _curve(self, x: FloatArray) -> QuadraticCurve:
+        """The solution's curve, made exactly monotone and consistent.
+
+        IPOPT may leave slopes a hair outside [0, 2]; clipping them and
+        integrating again (then scaling each coordinate to end at 1) keeps
+        ``s`` non-decreasing and quadratic-consistent between knots.
+        """
+        n = self.knots + 1
+        d1 = np.clip(x[n : 2 * n], 0.0, 2.0)
+        slopes = np.column_stack([d1, 2.0 - d1])
+        h = np.diff(self.sigma)[:, None]
+        points = np.vstack([np.zeros((1, 2)), np.cumsum((slopes[:-1] + slopes[1:]) * h / 2, axis=0)])
+        scale = points[-1]
+        return QuadraticCurve(self.sigma, points / scale, slopes / scale)
 
 
-def _curve(x: FloatArray, n: int) -> MonotoneCurve:
-    """The chart curve of a solution: nodes and the piecewise-quadratic points between them."""
-    duration = x[0]
-    s = x[1 : 1 + 2 * (n + 1)].reshape(n + 1, 2)
-    v = x[1 + 2 * (n + 1) : 1 + 4 * (n + 1)].reshape(n + 1, 2)
-    a = x[1 + 4 * (n + 1) :].reshape(n, 2)
-    h = duration / n
-    tau = np.linspace(0.0, h, 4, endpoint=False)[None, :, None]
-    inner = s[:-1, None, :] + v[:-1, None, :] * tau + 0.5 * a[:, None, :] * tau**2
-    points = np.vstack([inner.reshape(-1, 2), s[-1:]])
-    return MonotoneCurve(np.maximum.accumulate(np.clip(points, 0.0, 1.0), axis=0))
+def _corner_decelerations(robot) -> list[tuple[float, float]]:
+    """``(s_c, A)`` per sharp corner: the largest ``|d2s/dt2|`` the joint limits allow at rest there."""
+    pairs = []
+    limits = np.asarray(robot.arm.acceleration_limit)
+    for corner in robot.corners:
+        _, before, _ = robot.evaluate(np.array([corner - 1e-7]))
+        _, after, _ = robot.evaluate(np.array([corner + 1e-7]))
+        steepest = np.maximum(np.abs(before[0]), np.abs(after[0]))
+        pairs.append((float(corner), float(np.min(limits / np.maximum(steepest, 1e-12)))))
+    return pairs
 
 
-def _derivative_function(robot):
-    """``s (1, m) -> (dq/ds (2, m), d2q/ds2 (2, m))`` as B-spline interpolants of the exact joint path."""
+def _derivatives(robot) -> ca.Function:
+    """``s -> (dq/ds (2,), d2q/ds2 (2,))`` as B-spline interpolants of the exact joint path."""
     grid = np.linspace(0.0, 1.0, DERIVATIVE_SAMPLES)
     _, dq, ddq = robot.evaluate(grid)
     splines = [
@@ -199,25 +237,17 @@ def _derivative_function(robot):
     ]
     s = ca.MX.sym("s", 1, 1)
     clamped = ca.fmin(ca.fmax(s, 0.0), 1.0)
-    scalar = ca.Function(
-        f"{robot.arm.name}_derivatives",
-        [s],
-        [ca.vertcat(splines[0](clamped), splines[1](clamped)), ca.vertcat(splines[2](clamped), splines[3](clamped))],
-    )
-    return _columnwise(scalar)
+    outputs = [ca.vertcat(*(spline(clamped) for spline in pair)) for pair in (splines[:2], splines[2:])]
+    return ca.Function(f"{robot.arm.name}_derivatives", [s], outputs)
 
 
-def _signed_distance_function(chart: CoordinationChart):
-    """``s (2, m) -> signed chart distance (1, m)``, arguments clamped to the chart."""
+def _signed_distance(chart: CoordinationChart) -> ca.Function:
+    """``(s1, s2) -> signed chart distance``, arguments clamped to the chart."""
     rows = np.linspace(0.0, 1.0, SD_ROWS)
     s1, distance = chart.signed_distance(rows, column_step=SD_COLUMN_STEP)
-    # "smooth_linear" takes the samples as B-spline coefficients: smooth and built in milliseconds,
-    # where fitting an interpolating B-spline costs most of a second.
-    spline = ca.interpolant(
-        "chart_sd", "bspline", [s1, rows], distance.ravel(order="F"), {"algorithm": "smooth_linear"}
-    )
+    spline = ca.interpolant("chart_sd", "bspline", [s1, rows], distance.ravel(order="F"))  # fitted: ~0.15 s
     point = ca.MX.sym("p", 2, 1)
-    return _columnwise(ca.Function("sd", [point], [spline(ca.fmin(ca.fmax(point, 0.0), 1.0))]))
+    return ca.Function("sd", [point], [spline(ca.fmin(ca.fmax(point, 0.0), 1.0))])
 
 
 def _columnwise(scalar: ca.Function):

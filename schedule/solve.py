@@ -24,9 +24,10 @@ from schedule.search import find_routes
 from schedule.verify import verify_trajectory
 
 #: Chart-distance margins (units of s) tried by the NLP, in order, until its schedule verifies.
-NLP_MARGINS = (0.003, 0.01)
-#: Routes handed to the NLP, cheapest first.
-NLP_ROUTES = 3
+NLP_MARGINS = (0.002, 0.006, 0.015)
+#: Chart columns used for planning: the search, the NLP and the screens work at this resolution or
+#: coarser, and every schedule is checked on the exact geometry, so ``chart.json``'s 401 are not needed.
+PLANNING_COLUMNS = 201
 
 
 @dataclass
@@ -43,7 +44,7 @@ class _Stages:
             self.seconds[stage] = self.seconds.get(stage, 0.0) + time.perf_counter() - started
 
 
-def solve(scenario: Scenario | str, dt: float = 1e-3, columns: int = 401) -> Result:
+def solve(scenario: Scenario | str, dt: float = 1e-3, columns: int = PLANNING_COLUMNS) -> Result:
     """Plan the minimum-time collision-free coordination of a scenario.
 
     Parameters
@@ -53,7 +54,7 @@ def solve(scenario: Scenario | str, dt: float = 1e-3, columns: int = 401) -> Res
     dt : float
         Sample step of the exported trajectory, s.
     columns : int
-        Chart columns in s1.
+        Chart columns in s1 (the chart is kept in the result).
 
     Returns
     -------
@@ -128,7 +129,7 @@ def _attempt(stages: _Stages, stage: str, make: Callable[[], Motion | None]) -> 
 def _baseline_rules(scenario: Scenario, chart: CoordinationChart, profiles) -> dict[str, Callable]:
     rules: dict[str, Callable] = {}
     for first, label in ((0, "robot1_first"), (1, "robot2_first")):
-        rules[f"min_delay_{label}"] = lambda f=first: baselines.min_delay(scenario, profiles, f)
+        rules[f"min_delay_{label}"] = lambda f=first: baselines.min_delay(scenario, chart, profiles, f)
         rules[f"sequential_{label}"] = lambda f=first: _if_clear(scenario, baselines.sequential(profiles, f))
         rules[f"interlock_{label}"] = lambda f=first: _if_clear(
             scenario, baselines.interlock(scenario, chart, profiles, f)
@@ -145,32 +146,26 @@ def _if_clear(scenario: Scenario, motion: Motion | None) -> Motion | None:
 
 
 def _run_nlp(scenario, chart, stages, accepted, route_motions, consider) -> list[NlpSolution]:
-    warm = [(label, m) for label, m in route_motions.items() if m is not None][:NLP_ROUTES]
-    best_baseline = min(
-        (c for c in accepted if not c.name.startswith("search")), key=lambda c: c.duration, default=None
-    )
-    if best_baseline is not None:
-        warm.append((best_baseline.name, best_baseline.motion))
+    """Solve the NLP from the fastest verified schedule (or, with none, the cheapest route's),
+    widening the chart margin until its schedule verifies."""
+    best = min(accepted, key=lambda c: c.duration, default=None)
+    routes = [(label, m) for label, m in route_motions.items() if m is not None]
+    warm = (best.name, best.motion) if best is not None else (routes[0] if routes else None)
     solutions: list[NlpSolution] = []
-    if not warm:
+    if warm is None:
         return solutions
-    pending = list(warm)
+    label, motion = warm
+    nlp = stages.timed("nlp", lambda: CoordinationNlp(scenario, chart))
     for margin in NLP_MARGINS:
-        nlp = stages.timed("nlp", lambda m=margin: CoordinationNlp(scenario, chart, margin=m))
-        failed = []
-        for label, motion in pending:
-            solution = stages.timed("nlp", lambda mo=motion, solver=nlp: solver.solve(mo))
-            solutions.append(solution)
-            name = f"nlp from {label}"
-            if solution.curve is None:
-                consider(name, None, f"IPOPT: {solution.status}")
-                continue
-            before = len(accepted)
-            consider(name, _attempt(stages, "toppra", lambda c=solution.curve: time_curve(scenario, c)))
-            if len(accepted) == before:
-                failed.append((label, motion))
-        pending = failed
-        if not pending:
+        solution = stages.timed("nlp", lambda m=margin: nlp.solve(motion, m))
+        solutions.append(solution)
+        name = f"nlp from {label}"
+        if solution.curve is None:
+            consider(name, None, f"IPOPT: {solution.status}")
+            break
+        before = len(accepted)
+        consider(name, _attempt(stages, "toppra", lambda c=solution.curve: time_curve(scenario, c)))
+        if len(accepted) > before:
             break
     return solutions
 

@@ -12,11 +12,12 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from chart import NoCoordinationError, bundled_scenario_path
+from chart import NoCoordinationError, build_chart, bundled_scenario_path
 from schedule import solve, verify_trajectory
 from schedule.cli import main
 from schedule.export import CSV_COLUMNS, read_trajectory
-from schedule.search import cheapest_staircase
+from schedule.motion import time_curve
+from schedule.search import cheapest_staircase, smooth_curve
 from schedule.timelaw import TimeLaw
 from tests.conftest import FEASIBLE, scenario, solved, variant
 
@@ -74,20 +75,21 @@ def test_nlp_curve_stays_off_the_exhaustively_sampled_chart():
     assert np.all(np.diff(s, axis=0) >= -1e-12)
 
 
-@pytest.mark.parametrize("name", ["transit_a", "swap_b"])
-def test_nlp_is_no_worse_than_the_exhaustive_grid_optimum_of_its_route(name):
-    """Exhaustive DP on a fine chart grid (with the same time proxy) bounds the NLP's achievable route."""
+@pytest.mark.parametrize("name", ["transit_a", "swap_b", "corridor"])
+def test_nlp_beats_the_exhaustive_grid_search_on_a_finer_chart(name):
+    """Exhaustive DP over a 400 x 400 raster of an independently built 401-column chart, timed by the same
+    TOPPRA, against the NLP's exported schedule: the optimizer must do at least as well."""
     result = solved(name)
-    chart = result.chart
-    free = ~chart.occupancy(cells1=400, cells2=400)
-    best = cheapest_staircase(free, result.bounds)
-    assert best is not None
-    _, cost = best
+    fine = build_chart(scenario(name), columns=401)
+    free = ~fine.occupancy(cells1=400, cells2=400)
+    staircase = cheapest_staircase(free, result.bounds)
+    assert staircase is not None
+    curve = smooth_curve(scenario(name), free, staircase[0])
+    assert curve is not None
+    exhaustive = time_curve(scenario(name), curve).duration
     nlp = [c.duration for c in result.candidates if c.name.startswith("nlp")]
-    assert nlp, "the NLP produced no verified schedule"
-    # The staircase cost prices each arm at its average speed, a coarse optimistic-or-not proxy;
-    # the NLP's exported schedule must be within 25% of it and of the lower bound's order.
-    assert min(nlp) < 1.25 * max(cost, result.lower_bound)
+    assert nlp, f"the NLP produced no verified schedule: {result.rejected}"
+    assert min(nlp) <= exhaustive
 
 
 def test_free_diagonal_is_within_half_a_percent_of_the_lower_bound():
