@@ -5,7 +5,7 @@
 >>> result.duration, result.method  # doctest: +SKIP
 """
 
-from schedule.motion import CurveMotion, IndependentMotion, MonotoneCurve, Trajectory
+from schedule.motion import CurveMotion, IndependentMotion, MonotoneCurve, QuadraticCurve, Trajectory
 from schedule.result import Candidate, Result
 from schedule.solve import solve
 from schedule.verify import Verification, verify_trajectory
@@ -15,6 +15,7 @@ __all__ = [
     "CurveMotion",
     "IndependentMotion",
     "MonotoneCurve",
+    "QuadraticCurve",
     "Result",
     "Trajectory",
     "Verification",

@@ -49,6 +49,8 @@ SD_COLUMN_STEP = 2
 SD_ROWS = 101
 #: Weight of the curve-bending term relative to the duration.
 SMOOTHING = 1e-6
+#: IPOPT iteration cap; the last iterate is timed and verified like a converged one.
+MAX_ITERATIONS = 60
 #: Smoothing of |s - s_c| in the corner-rest constraint, units of s.
 CORNER_SMOOTHING = 1e-4
 #: Least path rate inside the curve, 1/s (keeps the duration finite and differentiable).
@@ -71,7 +73,7 @@ class NlpSolution:
     duration : float
         The NLP's own duration, s (not exported).
     curve : QuadraticCurve or None
-        The optimized coordination curve.
+        The optimized coordination curve (also when IPOPT stopped early; ``None`` only if it diverged).
     """
 
     success: bool
@@ -152,7 +154,7 @@ class CoordinationNlp:
         duration = ca.sum2(2.0 * h / (c[:-1] + c[1:]))
         objective = duration + SMOOTHING * h * ca.sumsqr(bend)
         # The NLP only shapes the curve (TOPPRA times it), so a loose tolerance loses nothing exported.
-        options = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.max_iter": 300,
+        options = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.max_iter": MAX_ITERATIONS,
                    "ipopt.tol": 1e-4, "ipopt.acceptable_tol": 1e-3}
         options.update(extra)
         w = ca.vertcat(s1.T, d1.T, c.T)
@@ -195,7 +197,8 @@ class CoordinationNlp:
         success = bool(stats.get("success", False)) or status == "Solved_To_Acceptable_Level"
         x = np.asarray(result["x"]).ravel()
         duration = float(self._duration(x))
-        curve = self._curve(x) if success else None
+        # An unconverged iterate is still a curve worth timing: TOPPRA and verification judge it.
+        curve = self._curve(x) if np.all(np.isfinite(x)) else None
         return NlpSolution(success, status, int(stats.get("iter_count", -1)), seconds, duration, curve)
 
     def _curve(self, x: FloatArray) -> QuadraticCurve:

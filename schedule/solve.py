@@ -161,7 +161,7 @@ def _run_nlp(scenario, chart, stages, accepted, route_motions, consider) -> list
         solutions.append(solution)
         name = f"nlp from {label}"
         if solution.curve is None:
-            consider(name, None, f"IPOPT: {solution.status}")
+            consider(name, None, f"IPOPT diverged: {solution.status}")
             break
         before = len(accepted)
         consider(name, _attempt(stages, "toppra", lambda c=solution.curve: time_curve(scenario, c)))

@@ -156,3 +156,31 @@ def test_time_law_is_continuous_and_consistent(rates, span):
     assert np.allclose(x_mid, expected)
     for level in np.linspace(0.0, span, 7):
         assert law.evaluate(np.array([law.time_at(level)]))[0][0] == pytest.approx(level, abs=1e-9 * span + 1e-12)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.floats(0.0, 2.0), min_size=4, max_size=20))
+def test_quadratic_curve_is_monotone_consistent_and_finds_its_crossings(raw_slopes):
+    from schedule.motion import QuadraticCurve
+
+    sigma = np.linspace(0.0, 1.0, len(raw_slopes))
+    slopes = np.column_stack([raw_slopes, 2.0 - np.asarray(raw_slopes)])
+    h = np.diff(sigma)[:, None]
+    points = np.vstack([np.zeros((1, 2)), np.cumsum((slopes[:-1] + slopes[1:]) * h / 2, axis=0)])
+    if np.any(points[-1] <= 1e-3):
+        return
+    curve = QuadraticCurve(sigma, points / points[-1], slopes / points[-1])
+    s, ds, _ = curve.evaluate(np.linspace(0.0, 1.0, 2001))
+    assert np.all(np.diff(s, axis=0) >= -1e-12) and np.all(ds >= -1e-12)
+    assert np.allclose(curve.evaluate(sigma)[0], curve.points)
+    for level in (0.25, 0.5, 0.75):
+        crossing = curve.crossings(0, np.array([level]))
+        assert crossing.size == 1
+        assert curve.evaluate(crossing)[0][0, 0] == pytest.approx(level, abs=1e-9)
+
+
+def test_chart_screen_agrees_with_its_columns():
+    chart = solved("transit_a").chart
+    s2 = np.linspace(0.0, 1.0, 301)
+    for k in (0, 50, 100, 200):
+        assert np.array_equal(chart.collides(np.full_like(s2, chart.s1[k]), s2), chart.blocked(k, s2))
