@@ -175,12 +175,15 @@ class CoordinationNlp:
     def warm_start(self, motion: Motion) -> FloatArray:
         """A schedule rewritten in the NLP's variables (curve by L1 arc length, path rate)."""
         times = np.linspace(0.0, motion.duration, 4001)
-        s, sd, _ = motion.progress(times)
+        s = motion.progress(times)[0]
         along = 0.5 * (s[:, 0] + s[:, 1]) + 1e-12 * times  # strictly increasing for interpolation
-        at = np.interp(self.sigma, along, times)
-        s1 = np.interp(at, times, s[:, 0])
-        rate = np.interp(at, times, 0.5 * (sd[:, 0] + sd[:, 1]))
-        slope = np.clip(np.gradient(s1, self.sigma), 0.0, 2.0)
+        s, sd, sdd = motion.progress(np.interp(self.sigma, along, times))
+        rate = 0.5 * (sd[:, 0] + sd[:, 1])
+        # ds1/dsigma = 2 s1' / (s1' + s2'); at rest (start, end) the ratio of accelerations takes over.
+        moving, accelerating = sd.sum(axis=1), sdd.sum(axis=1)
+        ratio = np.where(accelerating > 1e-12, sdd[:, 0] / np.where(accelerating > 1e-12, accelerating, 1.0), 0.5)
+        ratio = np.where(moving > 1e-9, sd[:, 0] / np.where(moving > 1e-9, moving, 1.0), ratio)
+        s1, slope = s[:, 0], np.clip(2.0 * ratio, 0.0, 2.0)
         lbx, ubx, _, _ = self._bounds
         return np.clip(np.concatenate([s1, slope, rate]), lbx, ubx)
 
@@ -230,17 +233,24 @@ def _corner_decelerations(robot) -> list[tuple[float, float]]:
 
 
 def _derivatives(robot) -> ca.Function:
-    """``s -> (dq/ds (2,), d2q/ds2 (2,))`` as B-spline interpolants of the exact joint path."""
-    grid = np.linspace(0.0, 1.0, DERIVATIVE_SAMPLES)
+    """``s -> (dq/ds (2,), d2q/ds2 (2,))``, linear between exact samples.
+
+    The samples bracket every path joint and corner, where ``d2q/ds2`` (or
+    ``dq/ds``) jumps: a B-spline through such a jump rings and gives the NLP
+    acceleration limits that are not there.
+    """
+    breaks = np.concatenate([robot.path.joints, robot.corners])
+    grid = np.unique(np.concatenate([np.linspace(0.0, 1.0, DERIVATIVE_SAMPLES), breaks - 1e-6, breaks + 1e-6]))
+    grid = grid[(grid >= 0.0) & (grid <= 1.0)]
     _, dq, ddq = robot.evaluate(grid)
-    splines = [
-        ca.interpolant(f"{robot.arm.name}_{name}{j}", "bspline", [grid], values[:, j])
+    tables = [
+        ca.interpolant(f"{robot.arm.name}_{name}{j}", "linear", [grid], values[:, j])
         for name, values in (("dq", dq), ("ddq", ddq))
         for j in range(2)
     ]
     s = ca.MX.sym("s", 1, 1)
     clamped = ca.fmin(ca.fmax(s, 0.0), 1.0)
-    outputs = [ca.vertcat(*(spline(clamped) for spline in pair)) for pair in (splines[:2], splines[2:])]
+    outputs = [ca.vertcat(*(table(clamped) for table in pair)) for pair in (tables[:2], tables[2:])]
     return ca.Function(f"{robot.arm.name}_derivatives", [s], outputs)
 
 

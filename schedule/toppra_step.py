@@ -30,7 +30,7 @@ NO_JOINTS = np.empty(0)
 #: Half-width of the grid-point pair placed around each path joint.
 JOINT_GAP = 1e-7
 #: Grid points per unit of path parameter.
-GRID_DENSITY = 800
+GRID_DENSITY = 500
 
 logging.getLogger("toppra").setLevel(logging.ERROR)
 
