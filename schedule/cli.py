@@ -1,7 +1,7 @@
 """The ``coordchart`` command line: ``solve``, ``chart`` and ``check`` (see SCENARIO.md).
 
 Exit status: 0 success; 2 invalid scenario; 3 no monotone collision-free
-coordination exists; 1 planning failed otherwise. Errors are one sentence on
+coordination exists; 1 planning failed otherwise, or the outputs cannot be written. Errors are one sentence on
 stderr, never a traceback, and no output file of a failed run is written.
 """
 
@@ -59,6 +59,8 @@ def main(argv: list[str] | None = None) -> int:
         return _fail(EXIT_PLANNING, f"planning failed: {exc}")
     except ValueError as exc:
         return _fail(EXIT_INVALID, str(exc))
+    except OSError as exc:
+        return _fail(EXIT_PLANNING, f"cannot write the outputs: {exc.strerror}: {exc.filename}")
 
 
 def _fail(code: int, message: str) -> int:

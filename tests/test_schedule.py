@@ -184,3 +184,26 @@ def test_chart_screen_agrees_with_its_columns():
     s2 = np.linspace(0.0, 1.0, 301)
     for k in (0, 50, 100, 200):
         assert np.array_equal(chart.collides(np.full_like(s2, chart.s1[k]), s2), chart.blocked(k, s2))
+
+
+def test_animation_writes_a_gif(tmp_path):
+    from schedule.animate import animate
+
+    path = animate(solved("transit_b"), tmp_path / "a.gif", frames=4)
+    assert path.read_bytes()[:6] in (b"GIF87a", b"GIF89a")
+    assert not list(tmp_path.glob(".*tmp*"))
+
+
+def test_unwritable_output_is_one_sentence_and_exit_1(tmp_path, capsys):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    assert main(["solve", str(bundled_scenario_path("transit_b")), "--out", str(blocker), "--no-figures"]) == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "cannot write the outputs" in err and "Traceback" not in err
+
+
+def test_arms_with_l1_shorter_than_l2_are_planned():
+    sc = variant("transit_a", robot1__links=[25.0, 37.0], robot2__links=[25.0, 37.0], robot2__base=[70.0, -2.7],
+                 robot2__path={"type": "line", "start": [75.0, 30.0], "end": [25.0, 30.0]})
+    result = solve(sc)
+    assert result.verification.passed and result.duration >= result.lower_bound
