@@ -28,6 +28,8 @@ NLP_MARGINS = (0.002, 0.006, 0.015)
 #: Chart columns used for planning: the search, the NLP and the screens work at this resolution or
 #: coarser, and every schedule is checked on the exact geometry, so ``chart.json``'s 401 are not needed.
 PLANNING_COLUMNS = 201
+#: Routes whose estimated cost is within this factor of the cheapest get an NLP solve.
+PROMISING = 1.25
 
 
 @dataclass
@@ -100,7 +102,7 @@ def solve(scenario: Scenario | str, dt: float = 1e-3, columns: int = PLANNING_CO
         motion = _attempt(stages, "toppra", lambda r=route: time_curve(scenario, r.curve))
         route_motions[route.label] = motion
         consider(f"search {route.label}", motion, "TOPPRA found no time law on the route's curve")
-    solutions = _run_nlp(scenario, chart, stages, accepted, route_motions, consider)
+    solutions = _run_nlp(scenario, chart, stages, accepted, routes, route_motions, consider)
     if not accepted:
         raise PlanningError(
             "no candidate schedule passed verification: " + "; ".join(f"{k}: {v}" for k, v in rejected.items())
@@ -145,28 +147,39 @@ def _if_clear(scenario: Scenario, motion: Motion | None) -> Motion | None:
     return motion
 
 
-def _run_nlp(scenario, chart, stages, accepted, route_motions, consider) -> list[NlpSolution]:
-    """Solve the NLP from the fastest verified schedule (or, with none, the cheapest route's),
-    widening the chart margin until its schedule verifies."""
+def _run_nlp(scenario, chart, stages, accepted, routes, route_motions, consider) -> list[NlpSolution]:
+    """One NLP solve per promising route, widening the chart margin until its schedule verifies.
+
+    The cheapest route starts from the fastest verified schedule (a baseline
+    usually lies in it), every other route within :data:`PROMISING` of its
+    estimated cost from its own searched schedule.
+    """
     best = min(accepted, key=lambda c: c.duration, default=None)
-    routes = [(label, m) for label, m in route_motions.items() if m is not None]
-    warm = (best.name, best.motion) if best is not None else (routes[0] if routes else None)
+    warm = []
+    for k, route in enumerate(r for r in routes if r.cost <= PROMISING * routes[0].cost):
+        motion = route_motions.get(route.label)
+        if k == 0 and best is not None:
+            warm.append((best.name, best.motion))
+        elif motion is not None:
+            warm.append((f"search {route.label}", motion))
+    if not warm and best is not None:
+        warm.append((best.name, best.motion))
     solutions: list[NlpSolution] = []
-    if warm is None:
+    if not warm:
         return solutions
-    label, motion = warm
     nlp = stages.timed("nlp", lambda: CoordinationNlp(scenario, chart))
-    for margin in NLP_MARGINS:
-        solution = stages.timed("nlp", lambda m=margin: nlp.solve(motion, m))
-        solutions.append(solution)
-        name = f"nlp from {label}"
-        if solution.curve is None:
-            consider(name, None, f"IPOPT diverged: {solution.status}")
-            break
-        before = len(accepted)
-        consider(name, _attempt(stages, "toppra", lambda c=solution.curve: time_curve(scenario, c)))
-        if len(accepted) > before:
-            break
+    for label, motion in warm:
+        for margin in NLP_MARGINS:
+            solution = stages.timed("nlp", lambda mo=motion, m=margin: nlp.solve(mo, m))
+            solutions.append(solution)
+            name = f"nlp from {label}"
+            if solution.curve is None:
+                consider(name, None, f"IPOPT diverged: {solution.status}")
+                break
+            before = len(accepted)
+            consider(name, _attempt(stages, "toppra", lambda c=solution.curve: time_curve(scenario, c)))
+            if len(accepted) > before:
+                break
     return solutions
 
 
