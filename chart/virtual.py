@@ -232,6 +232,37 @@ def _touching_links(arm: Arm, r_p: float) -> tuple[bool, bool]:
     return r_p <= l1 + slack, abs(r_p - l1) <= l2 + slack
 
 
+def link1_tips(arm: Arm, p: FloatArray, theta2: FloatArray) -> FloatArray:
+    """Tips of the arm whose link 1 passes through ``p`` (``theta1 = theta_p``), for each ``theta2``.
+
+    The half circle of eqs. (4)-(5); shape ``theta2.shape + (2,)``.
+    """
+    theta_p = float(arm.to_arm_frame(np.asarray(p, dtype=float))[1])
+    elbow = arm.base_array + arm.links[0] * unit(arm.heading + theta_p)
+    return elbow + arm.links[1] * unit(arm.heading + theta_p + np.asarray(theta2, dtype=float))
+
+
+def link2_tips(arm: Arm, p: FloatArray, lam: FloatArray) -> FloatArray:
+    """Tips of the arm whose link 2 passes through ``p`` at distance ``lam`` from the elbow (eq. (6)).
+
+    The law of cosines in the triangle base-elbow-``p`` gives the angle
+    ``delta`` between ``op`` and link 1, ``cos delta = (r_p^2 + l1^2 - lam^2) / (2 r_p l1)``,
+    evaluated as ``sin^2(delta / 2) = (lam^2 - (r_p - l1)^2) / (4 r_p l1)``
+    (``lam = l2`` gives the seed's ``theta_r``); the elbow branch fixes its
+    side. Shape ``lam.shape + (2,)``.
+    """
+    l1, l2 = arm.links
+    r_p, theta_p = (float(v) for v in arm.to_arm_frame(np.asarray(p, dtype=float)))
+    lam = np.asarray(lam, dtype=float)
+    # Half-angle form of the same law: no cancellation when p is near the elbow (lam -> |r_p - l1|).
+    gap = r_p - l1
+    delta = 2.0 * np.arcsin(np.sqrt(np.clip((lam - gap) * (lam + gap) / (4.0 * r_p * l1), 0.0, 1.0)))
+    # The elbow branch fixes on which side of op link 1 lies (theta2 <= 0 for elbow = -1).
+    elbows = arm.base_array + l1 * unit(arm.heading + theta_p - arm.elbow * delta)
+    toward = np.asarray(p, dtype=float) - elbows
+    return elbows + l2 * toward / np.hypot(toward[..., 0], toward[..., 1])[..., None]
+
+
 def point_virtual_obstacle(arm: Arm, p: FloatArray, samples: int = 181) -> PointVirtualObstacle:
     """Explicit ``V(p)`` for a point obstacle (seed Section 3, five cases).
 
@@ -241,7 +272,9 @@ def point_virtual_obstacle(arm: Arm, p: FloatArray, samples: int = 181) -> Point
     ``theta1 = theta_p + delta`` with ``0 <= delta <= theta_r`` (the sign of
     ``delta`` follows the elbow branch), where
     ``cos theta_r = (r_p^2 + l1^2 - l2^2) / (2 r_p l1)``; the tip is then at
-    ``E + l2 (p - E) / |p - E|`` (eq. (6), corrected from the OCR).
+    ``E + l2 (p - E) / |p - E|`` (eq. (6), corrected from the OCR). The curve
+    is sampled by ``|p - E|``, from ``|r_p - l1|`` (``delta = 0``) to ``l2``
+    (``delta = theta_r``).
 
     Parameters
     ----------
@@ -256,25 +289,16 @@ def point_virtual_obstacle(arm: Arm, p: FloatArray, samples: int = 181) -> Point
     PointVirtualObstacle
     """
     l1, l2 = arm.links
-    r_p, theta_p = (float(v) for v in arm.to_arm_frame(np.asarray(p, dtype=float)))
+    r_p = float(arm.to_arm_frame(np.asarray(p, dtype=float))[0])
     case = point_case(arm, p)
     if case == 1:
         return PointVirtualObstacle(1, (), everywhere=True)
     link1, link2 = _touching_links(arm, r_p)
-    base, heading = arm.base_array, arm.heading
     curves: list[FloatArray] = []
     if link1:
-        elbow = base + l1 * unit(heading + theta_p)
-        theta2 = arm.elbow * np.linspace(0.0, np.pi, samples)
-        curves.append(elbow + l2 * unit(heading + theta_p + theta2))
+        curves.append(link1_tips(arm, p, arm.elbow * np.linspace(0.0, np.pi, samples)))
     if link2:
-        cos_r = np.clip((r_p**2 + l1**2 - l2**2) / (2.0 * r_p * l1), -1.0, 1.0)
-        theta_r = float(np.arccos(cos_r))
-        # The elbow branch fixes on which side of op link 1 lies (theta2 <= 0 for elbow = -1).
-        theta1 = theta_p - arm.elbow * np.linspace(0.0, theta_r, samples)
-        elbows = base + l1 * unit(heading + theta1)
-        toward = np.asarray(p, dtype=float) - elbows
-        dist = np.hypot(toward[:, 0], toward[:, 1])
-        keep = dist > 1e-12
-        curves.append(elbows[keep] + l2 * toward[keep] / dist[keep, None])
+        # delta grows like sqrt(lam - lam_min), so lam is spaced quadratically to keep the points even.
+        lam_min, lam_max = max(abs(r_p - l1), 1e-9 * l1), min(l2, r_p + l1)
+        curves.append(link2_tips(arm, p, lam_min + (lam_max - lam_min) * np.linspace(0.0, 1.0, samples) ** 2))
     return PointVirtualObstacle(case, tuple(curves))

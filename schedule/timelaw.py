@@ -118,7 +118,8 @@ class TimeLaw:
         dt = self.t[k + 1] - self.t[k]
         accel = (self.v[k + 1] - self.v[k]) / dt if dt > 0 else 0.0
         dx = x - self.x[k]
-        if abs(accel) < 1e-15:
-            return float(self.t[k] + (dx / self.v[k] if self.v[k] > 0 else 0.0))
-        tau = (-self.v[k] + np.sqrt(max(self.v[k] ** 2 + 2.0 * accel * dx, 0.0))) / accel
+        # tau solves dx = v tau + a tau^2 / 2; this form has no cancellation as a -> 0.
+        root = np.sqrt(max(self.v[k] ** 2 + 2.0 * accel * dx, 0.0))
+        denominator = self.v[k] + root
+        tau = 2.0 * dx / denominator if denominator > 0.0 else 0.0
         return float(self.t[k] + np.clip(tau, 0.0, dt))

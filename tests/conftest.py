@@ -4,11 +4,18 @@ from __future__ import annotations
 
 import copy
 import functools
+import os
 import tomllib
 
 import pytest
+from hypothesis import settings
 
 from chart import Arm, build_chart, bundled_scenario_path, bundled_scenarios, load_scenario, parse_scenario
+
+# CI replays a fixed set of examples (no flaky runs); local runs keep exploring new ones.
+settings.register_profile("ci", derandomize=True)
+if os.environ.get("CI"):
+    settings.load_profile("ci")
 
 FEASIBLE = [name for name in bundled_scenarios() if name != "deadlock"]
 

@@ -17,6 +17,7 @@ from chart import (
     segment_obstacle,
 )
 from chart.geometry import point_segment_distance
+from chart.virtual import link1_tips, link2_tips
 
 
 def polar(r: float, degrees: float) -> np.ndarray:
@@ -62,24 +63,43 @@ def test_case_2_is_the_half_circle_of_eq_4(seed_arm):
     assert np.all(curve[:, 0] - curve[:, 1] * np.tan(np.pi / 4) <= 1e-9)
 
 
-@settings(max_examples=150, deadline=None)
-@given(
-    theta1=st.floats(-np.pi, np.pi),
-    theta2=st.floats(-np.pi + 0.01, -0.01),
-    where=st.floats(0.0, 1.0),
-    link=st.sampled_from([0, 1]),
-)
+@settings(max_examples=300, deadline=None)
+@given(theta1=st.floats(-np.pi, np.pi), theta2=st.floats(-np.pi + 0.01, -0.01), where=st.floats(0.0, 1.0),
+       link=st.sampled_from([0, 1]))
 def test_every_arm_touching_p_has_its_tip_on_v_p(theta1, theta2, where, link):
-    """Theorem 1, other way: pick a configuration and a point p on one of its links; X lies on V(p)."""
-    seed_arm = Arm("robot", (0.0, 0.0), (37.0, 23.0))
-    (base, elbow), (_, tip) = seed_arm.link_segments(np.array([theta1, theta2]))
+    """Theorem 1, other way: a configuration with p on a link has its tip on V(p)'s explicit form.
+
+    The explicit form is evaluated at the configuration's own parameter (theta2 on the half circle, the
+    elbow-to-p distance on the link-2 curve), so no sampling stands between the two.
+    """
+    arm = Arm("robot", (0.0, 0.0), (37.0, 23.0))
+    q = np.array([theta1, theta2])
+    (base, elbow), (_, tip) = arm.link_segments(q)
     start, end = (base, elbow) if link == 0 else (elbow, tip)
     p = start + where * (end - start)
     if np.hypot(*p) < 1e-6:
         return
-    vo = point_virtual_obstacle(seed_arm, p, samples=4001)
-    nearest = min(np.hypot(*(curve - tip).T).min() for curve in vo.curves)
-    assert nearest < 0.1
+    assert point_case(arm, p) in (2, 3, 4)
+    lam = float(np.hypot(*(p - elbow)))
+    if link == 0 or lam < 1e-9:  # p at the elbow is on link 1 too
+        predicted, tolerance = link1_tips(arm, p, np.array(theta2)), 1e-9
+    else:
+        # Link 2's direction is (p - elbow) / lam: rounding in p costs about eps * l1 * l2 / lam at the tip.
+        predicted, tolerance = link2_tips(arm, p, np.array(lam)), 1e-9 + 1e-13 * 37.0 * 23.0 / lam
+    assert np.hypot(*(predicted - tip)) < tolerance
+
+
+def test_sampled_v_p_passes_near_every_touching_tip():
+    """The sampled curves of V(p) come within 0.1 cm of tips of random touching configurations."""
+    arm = Arm("robot", (0.0, 0.0), (37.0, 23.0))
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        q = np.array([rng.uniform(-np.pi, np.pi), rng.uniform(-np.pi + 0.05, -0.05)])
+        (base, elbow), (_, tip) = arm.link_segments(q)
+        link, where = rng.integers(2), rng.uniform(0.05, 1.0)
+        p = (base + where * (elbow - base)) if link == 0 else (elbow + where * (tip - elbow))
+        curves = point_virtual_obstacle(arm, p, samples=4001).curves
+        assert min(np.hypot(*(c - tip).T).min() for c in curves) < 0.1
 
 
 def test_line_obstacle_y29_matches_direct_geometry(seed_arm):
