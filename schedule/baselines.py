@@ -37,12 +37,17 @@ class ArmProfiles:
     ----------
     laws : tuple of TimeLaw
         At 99.8 % of the limits, as every exported schedule.
-    bounds : tuple of float
-        ``T1*`` and ``T2*`` at the full limits, s; their max is the lower bound.
+    optimal : tuple of TimeLaw
+        At the full limits: ``T1*`` and ``T2*``, and the bounds built on them.
     """
 
     laws: tuple[TimeLaw, TimeLaw]
-    bounds: tuple[float, float]
+    optimal: tuple[TimeLaw, TimeLaw]
+
+    @property
+    def bounds(self) -> tuple[float, float]:
+        """``(T1*, T2*)``, s."""
+        return self.optimal[0].duration, self.optimal[1].duration
 
     @property
     def lower_bound(self) -> float:
@@ -53,8 +58,7 @@ class ArmProfiles:
 def arm_profiles(scenario: Scenario) -> ArmProfiles:
     """Per-arm time-optimal profiles and the lower bound."""
     laws = (arm_law(scenario, 0), arm_law(scenario, 1))
-    bounds = (arm_law(scenario, 0, limit_share=1.0).duration, arm_law(scenario, 1, limit_share=1.0).duration)
-    return ArmProfiles(laws, bounds)
+    return ArmProfiles(laws, (arm_law(scenario, 0, limit_share=1.0), arm_law(scenario, 1, limit_share=1.0)))
 
 
 def least_margin(scenario: Scenario, motion: Motion) -> float:

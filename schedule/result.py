@@ -65,6 +65,9 @@ class Result:
         The returned schedule.
     bounds : tuple of float
         ``(T1*, T2*)``, each arm's own time-optimal duration, s.
+    chart_bound : float
+        A lower bound on every schedule from the chart obstacles
+        (:func:`schedule.bounds.chart_lower_bound`), s; at least ``max(T1*, T2*)``.
     candidates : tuple of Candidate
         Every verified schedule, fastest first.
     rejected : dict
@@ -81,6 +84,7 @@ class Result:
     chart: CoordinationChart
     best: Candidate
     bounds: tuple[float, float]
+    chart_bound: float
     candidates: tuple[Candidate, ...]
     rejected: dict[str, str]
     nlp: tuple[NlpSolution, ...]
@@ -137,6 +141,7 @@ class Result:
         return {
             "duration": self.duration,
             "lower_bound": self.lower_bound,
+            "chart_lower_bound": self.chart_bound,
             "sequential": self.sequential,
             "baselines": self.baselines,
             "min_clearance": self.verification.min_clearance,

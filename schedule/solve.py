@@ -17,6 +17,7 @@ from chart.coordination import CoordinationChart, build_chart
 from chart.errors import NoCoordinationError, PlanningError
 from chart.scenario import Scenario, load_scenario
 from schedule import baselines
+from schedule.bounds import chart_lower_bound
 from schedule.motion import Motion, sample, time_curve
 from schedule.nlp import CoordinationNlp, NlpSolution
 from schedule.result import Candidate, Result
@@ -81,6 +82,7 @@ def solve(scenario: Scenario | str, dt: float = 1e-3, columns: int = PLANNING_CO
     if connectivity.blocked:
         raise NoCoordinationError(connectivity.message)
     profiles = stages.timed("toppra", lambda: baselines.arm_profiles(scenario))
+    chart_bound = stages.timed("search", lambda: chart_lower_bound(chart, profiles.optimal))
     accepted: list[Candidate] = []
     rejected: dict[str, str] = {}
 
@@ -113,6 +115,7 @@ def solve(scenario: Scenario | str, dt: float = 1e-3, columns: int = PLANNING_CO
         chart=chart,
         best=best,
         bounds=profiles.bounds,
+        chart_bound=chart_bound,
         candidates=tuple(sorted(accepted, key=lambda c: c.duration)),
         rejected=rejected,
         nlp=tuple(solutions),

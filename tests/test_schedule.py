@@ -207,3 +207,18 @@ def test_arms_with_l1_shorter_than_l2_are_planned():
                  robot2__path={"type": "line", "start": [75.0, 30.0], "end": [25.0, 30.0]})
     result = solve(sc)
     assert result.verification.passed and result.duration >= result.lower_bound
+
+
+@pytest.mark.parametrize("name", FEASIBLE)
+def test_chart_bound_is_below_every_verified_schedule(name):
+    """The chart lower bound holds against every schedule found, and tightens max(T1*, T2*) when obstacles bind."""
+    result = solved(name)
+    assert result.lower_bound <= result.chart_bound
+    for candidate in result.candidates:
+        assert result.chart_bound <= candidate.duration, candidate.name
+
+
+def test_chart_bound_tightens_the_swap_cells():
+    result = solved("swap_a")
+    assert result.chart_bound > 1.2 * result.lower_bound
+    assert result.duration <= 1.02 * result.chart_bound
