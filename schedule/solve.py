@@ -29,6 +29,9 @@ NLP_MARGINS = (0.002, 0.006, 0.015)
 #: Chart columns used for planning: the search, the NLP and the screens work at this resolution or
 #: coarser, and every schedule is checked on the exact geometry, so ``chart.json``'s 401 are not needed.
 PLANNING_COLUMNS = 201
+#: With ``nlp="auto"`` the NLP runs only if the fastest verified schedule is more than this share above
+#: the chart lower bound (nothing can be gained below it).
+NLP_WORTHWHILE = 0.02
 #: Routes whose estimated cost is within this factor of the cheapest get an NLP solve.
 PROMISING = 1.25
 
@@ -47,7 +50,7 @@ class _Stages:
             self.seconds[stage] = self.seconds.get(stage, 0.0) + time.perf_counter() - started
 
 
-def solve(scenario: Scenario | str, dt: float = 1e-3, columns: int = PLANNING_COLUMNS) -> Result:
+def solve(scenario: Scenario | str, dt: float = 1e-3, columns: int = PLANNING_COLUMNS, nlp: str = "auto") -> Result:
     """Plan the minimum-time collision-free coordination of a scenario.
 
     Parameters
@@ -58,6 +61,10 @@ def solve(scenario: Scenario | str, dt: float = 1e-3, columns: int = PLANNING_CO
         Sample step of the exported trajectory, s.
     columns : int
         Chart columns in s1 (the chart is kept in the result).
+    nlp : {"auto", "always", "never"}
+        Whether to run the NLP. ``"auto"`` skips it when a verified schedule is
+        already within :data:`NLP_WORTHWHILE` of the chart lower bound, since no
+        schedule can gain more than that.
 
     Returns
     -------
@@ -76,6 +83,8 @@ def solve(scenario: Scenario | str, dt: float = 1e-3, columns: int = PLANNING_CO
         scenario = load_scenario(scenario)
     if not dt > 0.0:
         raise ValueError(f"dt must be positive, got {dt!r}")
+    if nlp not in ("auto", "always", "never"):
+        raise ValueError(f"nlp must be 'auto', 'always' or 'never', got {nlp!r}")
     stages = _Stages({})
     chart = stages.timed("chart", lambda: build_chart(scenario, columns=columns))
     connectivity = stages.timed("chart", chart.connectivity)
@@ -104,7 +113,9 @@ def solve(scenario: Scenario | str, dt: float = 1e-3, columns: int = PLANNING_CO
         motion = _attempt(stages, "toppra", lambda r=route: time_curve(scenario, r.curve))
         route_motions[route.label] = motion
         consider(f"search {route.label}", motion, "TOPPRA found no time law on the route's curve")
-    solutions = _run_nlp(scenario, chart, stages, accepted, routes, route_motions, consider)
+    fastest = min((c.duration for c in accepted), default=np.inf)
+    worthwhile = nlp == "always" or (nlp == "auto" and fastest > (1.0 + NLP_WORTHWHILE) * chart_bound)
+    solutions = _run_nlp(scenario, chart, stages, accepted, routes, route_motions, consider) if worthwhile else []
     if not accepted:
         raise PlanningError(
             "no candidate schedule passed verification: " + "; ".join(f"{k}: {v}" for k, v in rejected.items())

@@ -33,11 +33,11 @@ def chart_of(name: str):
 
 
 @functools.cache
-def solved(name: str):
+def solved(name: str, nlp: str = "auto"):
     """The solve result of a bundled scenario."""
     from schedule import solve
 
-    return solve(scenario(name))
+    return solve(scenario(name), nlp=nlp)
 
 
 def scenario_data(name: str) -> dict:

@@ -79,7 +79,7 @@ def test_nlp_curve_stays_off_the_exhaustively_sampled_chart():
 def test_nlp_beats_the_exhaustive_grid_search_on_a_finer_chart(name):
     """Exhaustive DP over a 400 x 400 raster of an independently built 401-column chart, timed by the same
     TOPPRA, against the NLP's exported schedule: the optimizer must do at least as well."""
-    result = solved(name)
+    result = solved(name, nlp="always")
     fine = build_chart(scenario(name), columns=401)
     free = ~fine.occupancy(cells1=400, cells2=400)
     staircase = cheapest_staircase(free, result.bounds)
@@ -222,3 +222,9 @@ def test_chart_bound_tightens_the_swap_cells():
     result = solved("swap_a")
     assert result.chart_bound > 1.2 * result.lower_bound
     assert result.duration <= 1.02 * result.chart_bound
+
+
+def test_auto_skips_the_nlp_only_when_nothing_is_left_to_gain():
+    skipped = solved("transit_b")
+    assert not skipped.nlp and skipped.duration <= 1.02 * skipped.chart_bound
+    assert solved("corridor").nlp
