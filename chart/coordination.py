@@ -119,12 +119,13 @@ class CoordinationChart:
         return touched, covered
 
     def occupancy(self, cells2: int | None = None, conservative: bool = True, cells1: int | None = None) -> BoolArray:
-        """Raster of blocked cells between columns.
+        """Raster of blocked cells at any resolution.
 
-        Cell ``(i, j)`` spans ``s1`` over ``(K - 1) / cells1`` column gaps and
-        ``s2`` over the ``j``-th of ``cells2`` equal cells. Conservative: blocked
-        when any column bounding or inside it touches it (free cells are free
-        at all those columns). Optimistic: blocked only when all of them cover it.
+        Cell ``(i, j)`` spans ``s1`` over the ``i``-th of ``cells1`` equal cells
+        and ``s2`` over the ``j``-th of ``cells2``. It is judged on every column
+        inside it and the two bracketing it. Conservative: blocked when any
+        of those columns touches it (free cells are free at all of them).
+        Optimistic: blocked only when all of them cover it.
 
         Returns
         -------
@@ -132,16 +133,51 @@ class CoordinationChart:
         """
         cells1 = cells1 or self.columns - 1
         cells2 = cells2 or cells1
-        if (self.columns - 1) % cells1:
-            raise ValueError(f"cells1 = {cells1} does not divide the {self.columns - 1} column gaps")
         key = (cells1, cells2, conservative)
         if key not in self._occupancy_cache:
             touched, covered = self.column_cells(np.linspace(0.0, 1.0, cells2 + 1))
-            group = (self.columns - 1) // cells1
-            windows = np.arange(cells1)[:, None] * group + np.arange(group + 1)[None, :]
-            raster = touched[windows].any(axis=1) if conservative else covered[windows].all(axis=1)
+            gaps = self.columns - 1
+            first = np.floor(np.arange(cells1) * gaps / cells1 + 1e-9).astype(int)
+            last = np.ceil(np.arange(1, cells1 + 1) * gaps / cells1 - 1e-9).astype(int)
+            marks = touched if conservative else covered
+            counts = np.vstack([np.zeros((1, cells2), dtype=int), np.cumsum(marks, axis=0)])
+            inside = counts[last + 1] - counts[first]
+            raster = inside > 0 if conservative else inside == (last - first + 1)[:, None]
             self._occupancy_cache[key] = raster
         return self._occupancy_cache[key]
+
+    def outlines(self) -> list[FloatArray]:
+        """Closed outlines ``(s1, s2)`` of the chart obstacles, one per chain of overlapping intervals.
+
+        Intervals in neighbouring columns that overlap are chained into one
+        obstacle; its outline runs along the lower ends from left to right
+        and back along the upper ends. Where an obstacle forks (two
+        intervals of one column overlap the same chain) the second branch
+        starts a chain of its own.
+
+        Returns
+        -------
+        list of ndarray, shape (m, 2)
+        """
+        chains: list[list[tuple[float, float, float]]] = []
+        previous: list[tuple[int, float, float]] = []
+        for s1, column in zip(self.s1, self.intervals, strict=True):
+            current: list[tuple[int, float, float]] = []
+            for lo, hi in column:
+                taken = {c for c, _, _ in current}
+                match = next((c for c, a, b in previous if a <= hi and b >= lo and c not in taken), None)
+                if match is None:
+                    chains.append([])
+                    match = len(chains) - 1
+                chains[match].append((float(s1), float(lo), float(hi)))
+                current.append((match, float(lo), float(hi)))
+            previous = current
+        outlines = []
+        for chain in chains:
+            table = np.asarray(chain)
+            lower, upper = table[:, [0, 1]], table[::-1][:, [0, 2]]
+            outlines.append(np.vstack([lower, upper, lower[:1]]))
+        return outlines
 
     def signed_distance(self, s2: FloatArray, column_step: int = 1) -> tuple[FloatArray, FloatArray]:
         """Euclidean signed distance to the chart obstacles, negative inside.

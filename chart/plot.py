@@ -137,6 +137,8 @@ def draw_chart(chart: CoordinationChart, ax: Axes | None = None, colour: str = "
     width = 1.0 / max(chart.columns - 1, 1)
     for (s1, lo), (_, hi) in segments:
         ax.add_patch(_rectangle((s1 - width / 2, lo), width, hi - lo, colour))
+    for outline in chart.outlines():
+        ax.plot(outline[:, 0], outline[:, 1], color="k", lw=0.6)
     ax.plot([0, 1], [0, 1], ":", color="0.6", lw=0.8)
     ax.plot(0, 0, "go")
     ax.plot(1, 1, "rs")

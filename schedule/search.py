@@ -67,8 +67,7 @@ def find_routes(scenario: Scenario, chart: CoordinationChart, speeds: tuple[floa
     speeds : tuple of float
         ``(T1*, T2*)``: each arm's own duration, s, which prices a step in ``s1`` or ``s2``.
     """
-    cells1 = _divisor_cells(chart.columns - 1)
-    blocked = chart.occupancy(cells2=SEARCH_CELLS, conservative=True, cells1=cells1)
+    blocked = chart.occupancy(cells2=SEARCH_CELLS, conservative=True, cells1=SEARCH_CELLS)
     labels, count = ndimage.label(blocked)
     sizes = ndimage.sum_labels(np.ones_like(labels), labels, index=np.arange(1, count + 1))
     ids = [k + 1 for k in np.argsort(-sizes)[:MAX_DECISIONS] if sizes[k] >= MIN_OBSTACLE_CELLS]
@@ -84,11 +83,6 @@ def find_routes(scenario: Scenario, chart: CoordinationChart, speeds: tuple[floa
         if curve is not None:
             routes.append(Route(tuple(passes), cost, curve))
     return sorted(routes, key=lambda r: r.cost)
-
-
-def _divisor_cells(gaps: int) -> int:
-    """The largest divisor of the column gaps not above :data:`SEARCH_CELLS`."""
-    return max(d for d in range(1, min(gaps, SEARCH_CELLS) + 1) if gaps % d == 0)
 
 
 def _route_barriers(labels: NDArray[np.int_], ids: list[int], passes: tuple[int, ...]) -> BoolArray:

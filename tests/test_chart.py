@@ -122,3 +122,32 @@ def test_signed_distance_is_negative_inside_and_positive_outside():
         blocked = chart.blocked(column, rows)
         assert np.all(distance[k][blocked] <= 0.0) and np.all(distance[k][~blocked] >= 0.0)
     assert distance.min() < -0.05 and distance.max() > 0.05
+
+
+@settings(max_examples=25, deadline=None)
+@given(cells1=st.integers(3, 450), cells2=st.integers(3, 300))
+def test_occupancy_at_any_resolution_brackets_the_chart(cells1, cells2):
+    chart = chart_of("swap_b")
+    conservative = chart.occupancy(cells2, conservative=True, cells1=cells1)
+    optimistic = chart.occupancy(cells2, conservative=False, cells1=cells1)
+    assert conservative.shape == optimistic.shape == (cells1, cells2)
+    assert not np.any(optimistic & ~conservative)
+    # Each column's own blocked points fall in conservative cells.
+    s2 = np.linspace(0.0, 1.0, 257)
+    for k in range(0, chart.columns, 40):
+        i = min(int(chart.s1[k] * cells1), cells1 - 1)
+        j = np.minimum((s2 * cells2).astype(int), cells2 - 1)
+        assert np.all(conservative[i, j[chart.blocked(k, s2)]])
+
+
+@pytest.mark.parametrize("name", ["transit_a", "corridor", "deadlock"])
+def test_outlines_are_closed_and_run_through_interval_ends(name):
+    chart = chart_of(name)
+    outlines = chart.outlines()
+    assert outlines
+    ends = {(round(float(s1), 12), round(float(v), 12)) for s1, iv in zip(chart.s1, chart.intervals, strict=True)
+            for v in iv.ravel()}
+    for outline in outlines:
+        assert np.allclose(outline[0], outline[-1])
+        assert {(round(float(a), 12), round(float(b), 12)) for a, b in outline} <= ends
+    assert sum(len(o) - 1 for o in outlines) == sum(2 * len(iv) for iv in chart.intervals)
