@@ -183,6 +183,25 @@ class Result:
         """Write :meth:`summary` as JSON (atomically)."""
         return commit_all([(Path(path), json_writer(self.summary()))])[0]
 
+    def plot(self) -> np.ndarray:
+        """One figure: the chart with the schedules (left) and the joint velocities and accelerations.
+
+        Returns
+        -------
+        ndarray of Axes, shape (2, 3)
+            ``[:, 0]`` share the chart; ``[:, 1:]`` are :meth:`plot_joints`.
+        """
+        import matplotlib.pyplot as plt
+
+        fig = plt.figure(figsize=(16, 6.5))
+        grid = fig.add_gridspec(2, 3)
+        chart_ax = fig.add_subplot(grid[:, 0])
+        joint_axes = np.array([[fig.add_subplot(grid[r, c]) for c in (1, 2)] for r in (0, 1)])
+        self.plot_chart(chart_ax)
+        self.plot_joints(joint_axes)
+        fig.tight_layout()
+        return np.array([[chart_ax, *joint_axes[0]], [chart_ax, *joint_axes[1]]])
+
     def plot_chart(self, ax: Axes | None = None, baselines: bool = True) -> Axes:
         """The chart with the chosen curve (thick) and the other verified schedules."""
         from chart.plot import draw_chart, draw_curve

@@ -228,3 +228,16 @@ def test_auto_skips_the_nlp_only_when_nothing_is_left_to_gain():
     skipped = solved("transit_b")
     assert not skipped.nlp and skipped.duration <= 1.02 * skipped.chart_bound
     assert solved("corridor").nlp
+
+
+def test_result_plot_helpers_return_their_axes():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    result = solved("transit_b")
+    axes = result.plot()
+    assert axes.shape == (2, 3)
+    assert len(axes[0, 0].lines) >= 1 + len(result.candidates)  # one curve per verified schedule, at least
+    plt.close("all")
