@@ -25,8 +25,6 @@ PLAN_MARGIN = 1e-3
 CHECK_RATE = 1000.0
 #: Delays tried before bisecting to the least safe one.
 DELAY_STEPS = 48
-#: Lengthenings of a chart-screened delay tried until the exact geometry confirms it.
-CONFIRM_STEPS = 20
 
 
 @dataclass(frozen=True)
@@ -75,9 +73,9 @@ def _ordered(first: int, lead: TimeLaw, follow: TimeLaw) -> IndependentMotion:
 def min_delay(scenario: Scenario, chart: CoordinationChart, profiles: ArmProfiles, first: int) -> Motion | None:
     """Robot ``first`` runs its own optimal motion; the other the same, the least safe delay later.
 
-    Delays are screened on the chart (fast, conservative between columns),
-    bisected there, then confirmed on the exact geometry; a delay the
-    geometry rejects is lengthened in small steps.
+    Delays on a grid are screened on the chart (fast, conservative between
+    columns); around the first one it passes, the grid step is settled and
+    bisected on the exact geometry.
     """
     lead, follow = profiles.laws[first], profiles.laws[1 - first]
 
@@ -90,32 +88,32 @@ def min_delay(scenario: Scenario, chart: CoordinationChart, profiles: ArmProfile
         s = moving.progress(times)[0]
         return not chart.collides(s[:, 0], s[:, 1]).any()
 
-    delays = np.linspace(0.0, lead.end, DELAY_STEPS + 1)
-    ok = next((k for k, d in enumerate(delays) if clear_on_chart(float(d))), None)
-    if ok is None:
-        return None
-    lo, hi = (float(delays[ok - 1]), float(delays[ok])) if ok > 0 else (0.0, 0.0)
-    while hi - lo > 1e-5:
-        mid = 0.5 * (lo + hi)
-        lo, hi = (lo, mid) if clear_on_chart(mid) else (mid, hi)
     def clear(delay: float) -> bool:
         return least_margin(scenario, motion(delay)) >= PLAN_MARGIN
 
-    step = 1e-3 * lead.duration
-    for _ in range(CONFIRM_STEPS):
-        if clear(hi):
-            break
-        hi += step
-    else:
+    delays = np.linspace(0.0, lead.end, DELAY_STEPS + 1)
+    k = next((k for k, d in enumerate(delays) if clear_on_chart(float(d))), None)
+    if k is None:
         return None
-    # The chart screen is conservative between columns: bisect the last stretch on the exact geometry.
-    lo = max(hi - 10 * step, 0.0)
-    if clear(lo):
-        return motion(lo)
-    while hi - lo > 1e-5:
+    # The chart screen is conservative between its columns: settle the grid step on the exact geometry.
+    while k < DELAY_STEPS and not clear(float(delays[k])):
+        k += 1
+    while k > 0 and clear(float(delays[k - 1])):
+        k -= 1
+    if not clear(float(delays[k])):
+        return None
+    return motion(_least(clear, float(delays[k - 1]), float(delays[k])) if k > 0 else 0.0)
+
+
+def _least(holds, lo: float, hi: float, tolerance: float = 1e-4) -> float:
+    """Bisect to the least value in ``(lo, hi]`` where ``holds`` (true at ``hi``, false at ``lo``).
+
+    0.1 ms is finer than any sample step a schedule is exported at.
+    """
+    while hi - lo > tolerance:
         mid = 0.5 * (lo + hi)
-        lo, hi = (lo, mid) if clear(mid) else (mid, hi)
-    return motion(hi)
+        lo, hi = (lo, mid) if holds(mid) else (mid, hi)
+    return hi
 
 
 def sequential(profiles: ArmProfiles, first: int) -> Motion:
