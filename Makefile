@@ -22,7 +22,7 @@ $(TEST_STAMP): pyproject.toml | $(BIN)/python
 	touch $(STAMP) $@
 
 demo: $(STAMP)
-	MPLBACKEND=Agg $(BIN)/coordchart solve --default --out $(OUT)
+	MPLBACKEND=Agg $(BIN)/coordchart solve --out $(OUT)
 
 test: $(TEST_STAMP)
 	$(BIN)/ruff check chart schedule tests examples

@@ -111,7 +111,7 @@ def _solve(scenario: Scenario, args: argparse.Namespace) -> int:
         written.append(animate(result, args.out / "animation.gif"))
     print(
         f"{scenario.name}: {result.duration:.4f} s by {result.method} "
-        f"(lower bound {result.lower_bound:.4f} s, best baseline "
+        f"(max(T1*, T2*) {result.lower_bound:.4f} s, chart lower bound {result.chart_bound:.4f} s, best baseline "
         f"{_best_baseline(result)}), min clearance {result.verification.min_clearance:.4g}"
     )
     _report(written)

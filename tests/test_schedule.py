@@ -241,3 +241,11 @@ def test_result_plot_helpers_return_their_axes():
     assert axes.shape == (2, 3)
     assert len(axes[0, 0].lines) >= 1 + len(result.candidates)  # one curve per verified schedule, at least
     plt.close("all")
+
+
+def test_solve_without_a_scenario_uses_the_built_in_default(tmp_path, capsys):
+    """What `make demo` runs."""
+    assert main(["solve", "--out", str(tmp_path), "--no-figures"]) == 0
+    out = capsys.readouterr().out
+    assert "built-in default scenario transit_a" in out and "wrote" in out
+    assert (tmp_path / "trajectory.csv").exists() and (tmp_path / "summary.json").exists()
