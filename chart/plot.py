@@ -105,23 +105,29 @@ def draw_virtual_obstacle(
 
 
 def draw_obstacle(obstacle: Obstacle, ax: Axes | None = None, colour: str = "k") -> Axes:
-    """A static obstacle, filled where it has an interior."""
+    """A static obstacle: a filled polygon, or each core segment as its grown capsule (a line or cross if not grown)."""
     ax = _axes(ax)
-    boundary = obstacle.boundary(400)
-    if obstacle.kind == "point":
-        ax.plot(*boundary[0], "x", color=colour, ms=8)
-    elif obstacle.kind == "segment":
-        ax.plot(boundary[:, 0], boundary[:, 1], color=colour, lw=2)
-    else:
-        ax.fill(*_ordered(obstacle, boundary).T, color=colour, alpha=0.6)
+    if obstacle.filled:
+        ax.fill(*obstacle.cores[:, 0, :].T, color=colour, alpha=0.6)
+        return ax
+    for start, end in obstacle.cores.reshape(-1, 2, 2):
+        if obstacle.grow > 0.0:
+            ax.fill(*_capsule(start, end, obstacle.grow).T, color=colour, alpha=0.6)
+        elif np.allclose(start, end):
+            ax.plot(*start, "x", color=colour, ms=8)
+        else:
+            ax.plot(*np.stack([start, end]).T, color=colour, lw=2)
     return ax
 
 
-def _ordered(obstacle: Obstacle, boundary: FloatArray) -> FloatArray:
-    if obstacle.kind == "polygon":
-        return obstacle.cores[:, 0, :]
-    centre = boundary.mean(axis=0)
-    return boundary[np.argsort(np.arctan2(*(boundary - centre).T[::-1]))]
+def _capsule(start: FloatArray, end: FloatArray, radius: float, samples: int = 40) -> FloatArray:
+    """Outline of the points within ``radius`` of segment ``[start, end]``, shape (2 * samples, 2)."""
+    delta = end - start
+    heading = np.arctan2(delta[1], delta[0]) if np.any(delta) else 0.0
+    arc = np.linspace(-np.pi / 2, np.pi / 2, samples)
+    cap_end = end + radius * np.column_stack([np.cos(heading + arc), np.sin(heading + arc)])
+    cap_start = start + radius * np.column_stack([np.cos(heading + np.pi + arc), np.sin(heading + np.pi + arc)])
+    return np.vstack([cap_end, cap_start])
 
 
 def _draw_workspace(arm: Any, ax: Axes) -> None:
