@@ -257,14 +257,11 @@ class Connectivity:
         collision-free monotone coordination exists.
     message : str
         One sentence; for ``blocked``, why.
-    reachable : ndarray of bool, shape (K - 1, n)
-        Cells reachable from (0, 0) by a monotone curve (conservative raster).
     """
 
     connected: bool
     blocked: bool
     message: str
-    reachable: BoolArray
 
 
 def monotone_reachable(free: BoolArray, diagonal: bool = False) -> BoolArray:
@@ -283,11 +280,9 @@ def monotone_reachable(free: BoolArray, diagonal: bool = False) -> BoolArray:
     n1, n2 = free.shape
     reach = np.zeros_like(free)
     index = np.arange(n2)
-    previous = np.zeros(n2, dtype=bool)
-    previous_seed = np.zeros(n2, dtype=bool)
-    previous_seed[0] = True
+    previous = index == 0  # a virtual column before the first, entering at cell (0, 0) only
     for i in range(n1):
-        seeds = free[i] & (previous | previous_seed if i == 0 else previous)
+        seeds = free[i] & previous
         if diagonal and i > 0:
             seeds[1:] |= free[i, 1:] & previous[:-1]
         last_seed = np.maximum.accumulate(np.where(seeds, index, -1))
@@ -300,16 +295,15 @@ def monotone_reachable(free: BoolArray, diagonal: bool = False) -> BoolArray:
 def monotone_connectivity(chart: CoordinationChart) -> Connectivity:
     """Decide whether (0, 0) and (1, 1) are joined by a monotone free curve, and say why not."""
     conservative = ~chart.occupancy(conservative=True)
-    reach = monotone_reachable(conservative)
-    if reach[-1, -1]:
-        return Connectivity(True, False, "a monotone collision-free coordination exists", reach)
+    if monotone_reachable(conservative)[-1, -1]:
+        return Connectivity(True, False, "a monotone collision-free coordination exists")
     optimistic = ~chart.occupancy(conservative=False)
     forward = monotone_reachable(optimistic, diagonal=True)
     if forward[-1, -1]:
         message = "the chart is too coarse to decide whether a monotone collision-free coordination exists"
-        return Connectivity(False, False, message, reach)
+        return Connectivity(False, False, message)
     backward = monotone_reachable(optimistic[::-1, ::-1], diagonal=True)[::-1, ::-1]
-    return Connectivity(False, True, _explain(forward, backward), reach)
+    return Connectivity(False, True, _explain(forward, backward))
 
 
 def _explain(forward: BoolArray, backward: BoolArray) -> str:
@@ -372,9 +366,9 @@ def build_chart(scenario: Scenario, columns: int = 401, samples: int = 129) -> C
     a = np.tile(s2[:-1], columns)
     b = np.tile(s2[1:], columns)
     brackets = _certify(margin, speed, k_idx, a, b, grid[:, :-1].ravel(), grid[:, 1:].ravel())
-    roots = _bisect(margin, *brackets)
-    starts_inside = grid[:, 0] < 0.0
-    intervals = tuple(_intervals(roots[1][roots[0] == k], bool(starts_inside[k])) for k in range(columns))
+    column_of_root, roots = _bisect(margin, *brackets)
+    per_column = np.split(roots, np.searchsorted(column_of_root, np.arange(1, columns)))
+    intervals = tuple(_intervals(r, bool(inside)) for r, inside in zip(per_column, grid[:, 0] < 0.0, strict=True))
     return CoordinationChart(s1, intervals, scenario.name)
 
 

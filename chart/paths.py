@@ -62,39 +62,32 @@ class Piece:
         """Exact least and greatest distance from ``centre`` to this piece."""
         ends = self.evaluate(np.array([0.0, self.length]))[0]
         end_dist = np.hypot(*(ends - centre).T)
+        lo, hi = float(end_dist.min()), float(end_dist.max())
         if self.curvature == 0.0:
             a, b = ends
-            ab = b - a
-            t = np.clip(np.dot(centre - a, ab) / np.dot(ab, ab), 0.0, 1.0)
-            return float(np.hypot(*(a + t * ab - centre))), float(end_dist.max())
+            t = np.clip(np.dot(centre - a, b - a) / np.dot(b - a, b - a), 0.0, 1.0)
+            return float(np.hypot(*(a + t * (b - a) - centre))), hi
+        # Otherwise the extremes are the piece's ends or the circle points on the line through both centres.
+        circle = self._circle_centre()
+        to_circle = circle - centre
+        d = float(np.hypot(*to_circle))
         radius = 1.0 / abs(self.curvature)
-        circle_centre = (
-            np.asarray(self.start) + np.array([-np.sin(self.direction), np.cos(self.direction)]) / self.curvature
-        )
-        to_centre = circle_centre - centre
-        d = float(np.hypot(*to_centre))
-        lo, hi = float(end_dist.min()), float(end_dist.max())
-        if d > 0.0:
-            for sign, extreme in ((1.0, abs(d - radius)), (-1.0, d + radius)):
-                # The nearest (sign +1) and farthest circle points lie on the line through both centres.
-                point = (
-                    circle_centre - sign * radius * to_centre / d
-                    if sign > 0
-                    else circle_centre + radius * to_centre / d
-                )
-                if self._contains_point(point):
-                    lo, hi = (min(lo, extreme), hi) if sign > 0 else (lo, max(hi, extreme))
+        if d > 0.0 and self._sweeps(circle - radius * to_circle / d):
+            lo = min(lo, abs(d - radius))
+        if d > 0.0 and self._sweeps(circle + radius * to_circle / d):
+            hi = max(hi, d + radius)
         return lo, hi
 
-    def _contains_point(self, point: FloatArray) -> bool:
-        """Whether a point of this piece's circle lies on the piece's sweep."""
-        radial = point - (
-            np.asarray(self.start) + np.array([-np.sin(self.direction), np.cos(self.direction)]) / self.curvature
-        )
-        start_radial = -np.array([-np.sin(self.direction), np.cos(self.direction)]) / self.curvature
-        angle = np.arctan2(start_radial[0] * radial[1] - start_radial[1] * radial[0], np.dot(start_radial, radial))
-        swept = np.sign(self.curvature) * angle
-        swept = swept if swept >= 0.0 else swept + 2.0 * np.pi
+    def _circle_centre(self) -> FloatArray:
+        """Centre of a curved piece's circle."""
+        return np.asarray(self.start) + np.array([-np.sin(self.direction), np.cos(self.direction)]) / self.curvature
+
+    def _sweeps(self, point: FloatArray) -> bool:
+        """Whether a point of this curved piece's circle lies on the piece."""
+        circle = self._circle_centre()
+        start, radial = np.asarray(self.start) - circle, point - circle
+        angle = np.arctan2(start[0] * radial[1] - start[1] * radial[0], np.dot(start, radial))
+        swept = np.mod(np.sign(self.curvature) * angle, 2.0 * np.pi)
         return bool(swept <= abs(self.curvature) * self.length + 1e-12)
 
 
@@ -249,8 +242,7 @@ def polyline_path(points: FloatArray, blend: float = 0.0) -> CartesianPath:
                 travelled += arc_len
             else:
                 corner_arcs.append(travelled)
-    length = travelled
-    return CartesianPath(tuple(pieces), tuple(c / length for c in corner_arcs), kind="polyline")
+    return CartesianPath(tuple(pieces), tuple(c / travelled for c in corner_arcs), kind="polyline")
 
 
 @dataclass(frozen=True)
@@ -296,9 +288,7 @@ class JointPath:
         """
         s = np.clip(np.atleast_1d(np.asarray(s, dtype=float)), 0.0, 1.0)
         p, dp, ddp = self.path.evaluate(s)
-        q = self.arm.inverse(p)
-        reference = np.interp(s, np.linspace(0.0, 1.0, self.REFERENCE_SAMPLES), self._reference)
-        q[:, 0] += 2.0 * np.pi * np.round((reference - q[:, 0]) / (2.0 * np.pi))
+        q = self._joints_at(s, p)
         jac = self.arm.jacobian(q)
         inv = np.linalg.inv(jac)
         dq = np.einsum("nij,nj->ni", inv, dp)
@@ -309,8 +299,16 @@ class JointPath:
         return q, dq, ddq
 
     def positions(self, s: FloatArray) -> FloatArray:
-        """``q(s)``, shape (n, 2), rad."""
-        return self.evaluate(s)[0]
+        """``q(s)``, shape (n, 2), rad (no derivatives: the chart's hot path)."""
+        s = np.clip(np.atleast_1d(np.asarray(s, dtype=float)), 0.0, 1.0)
+        return self._joints_at(s, self.path.points(s))
+
+    def _joints_at(self, s: FloatArray, tips: FloatArray) -> FloatArray:
+        """Inverse kinematics of ``tips`` with ``theta1`` unwrapped to stay continuous along ``s``."""
+        q = self.arm.inverse(tips)
+        reference = np.interp(s, np.linspace(0.0, 1.0, self.REFERENCE_SAMPLES), self._reference)
+        q[:, 0] += 2.0 * np.pi * np.round((reference - q[:, 0]) / (2.0 * np.pi))
+        return q
 
 
 def _point(p: FloatArray) -> tuple[float, float]:

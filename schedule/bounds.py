@@ -19,9 +19,9 @@ import itertools
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy import ndimage
 
 from chart.coordination import CoordinationChart
+from schedule.search import largest_components
 from schedule.timelaw import TimeLaw
 
 FloatArray = NDArray[np.float64]
@@ -50,10 +50,9 @@ def chart_lower_bound(chart: CoordinationChart, laws: tuple[TimeLaw, TimeLaw]) -
     edges = np.linspace(0.0, 1.0, BOUND_ROWS + 1)
     arrive1, remain1 = _times(laws[0], chart.s1)
     arrive2, remain2 = _times(laws[1], edges)
-    labels, count = ndimage.label(covered)
-    sizes = ndimage.sum_labels(np.ones_like(labels), labels, index=np.arange(1, count + 1))
+    labels, components = largest_components(covered, MAX_COMPONENTS)
     sides = []
-    for component in (k + 1 for k in np.argsort(-sizes)[:MAX_COMPONENTS]):
+    for component in components:
         i, j = np.nonzero(labels == component)
         # Cell (i, j) is blocked at column i over [edge j, edge j + 1] and at column i + 1 likewise.
         above_left = float(np.max(arrive1[i] + remain2[j + 1]))

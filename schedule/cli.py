@@ -77,22 +77,17 @@ def _load(path: Path | None) -> Scenario:
 
 def _chart(scenario: Scenario, args: argparse.Namespace) -> int:
     from chart.coordination import build_chart
+    from chart.plot import draw_chart
     from schedule.export import commit_all, json_writer
 
     chart = build_chart(scenario)
     connectivity = chart.connectivity()
     written = commit_all([(args.out / "chart.json", json_writer(chart.to_json()))])
     if not args.no_figures:
-        written += _figures(args.out, {"chart.png": lambda ax: _draw_chart(chart, ax)})
+        written.append(_write_figure(args.out / "chart.png", lambda ax: draw_chart(chart, ax)))
     print(connectivity.message)
     _report(written)
     return 0
-
-
-def _draw_chart(chart, ax) -> None:
-    from chart.plot import draw_chart
-
-    draw_chart(chart, ax)
 
 
 def _solve(scenario: Scenario, args: argparse.Namespace) -> int:
@@ -103,8 +98,8 @@ def _solve(scenario: Scenario, args: argparse.Namespace) -> int:
     result = solve(scenario, dt=args.dt)
     written = result.write(args.out)
     if not args.no_figures:
-        written += _figures(args.out, {"chart.png": result.plot_chart})
-        written += _joint_figure(result, args.out)
+        written.append(_write_figure(args.out / "chart.png", result.plot_chart))
+        written.append(_write_figure(args.out / "joints.png", result.plot_joints, shape=(2, 2), size=(11, 6.5)))
     if args.animate:
         from schedule.animate import animate
 
@@ -126,38 +121,19 @@ def _best_baseline(result) -> str:
     return f"{duration:.4f} s by {name}"
 
 
-def _figures(folder: Path, drawings: dict) -> list[Path]:
+def _write_figure(path: Path, draw, shape: tuple[int, int] = (1, 1), size: tuple[float, float] = (6.5, 6)) -> Path:
+    """Draw on a new figure's Axes (one, or an array for ``shape``) and save it through a temporary file."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    written = []
-    for name, draw in drawings.items():
-        fig, ax = plt.subplots(figsize=(6.5, 6))
-        draw(ax)
-        written.append(_save(fig, folder / name))
-        plt.close(fig)
-    return written
-
-
-def _joint_figure(result, folder: Path) -> list[Path]:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(2, 2, figsize=(11, 6.5), sharex=True)
-    result.plot_joints(axes)
+    fig, axes = plt.subplots(*shape, figsize=size)
+    draw(axes)
     fig.tight_layout()
-    path = _save(fig, folder / "joints.png")
-    plt.close(fig)
-    return [path]
-
-
-def _save(fig, path: Path) -> Path:
     temporary = path.with_name(f".{path.stem}.tmp.png")
     fig.savefig(temporary, dpi=110)
+    plt.close(fig)
     temporary.replace(path)
     return path
 

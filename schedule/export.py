@@ -23,11 +23,6 @@ CSV_COLUMNS = (
 )
 
 
-def write_atomically(path: str | Path, write: Callable[[IO[str]], None]) -> Path:
-    """Write a text file through a temporary file in the same folder, then rename it into place."""
-    return commit_all([(Path(path), write)])[0]
-
-
 def commit_all(files: Iterable[tuple[Path, Callable[[IO[str]], None]]]) -> list[Path]:
     """Write several files to temporaries, and rename them into place only once all succeeded."""
     staged: list[tuple[str, Path]] = []

@@ -20,7 +20,7 @@ from scipy.interpolate import PchipInterpolator
 
 from chart.scenario import Scenario
 from schedule.timelaw import TimeLaw
-from schedule.toppra_step import rest_to_rest_law
+from schedule.toppra_step import LIMIT_SHARE, rest_to_rest_law
 
 FloatArray = NDArray[np.float64]
 
@@ -231,20 +231,19 @@ def arm_law(
     scenario: Scenario,
     arm: int,
     interval: tuple[float, float] = (0.0, 1.0),
-    limit_share: float | None = None,
+    limit_share: float = LIMIT_SHARE,
 ) -> TimeLaw:
     """Arm ``arm``'s own time-optimal rest-to-rest law over ``interval`` of s, resting at its sharp corners."""
     robot = scenario.robots[arm]
     lo, hi = interval
     corners = [c for c in robot.corners if lo < c < hi]
-    kwargs = {} if limit_share is None else {"limit_share": limit_share}
     return rest_to_rest_law(
         robot.evaluate,
         np.array([lo, *corners, hi]),
         robot.arm.velocity_limit,
         robot.arm.acceleration_limit,
         robot.path.joints,
-        **kwargs,
+        limit_share,
     )
 
 

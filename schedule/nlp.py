@@ -106,9 +106,7 @@ class CoordinationNlp:
     ):
         self.knots = knots
         self.sigma = np.linspace(0.0, 1.0, knots + 1)
-        started = time.perf_counter()
         self._solver, self._bounds = self._build(scenario, chart, options or {})
-        self.build_seconds = time.perf_counter() - started
 
     def _build(self, scenario: Scenario, chart: CoordinationChart, extra: dict):
         n, h = self.knots, 1.0 / self.knots

@@ -68,9 +68,7 @@ def find_routes(scenario: Scenario, chart: CoordinationChart, speeds: tuple[floa
         ``(T1*, T2*)``: each arm's own duration, s, which prices a step in ``s1`` or ``s2``.
     """
     blocked = chart.occupancy(cells2=SEARCH_CELLS, conservative=True, cells1=SEARCH_CELLS)
-    labels, count = ndimage.label(blocked)
-    sizes = ndimage.sum_labels(np.ones_like(labels), labels, index=np.arange(1, count + 1))
-    ids = [k + 1 for k in np.argsort(-sizes)[:MAX_DECISIONS] if sizes[k] >= MIN_OBSTACLE_CELLS]
+    labels, ids = largest_components(blocked, MAX_DECISIONS, MIN_OBSTACLE_CELLS)
     ids.sort(key=lambda c: int(np.nonzero(labels == c)[0].min()))
     routes = []
     for passes in itertools.product((1, 2), repeat=len(ids)):
@@ -83,6 +81,16 @@ def find_routes(scenario: Scenario, chart: CoordinationChart, speeds: tuple[floa
         if curve is not None:
             routes.append(Route(tuple(passes), cost, curve))
     return sorted(routes, key=lambda r: r.cost)
+
+
+def largest_components(blocked: BoolArray, most: int, min_cells: int = 1) -> tuple[NDArray[np.int_], list[int]]:
+    """Connected blocked regions of a raster: the label image and the labels of the ``most`` largest.
+
+    Regions smaller than ``min_cells`` are left out.
+    """
+    labels, count = ndimage.label(blocked)
+    sizes = ndimage.sum_labels(np.ones_like(labels), labels, index=np.arange(1, count + 1))
+    return labels, [int(k) + 1 for k in np.argsort(-sizes)[:most] if sizes[k] >= min_cells]
 
 
 def _route_barriers(labels: NDArray[np.int_], ids: list[int], passes: tuple[int, ...]) -> BoolArray:
