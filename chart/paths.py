@@ -289,8 +289,7 @@ class JointPath:
         s = np.clip(np.atleast_1d(np.asarray(s, dtype=float)), 0.0, 1.0)
         p, dp, ddp = self.path.evaluate(s)
         q = self._joints_at(s, p)
-        jac = self.arm.jacobian(q)
-        inv = np.linalg.inv(jac)
+        inv = _inverse_2x2(self.arm.jacobian(q))
         dq = np.einsum("nij,nj->ni", inv, dp)
         l1, l2 = self.arm.links
         a1 = self.arm.heading + q[:, 0]
@@ -309,6 +308,13 @@ class JointPath:
         reference = np.interp(s, np.linspace(0.0, 1.0, self.REFERENCE_SAMPLES), self._reference)
         q[:, 0] += 2.0 * np.pi * np.round((reference - q[:, 0]) / (2.0 * np.pi))
         return q
+
+
+def _inverse_2x2(matrices: FloatArray) -> FloatArray:
+    """Inverses of 2 x 2 matrices, shape (n, 2, 2), by the adjugate (batched LAPACK is slower here)."""
+    a, b, c, d = matrices[:, 0, 0], matrices[:, 0, 1], matrices[:, 1, 0], matrices[:, 1, 1]
+    inverse = np.stack([np.stack([d, -b], axis=-1), np.stack([-c, a], axis=-1)], axis=-2)
+    return inverse / (a * d - b * c)[:, None, None]
 
 
 def _point(p: FloatArray) -> tuple[float, float]:

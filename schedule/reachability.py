@@ -1,0 +1,754 @@
+"""Time-optimal laws of a path parameter at the physical limits, and provable lower bounds.
+
+toppra only sees a callable path; the exact joint path and its derivatives
+come from :mod:`chart` (for one arm) or from the chain rule through a
+coordination curve (for both arms), never from a spline through samples.
+
+Write ``x = (dx/dt)^2`` for the squared path rate and ``u = d2x/dt2`` for the
+path acceleration, so ``dx/ds = 2 u`` along the path. Joint ``j`` moves with
+``qd_j = q_j' sqrt(x)`` and ``qdd_j = q_j' u + q_j'' x``. Between two grid
+points ``s_k < s_{k+1}`` (``Delta_k`` apart) a law of constant ``u_k`` has
+``x`` linear in ``s`` (TOPPRA's own model), which is a
+:class:`~schedule.timelaw.TimeLaw` of piecewise-constant acceleration.
+
+Two discretizations of the same limits are built on a grid:
+
+- **inner** (a feasible law): the acceleration limit at both ends of every
+  segment with the segment's ``u_k`` (TOPPRA's interpolation scheme) and the
+  velocity limit at every grid point. Between grid points the law is then
+  checked densely, and wherever it exceeds a limit the limit is tightened at
+  that segment alone and the law solved again (:func:`feasible_law`);
+- **outer** (a relaxation, for bounds): every continuous law satisfies it.
+  Averaging ``qdd_j = (q_j' x)'/2 + q_j'' x/2`` over a segment in ``s`` gives
+  ``(q_j'(s_{k+1}) x_{k+1} - q_j'(s_k) x_k) / (2 Delta_k) + avg(q_j'' x)/2``
+  in ``[-A_j, A_j]``; the average differs from the trapezoid of its end
+  values by at most ``L Delta_k / 4``, ``L`` a bound on ``|(q_j'' x)'|`` over
+  the segment, and the relaxed rows allow exactly that much more. The
+  velocity limit holds pointwise, at the grid points too (:func:`law_bound`).
+
+Both are solved the same way: TOPPRA's controllable sets (backward pass,
+its seidel LP solver), then an exact greedy forward pass that takes the
+largest ``x_{k+1}`` the rows and the controllable set allow (toppra's own
+forward pass shaves 0.01 % off ``x`` at every step, which compounds along
+accelerating stretches).
+"""
+
+from __future__ import annotations
+
+import itertools
+import logging
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from chart.errors import PlanningError
+from schedule.timelaw import TimeLaw
+
+FloatArray = NDArray[np.float64]
+PathFunction = Callable[[FloatArray], tuple[FloatArray, FloatArray, FloatArray]]
+
+NO_JOINTS = np.empty(0)
+#: Half-width of the grid-point pair placed around each path joint (where ``d2q/ds2`` may jump).
+JOINT_GAP = 1e-7
+#: Half-width (units of s) of the finer grid around each path joint, and how much finer it is.
+JOINT_WINDOW = 0.03
+JOINT_REFINEMENT = 4
+#: Grid spacing at a piece's ends relative to its mean spacing.
+END_GRADING = 0.02
+#: Grid points of the first refinement level on a unit of path parameter (at least :data:`MIN_SEGMENTS`).
+INITIAL_DENSITY = 256
+#: Fewest segments of any piece's grid.
+MIN_SEGMENTS = 64
+#: The grid is doubled until the duration moves by less than this share.
+CONVERGENCE = 1e-4
+#: Finest grid tried, segments per unit of path parameter.
+MAX_DENSITY = 32768
+#: Interior points per segment of the dense check between grid points (odd: one is the midpoint).
+CHECK_POINTS = 5
+#: Share of each limit the rows use.
+LIMIT_TARGET = 1.0 - 1e-5
+#: Share of each limit the dense check accepts, between the rows' share and 1: round-off at the rows
+#: passes, and the law's exact values stay below the limit between the samples too.
+CHECK_SHARE = 1.0 - 5e-6
+#: Rounds of reading the binding maps off a guess before the passes run step by step.
+SCAN_ROUNDS = 12
+#: Relative agreement of every step with a closed-form pass for it to stand.
+SCAN_TOLERANCE = 1e-12
+#: Steps run one by one where a closed-form pass first disagrees, before it is solved again.
+SCAN_WINDOW = 64
+#: Largest squared path rate considered (an unconstrained stage is capped here).
+LARGEST_X = 1e12
+#: Rounds of local tightening after a dense check found an excess.
+CORRECTION_ROUNDS = 6
+#: Factor on bounds taken from samples inside a segment (the sampled maximum is a hair below the supremum).
+SAMPLING_SAFETY = 1.25
+#: Grid segments per unit of path parameter of a lower bound.
+BOUND_DENSITY = 4096
+#: Rounds that tighten a lower bound's bounds on x over each segment.
+BOUND_ROUNDS = 3
+
+
+@dataclass(frozen=True)
+class _Rows:
+    """Discretized constraints of segment ``k`` at grid point ``k``: ``lower <= a u + b x <= upper``.
+
+    Parameters
+    ----------
+    grid : ndarray, shape (N + 1,)
+    a, b, lower, upper : ndarray, shape (N + 1, r)
+    x_max : ndarray, shape (N + 1,)
+        Upper bound of ``x`` at each grid point.
+    """
+
+    grid: FloatArray
+    a: FloatArray
+    b: FloatArray
+    lower: FloatArray
+    upper: FloatArray
+    x_max: FloatArray
+
+
+def _maximal_profile(rows: _Rows, guess: tuple[FloatArray, FloatArray] | None = None) -> tuple[FloatArray, FloatArray]:
+    """The pointwise largest ``x`` at the grid points that the rows allow from rest to rest.
+
+    TOPP-RA: the controllable sets backward from rest at the end, then the
+    greedy forward pass from rest at the start (both exact, no shaving).
+
+    Parameters
+    ----------
+    rows : _Rows
+    guess : (ndarray, ndarray), optional
+        Near values of the controllable sets' upper ends and of ``x`` (shape (N + 1,) each, e.g. from a
+        coarser grid); they only speed the passes up.
+
+    Returns
+    -------
+    x, controllable : ndarray, shape (N + 1,)
+        The law and the upper ends of the controllable sets (their lower ends are 0).
+    """
+    stage = _StageRows.of(rows)
+    controllable = _controllable_upper(stage, None if guess is None else guess[0])
+    return _forward_pass(stage, controllable, None if guess is None else guess[1]), controllable
+
+
+@dataclass(frozen=True)
+class _StageRows:
+    """Each stage's active rows solved for ``u``: ``lowest_r(x) <= u <= highest_r(x)``, all shape (N + 1, r).
+
+    With ``nu = b / a``: ``highest_r(x) = top_r - nu_r x`` and ``lowest_r(x) = bottom_r - nu_r x``.
+    Inactive rows (``a = 0`` or unbounded limits) hold ``nu = 0``, ``top = inf`` and ``bottom = -inf``.
+
+    Attributes
+    ----------
+    twice_delta : ndarray, shape (N,)
+        ``2 Delta_k``.
+    static_cap : ndarray, shape (N + 1,)
+        Largest ``x`` at stage ``k`` for which some ``u`` satisfies every row (and ``x_max``).
+    """
+
+    nu: FloatArray
+    top: FloatArray
+    bottom: FloatArray
+    twice_delta: FloatArray
+    static_cap: FloatArray
+
+    @classmethod
+    def of(cls, rows: _Rows) -> _StageRows:
+        a, b = rows.a, rows.b
+        active = (a != 0.0) & np.isfinite(rows.lower) & np.isfinite(rows.upper)
+        safe_a = np.where(active, a, 1.0)
+        nu = np.where(active, b / safe_a, 0.0)
+        top = np.where(active, np.where(a > 0.0, rows.upper, rows.lower) / safe_a, np.inf)
+        bottom = np.where(active, np.where(a > 0.0, rows.lower, rows.upper) / safe_a, -np.inf)
+        twice_delta = 2.0 * np.diff(rows.grid)
+        return cls(nu, top, bottom, twice_delta, _static_cap(rows, nu, top, bottom, twice_delta))
+
+
+def _static_cap(rows: _Rows, nu: FloatArray, top: FloatArray, bottom: FloatArray, twice_delta: FloatArray) -> FloatArray:
+    """Largest ``x`` per stage with ``max_r lowest_r(x) <= min_r highest_r(x)`` and ``x + 2 Delta u >= 0`` possible.
+
+    ``x = 0`` meets every condition (all limits bracket zero), and each is
+    linear in ``x``, so each caps ``x`` from above or not at all.
+    """
+    with np.errstate(invalid="ignore", divide="ignore"):
+        # lowest_r(x) <= highest_s(x):  x (nu_s - nu_r) <= top_s - bottom_r.
+        growth = nu[:, None, :] - nu[:, :, None]
+        pair_caps = np.full_like(growth, np.inf)
+        np.divide(top[:, None, :] - bottom[:, :, None], growth, out=pair_caps, where=growth > 0.0)
+        # highest_r(x) >= -x / (2 Delta):  x (nu_r - 1 / (2 Delta)) <= top_r.
+        steep = nu - 1.0 / np.append(twice_delta, np.inf)[:, None]
+        stop_caps = np.where(steep > 0.0, top / np.where(steep > 0.0, steep, 1.0), np.inf)
+        # Rows with a = 0 bound b x directly.
+        flat = (rows.a == 0.0) & (rows.b != 0.0)
+        flat_caps = np.where(flat, np.where(rows.b > 0.0, rows.upper, rows.lower) / np.where(flat, rows.b, 1.0), np.inf)
+    caps = np.minimum.reduce([pair_caps.min(axis=(1, 2)), stop_caps.min(axis=1), flat_caps.min(axis=1), rows.x_max])
+    return np.clip(caps, 0.0, LARGEST_X)
+
+
+def _controllable_upper(stage: _StageRows, guess: FloatArray | None = None) -> FloatArray:
+    """Upper ends of the controllable sets: the largest ``x_k`` from which the law can still stop at the end.
+
+    From ``x_k`` the least reachable ``x_{k+1}`` is ``x_k + 2 Delta max_r lowest_r(x_k)``, so ``x_k`` is
+    controllable while ``x_k (1 - 2 Delta nu_r) + 2 Delta bottom_r <= K_{k+1}`` for every row; rows with
+    ``1 - 2 Delta nu_r <= 0`` never bind (``bottom_r <= 0``).
+
+    Returns
+    -------
+    ndarray, shape (N + 1,)
+    """
+    slope = 1.0 - stage.twice_delta[:, None] * stage.nu[:-1]
+    binding = slope > 0.0
+    scale = np.where(binding, 1.0 / np.where(binding, slope, 1.0), 1.0)
+    offset = np.where(binding, -stage.twice_delta[:, None] * stage.bottom[:-1] * scale, np.inf)
+    reversed_guess = None if guess is None else guess[::-1]
+    return _recursion(scale[::-1], offset[::-1], stage.static_cap[-2::-1], reversed_guess)[::-1]
+
+
+def _forward_pass(stage: _StageRows, controllable: FloatArray, guess: FloatArray | None = None) -> FloatArray:
+    """Greedy forward pass: from each ``x_k`` the largest ``u_k`` the rows allow, capped by the controllable set.
+
+    ``x_{k+1} = min(K_{k+1}, min_r (x_k (1 - 2 Delta nu_r) + 2 Delta top_r))``.
+    """
+    slope = 1.0 - stage.twice_delta[:, None] * stage.nu[:-1]
+    offset = stage.twice_delta[:, None] * stage.top[:-1]
+    x = _recursion(slope, offset, controllable[1:].copy(), guess)
+    x[-1] = 0.0
+    return x
+
+
+def _recursion(slope: FloatArray, offset: FloatArray, cap: FloatArray, guess: FloatArray | None) -> FloatArray:
+    """``z_0 = 0``, ``z_{j+1} = max(min(cap_j, min_r (slope_jr z_j + offset_jr)), 0)`` for ``j < M``.
+
+    With a guess, the map that binds at each step is read off the guess and
+    the affine recursion of those maps is solved in closed form
+    (:func:`_affine_scan`). Its steps are checked against the true maps; up
+    to the first that disagrees it stands, a short stretch from there runs
+    step by step, and the rest is solved again with the new values as the
+    guess. Without a guess every step runs one by one.
+
+    Parameters
+    ----------
+    slope, offset : ndarray, shape (M, r)
+    cap : ndarray, shape (M,)
+    guess : ndarray, shape (M + 1,), optional
+
+    Returns
+    -------
+    ndarray, shape (M + 1,)
+    """
+    count = len(cap)
+    z = np.zeros(count + 1)
+    begin = 0
+    if guess is not None:
+        guess = guess.copy()
+        for _ in range(SCAN_ROUNDS):
+            part = slice(begin, count)
+            solved = _scan_from(slope[part], offset[part], cap[part], z[begin], guess[begin:])
+            agree = np.isclose(_step(slope[part], offset[part], cap[part], solved[:-1]), solved[1:], rtol=SCAN_TOLERANCE, atol=0.0)
+            if agree.all():
+                z[begin:] = solved
+                return z
+            first = int(np.argmin(agree))
+            z[begin : begin + first + 1] = solved[: first + 1]
+            guess[begin:] = solved
+            begin += first
+            end = min(begin + SCAN_WINDOW, count)
+            z[begin : end + 1] = _recursion_by_steps(slope[begin:end], offset[begin:end], cap[begin:end], z[begin])
+            begin = end
+            if begin == count:
+                return z
+    z[begin:] = _recursion_by_steps(slope[begin:], offset[begin:], cap[begin:], z[begin])
+    return z
+
+
+def _step(slope: FloatArray, offset: FloatArray, cap: FloatArray, z: FloatArray) -> FloatArray:
+    """One step of :func:`_recursion` from every ``z_j`` (shape (M,))."""
+    return np.maximum(np.minimum(cap, np.min(slope * z[:, None] + offset, axis=1)), 0.0)
+
+
+def _scan_from(slope: FloatArray, offset: FloatArray, cap: FloatArray, start: float, guess: FloatArray) -> FloatArray:
+    """The recursion from ``z_0 = start`` with each step's map chosen where it binds at ``guess``, shape (M + 1,)."""
+    steps = np.arange(len(cap))
+    values = slope * guess[:-1, None] + offset
+    choice = np.argmin(values, axis=1)
+    chosen = values[steps, choice]
+    held = cap <= chosen
+    floored = np.minimum(cap, chosen) < 0.0
+    a = np.where(held | floored, 0.0, slope[steps, choice])
+    b = np.where(floored, 0.0, np.where(held, cap, offset[steps, choice]))
+    return _affine_scan(a, b, start)
+
+
+def _recursion_by_steps(slope: FloatArray, offset: FloatArray, cap: FloatArray, start: float) -> FloatArray:
+    """:func:`_recursion` from ``z_0 = start`` one step at a time, shape (M + 1,)."""
+    z = np.empty(len(cap) + 1)
+    current = z[0] = start
+    for k, (slopes, offsets, ceiling) in enumerate(zip(slope.tolist(), offset.tolist(), cap.tolist(), strict=True)):
+        current = max(min([ceiling] + [current * s + o for s, o in zip(slopes, offsets, strict=True)]), 0.0)
+        z[k + 1] = current
+    return z
+
+
+def _affine_scan(a: FloatArray, b: FloatArray, start: float) -> FloatArray:
+    """``z_0 = start``, ``z_{j+1} = a_j z_j + b_j`` in closed form (``a_j = 0`` restarts at ``b_j``).
+
+    Within a stretch between restarts starting at ``m``,
+    ``z_j = (P_j / P_m) (z_m + sum_{m <= i < j} b_i P_m / P_{i+1})`` with ``P_j = prod_{i<j} a_i``;
+    the products are kept as logarithms and signs, relative to the stretch's start, and a
+    stretch whose products would leave the floating-point range restarts where they would.
+
+    Returns
+    -------
+    ndarray, shape (M + 1,)
+    """
+    restart = a == 0.0
+    logs = np.concatenate([[0.0], np.cumsum(np.log(np.where(restart, 1.0, np.abs(a))))])
+    negatives = np.concatenate([[0], np.cumsum((a < 0.0) & ~restart)])
+    sign = 1.0 - 2.0 * (negatives % 2)
+    index = np.arange(len(a) + 1)
+    start_index = np.maximum.accumulate(np.where(np.concatenate([[True], restart]), index, 0))
+    start_value = np.where(start_index == 0, start, b[np.maximum(start_index - 1, 0)])
+    relative = sign * sign[start_index] * np.exp(logs - logs[start_index])
+    terms = np.where(restart, 0.0, b / relative[1:])
+    partial = np.concatenate([[0.0], np.cumsum(terms)])
+    return relative * (start_value + partial - partial[start_index])
+
+
+def _segment_samples(
+    evaluate: PathFunction, grid: FloatArray, interior: int = CHECK_POINTS
+) -> tuple[FloatArray, FloatArray]:
+    """``dq/ds`` and ``d2q/ds2`` at both ends and ``interior`` (odd) evenly spaced inner points of each segment.
+
+    The ends may be rest points at sharp corners, where the path returns
+    the derivative after the corner: they are taken from just inside.
+
+    Returns
+    -------
+    dq, ddq : ndarray, shape (N, interior + 2, dof)
+    """
+    fractions = np.linspace(0.0, 1.0, interior + 2)
+    positions = grid[:-1, None] + np.diff(grid)[:, None] * fractions[None, :]
+    nudge = 1e-12 * max(1.0, abs(grid[-1]))
+    positions[0, 0] += nudge
+    positions[-1, -1] -= nudge
+    _, dq, ddq = evaluate(positions.ravel())
+    shape = (*positions.shape, -1)
+    return dq.reshape(shape), ddq.reshape(shape)
+
+
+def _sample_offsets(grid: FloatArray, count: int) -> FloatArray:
+    """``s - s_k`` of the ``count`` samples per segment of :func:`_segment_samples`, shape (N, count)."""
+    return np.diff(grid)[:, None] * np.linspace(0.0, 1.0, count)[None, :]
+
+
+def _inner_rows(
+    grid: FloatArray,
+    dq: FloatArray,
+    ddq: FloatArray,
+    vlim: FloatArray,
+    alim: FloatArray,
+    shrink: FloatArray | float = LIMIT_TARGET,
+) -> _Rows:
+    """The feasible rows: acceleration at the start, middle and end of each segment; velocity over each segment.
+
+    With ``x = x_k + 2 u (s - s_k)`` on segment ``k``, ``qdd_j(s) = (q_j'(s) + 2 (s - s_k) q_j''(s)) u +
+    q_j''(s) x_k`` is linear in ``(u, x_k)`` at every ``s``. ``x_k`` is capped by the least velocity cap
+    over both segments that meet at grid point ``k``, so the linear ``x`` between grid points stays
+    under the cap at every sample. ``shrink`` (scalar or shape (N,)) scales segment ``k``'s limits.
+    """
+    count = dq.shape[1]
+    offsets = _sample_offsets(grid, count)
+    chosen = [0, (count - 1) // 2, count - 1]
+    a = dq[:, chosen] + 2.0 * offsets[:, chosen, None] * ddq[:, chosen]
+    b = ddq[:, chosen]
+    count = len(chosen) * dq.shape[2]
+    a, b = a.reshape(len(a), count), b.reshape(len(b), count)
+    share = np.broadcast_to(shrink, (len(dq),))
+    upper = share[:, None] * np.tile(alim, len(chosen))[None, :]
+    segment_cap = np.min(_velocity_cap(dq, share[:, None, None] * vlim), axis=1)
+    x_max = np.minimum(np.append(segment_cap, np.inf), np.insert(segment_cap, 0, np.inf))
+    pad = np.zeros((1, count))
+    return _Rows(grid, np.vstack([a, pad]), np.vstack([b, pad]), np.vstack([-upper, pad]), np.vstack([upper, pad]), x_max)
+
+
+def _velocity_cap(dq: FloatArray, vlim: FloatArray) -> FloatArray:
+    """Largest ``x`` with every ``|q_j' sqrt(x)| <= vlim_j``: ``dq`` (..., dof) and ``vlim`` broadcastable, shape (...)."""
+    with np.errstate(divide="ignore"):
+        return np.min((vlim / np.abs(dq)) ** 2, axis=-1)
+
+
+def _excess(
+    grid: FloatArray, x: FloatArray, dq: FloatArray, ddq: FloatArray, vlim: FloatArray, alim: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """Largest velocity and acceleration ratio to the limit at the samples of each segment, each shape (N,)."""
+    u = np.diff(x) / (2.0 * np.diff(grid))
+    x_inside = np.maximum(x[:-1, None] + 2.0 * u[:, None] * _sample_offsets(grid, dq.shape[1]), 0.0)
+    velocity = np.abs(dq) * np.sqrt(x_inside)[:, :, None] / vlim
+    accel = np.abs(dq * u[:, None, None] + ddq * x_inside[:, :, None]) / alim
+    return velocity.max(axis=(1, 2)), accel.max(axis=(1, 2))
+
+
+def feasible_law(
+    grid: FloatArray,
+    dq: FloatArray,
+    ddq: FloatArray,
+    velocity_limit: FloatArray,
+    acceleration_limit: FloatArray,
+    guess: tuple[FloatArray, FloatArray] | None = None,
+) -> FloatArray:
+    """The feasible rows' maximal law on ``grid``, tightened locally until it holds at every sample.
+
+    Parameters
+    ----------
+    grid : ndarray, shape (N + 1,)
+    dq, ddq : ndarray, shape (N, P, dof)
+        From :func:`_segment_samples`.
+    velocity_limit, acceleration_limit : ndarray, shape (dof,)
+    guess : (ndarray, ndarray), optional
+        As for :func:`_maximal_profile`.
+
+    Returns
+    -------
+    ndarray, shape (N + 1,)
+        ``x = (ds/dt)^2`` at the grid points; 0 at both ends.
+
+    Raises
+    ------
+    PlanningError
+        If the local tightening does not settle.
+    """
+    vlim, alim = np.asarray(velocity_limit, dtype=float), np.asarray(acceleration_limit, dtype=float)
+    shrink = np.full(len(grid) - 1, LIMIT_TARGET)
+    for _ in range(CORRECTION_ROUNDS):
+        x, controllable = _maximal_profile(_inner_rows(grid, dq, ddq, vlim, alim, shrink), guess)
+        guess = controllable, x
+        ratio = np.maximum(*_excess(grid, x, dq, ddq, vlim, alim))
+        over = ratio > CHECK_SHARE
+        if not over.any():
+            return x
+        # Tighten only the segments that broke a limit, by twice the share they broke it by.
+        shrink[over] *= (LIMIT_TARGET / ratio[over]) ** 2
+    raise PlanningError(f"the time law on [{grid[0]:.4g}, {grid[-1]:.4g}] did not settle within its limits")
+
+
+def piece_grid(a: float, b: float, segments: int, joints: FloatArray = NO_JOINTS) -> FloatArray:
+    """Grid of ``segments`` on ``[a, b]``, finer towards both ends and around every path joint.
+
+    Both ends of a piece are rest points, where the time a law spends is
+    most sensitive to the grid, so the spacing there is :data:`END_GRADING`
+    of the mean. Curvature, hence ``d2q/ds2``, may jump where two path pieces
+    meet: within :data:`JOINT_WINDOW` of a joint the grid is
+    :data:`JOINT_REFINEMENT` times finer, and a close pair of points just
+    before and after it lets the rows see both sides of the jump.
+    """
+    uniform = np.linspace(0.0, 1.0, segments + 1)
+    grid = a + (b - a) * (uniform - (1.0 - END_GRADING) * np.sin(2.0 * np.pi * uniform) / (2.0 * np.pi))
+    grid[[0, -1]] = a, b
+    inner = joints[(joints > a + 2 * JOINT_GAP) & (joints < b - 2 * JOINT_GAP)]
+    local_step = (b - a) / (segments * JOINT_REFINEMENT)
+    windows = [
+        np.arange(max(a, joint - JOINT_WINDOW), min(b, joint + JOINT_WINDOW), local_step) for joint in inner
+    ]
+    points = np.unique(np.concatenate([grid, *windows, inner - JOINT_GAP, inner + JOINT_GAP]))
+    return _thinned(points, 0.5 * JOINT_GAP)
+
+
+def _thinned(points: FloatArray, gap: float) -> FloatArray:
+    """Sorted points without any closer than ``gap`` to the one before; both ends kept.
+
+    Joints closer than the gap would give stages of almost no length.
+    """
+    keep = np.concatenate([[True], np.diff(points) >= gap])
+    keep[-1] = True
+    kept = points[keep]
+    if len(kept) > 2 and kept[-1] - kept[-2] < gap:
+        kept = np.delete(kept, -2)
+    return kept
+
+
+def _duration(grid: FloatArray, x: FloatArray) -> float:
+    """Time of the piecewise-constant-``u`` law through ``(grid, x)``, s."""
+    rate = np.sqrt(x)
+    return float(np.sum(2.0 * np.diff(grid) / (rate[:-1] + rate[1:])))
+
+
+def time_optimal_law(
+    evaluate: PathFunction,
+    interval: tuple[float, float],
+    velocity_limit: FloatArray,
+    acceleration_limit: FloatArray,
+    joints: FloatArray = NO_JOINTS,
+    start_time: float = 0.0,
+    convergence: float = CONVERGENCE,
+) -> TimeLaw:
+    """Time-optimal rest-to-rest law of a path parameter, every limit held everywhere on the path.
+
+    The grid is doubled from :data:`INITIAL_DENSITY` until the duration moves
+    by less than ``convergence`` (the discretization error is first order,
+    so the last level is within about that share of the continuous optimum).
+
+    Parameters
+    ----------
+    evaluate : callable
+        ``x (m,) -> (q, dq/dx, d2q/dx2)``, each shape (m, dof), rad.
+    interval : (float, float)
+        Path parameter range ``[a, b]``.
+    velocity_limit, acceleration_limit : ndarray, shape (dof,)
+        rad/s and rad/s^2, used in full.
+    joints : ndarray
+        Path parameter values where ``d2q/dx2`` may jump.
+    start_time : float
+        Time of the law's first knot, s.
+    convergence : float
+        Relative change of the duration between two levels that ends the refinement.
+
+    Returns
+    -------
+    TimeLaw
+
+    Raises
+    ------
+    PlanningError
+        If no feasible parametrization exists.
+    """
+    a, b = interval
+    segments = max(int(INITIAL_DENSITY * (b - a)), MIN_SEGMENTS)
+    vlim, alim = np.asarray(velocity_limit, dtype=float), np.asarray(acceleration_limit, dtype=float)
+    previous, coarse = np.inf, None
+    while True:
+        grid = piece_grid(a, b, segments, joints)
+        dq, ddq = _segment_samples(evaluate, grid, interior=1)
+        guess = None if coarse is None else tuple(np.interp(grid, coarse[0], values) for values in coarse[1:])
+        # The levels compare the rows' own laws; only the last is checked and tightened between samples
+        # (that moves its duration by far less than the convergence share).
+        x, controllable = _maximal_profile(_inner_rows(grid, dq, ddq, vlim, alim), guess)
+        duration = _duration(grid, x)
+        if abs(previous - duration) <= convergence * duration or segments >= MAX_DENSITY * max(b - a, 1.0):
+            law = feasible_law(grid, *_segment_samples(evaluate, grid), vlim, alim, (controllable, x))
+            return TimeLaw.from_grid(grid, np.sqrt(law), start_time)
+        previous, segments, coarse = duration, 2 * segments, (grid, controllable, x)
+
+
+def rest_to_rest_law(
+    evaluate: PathFunction,
+    stops: FloatArray,
+    velocity_limit: FloatArray,
+    acceleration_limit: FloatArray,
+    joints: FloatArray = NO_JOINTS,
+    convergence: float = CONVERGENCE,
+) -> TimeLaw:
+    """Time-optimal law over ``[stops[0], stops[-1]]`` resting at every inner stop.
+
+    Sharp corners and waiting points are stops: the joint path's first
+    derivative may jump there, which only a motion at rest can follow.
+    ``joints`` are parameter values where the second derivative may jump.
+    ``convergence`` is :func:`time_optimal_law`'s, per piece.
+    """
+    laws = [
+        time_optimal_law(
+            evaluate, (float(lo), float(hi)), velocity_limit, acceleration_limit, joints, convergence=convergence
+        )
+        for lo, hi in itertools.pairwise(stops)
+        if hi > lo
+    ]
+    law = laws[0]
+    for nxt in laws[1:]:
+        law = law.then(nxt)
+    return law
+
+
+@dataclass(frozen=True)
+class TimeBound:
+    """Lower bounds on the times of every feasible rest-to-rest law of one path, at grid points.
+
+    Parameters
+    ----------
+    grid : ndarray, shape (N + 1,)
+        Path positions, increasing.
+    elapsed : ndarray, shape (N + 1,)
+        ``elapsed[k]``: a lower bound on the time any feasible law takes from
+        the start to ``grid[k]``; ``elapsed[-1] - elapsed[k]`` one on the time
+        from ``grid[k]`` to the end, s.
+    """
+
+    grid: FloatArray
+    elapsed: FloatArray
+
+    @property
+    def duration(self) -> float:
+        """A lower bound on the duration of every feasible law, s."""
+        return float(self.elapsed[-1])
+
+    def arrival(self, s: FloatArray) -> FloatArray:
+        """Least time to reach each ``s`` (the grid point at or before it), s."""
+        k = np.clip(np.searchsorted(self.grid, s, side="right") - 1, 0, len(self.grid) - 1)
+        return self.elapsed[k]
+
+    def remaining(self, s: FloatArray) -> FloatArray:
+        """Least time from each ``s`` to the end (from the grid point at or after it), s."""
+        k = np.clip(np.searchsorted(self.grid, s, side="left"), 0, len(self.grid) - 1)
+        return self.elapsed[-1] - self.elapsed[k]
+
+    def then(self, other: TimeBound) -> TimeBound:
+        """This path followed by ``other`` (they meet at a rest point)."""
+        return TimeBound(
+            np.concatenate([self.grid, other.grid[1:]]),
+            np.concatenate([self.elapsed, self.elapsed[-1] + other.elapsed[1:]]),
+        )
+
+
+def _outer_rows(
+    grid: FloatArray, dq: FloatArray, ddq: FloatArray, vlim: FloatArray, alim: FloatArray, x_segment: FloatArray
+) -> tuple[_Rows, FloatArray]:
+    """The relaxed rows every feasible law satisfies, given a bound on its ``x`` over each segment.
+
+    Parameters
+    ----------
+    dq, ddq : ndarray, shape (N, P, dof)
+        From :func:`_segment_samples`.
+    x_segment : ndarray, shape (N,)
+        Upper bound of ``x`` anywhere on each segment.
+
+    Returns
+    -------
+    rows : _Rows
+    rates : (ndarray, ndarray), each shape (N,)
+        Upper bounds of ``u`` and of ``-u`` anywhere on each segment (:func:`_rate_bounds`).
+    """
+    rising, falling = _rate_bounds(dq, ddq, alim, x_segment)
+    delta = np.diff(grid)
+    spacing = (delta / (dq.shape[1] - 1))[:, None, None]
+    # The average of q_j'' x over a segment is within L delta / 4 of its trapezoid, where
+    # L >= |(q_j'' x)'| = |q_j''' x + 2 q_j'' u|; q''' comes from differences of the dense samples.
+    third = np.max(np.abs(np.diff(ddq, axis=1)) / spacing, axis=1)
+    steepest = np.maximum(rising, falling)[:, None]
+    lipschitz = third * x_segment[:, None] + 2.0 * np.max(np.abs(ddq), axis=1) * steepest
+    slack = np.vstack([SAMPLING_SAFETY * lipschitz * delta[:, None] / 4.0, np.zeros((1, dq.shape[2]))])
+    start_dq, start_ddq = np.vstack([dq[:, 0], dq[-1:, -1]]), np.vstack([ddq[:, 0], ddq[-1:, -1]])
+    end_dq, end_ddq = np.vstack([dq[:, -1], dq[-1:, -1]]), np.vstack([ddq[:, -1], ddq[-1:, -1]])
+    step = np.append(delta, 1.0)[:, None]
+    a = end_dq + step * end_ddq / 2.0
+    b = (end_dq - start_dq) / (2.0 * step) + (start_ddq + end_ddq) / 4.0
+    upper = alim[None, :] + slack
+    return _Rows(grid, a, b, -upper, upper, _velocity_cap(start_dq, vlim[None, :])), (rising, falling)
+
+
+def _rate_bounds(
+    dq: FloatArray, ddq: FloatArray, alim: FloatArray, x_segment: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """Bounds of ``u`` and ``-u`` anywhere on each segment, each shape (N,).
+
+    Joint ``j``'s limit alone gives ``u <= (A_j + max(0, -sign(q_j') q_j'') x) / |q_j'|`` and
+    ``-u <= (A_j + max(0, sign(q_j') q_j'') x) / |q_j'|`` for ``0 <= x <= x_segment``.
+    """
+    toward = np.sign(dq) * ddq
+    x = x_segment[:, None, None]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        up = np.min((alim + np.maximum(-toward, 0.0) * x) / np.abs(dq), axis=2)
+        down = np.min((alim + np.maximum(toward, 0.0) * x) / np.abs(dq), axis=2)
+    return SAMPLING_SAFETY * np.max(up, axis=1), SAMPLING_SAFETY * np.max(down, axis=1)
+
+
+def _segment_time_bounds(
+    grid: FloatArray, x_hat: FloatArray, rates: tuple[FloatArray, FloatArray], x_segment: FloatArray
+) -> FloatArray:
+    """Least time on each segment of any ``x`` at most ``x_hat`` at its ends and ``x_segment`` on it.
+
+    Such an ``x`` grows by at most ``2 U+`` and falls by at most ``2 U-`` per unit of ``s``, so it
+    stays under the tent ``min(x_k + 2 U+ (s - s_k), x_{k+1} + 2 U- (s_{k+1} - s))``, over which
+    ``int ds / sqrt(x)`` is exact.
+
+    Returns
+    -------
+    ndarray, shape (N,)
+        s.
+    """
+    rising, falling = rates
+    delta = np.diff(grid)
+    left, right = x_hat[:-1], x_hat[1:]
+    peak = np.clip((right - left + 2.0 * falling * delta) / (2.0 * (rising + falling)), 0.0, delta)
+    rise = 2.0 * peak / (np.sqrt(left + 2.0 * rising * peak) + np.sqrt(left))
+    fall = 2.0 * (delta - peak) / (np.sqrt(right + 2.0 * falling * (delta - peak)) + np.sqrt(right))
+    return np.maximum(rise + fall, delta / np.sqrt(x_segment))
+
+
+def law_bound(
+    evaluate: PathFunction,
+    interval: tuple[float, float],
+    velocity_limit: FloatArray,
+    acceleration_limit: FloatArray,
+    joints: FloatArray = NO_JOINTS,
+    segments: int | None = None,
+) -> TimeBound:
+    """Provable lower bounds on the time of every feasible rest-to-rest law over ``interval``.
+
+    Argument: any feasible continuous law's ``x`` at the grid points
+    satisfies the outer rows (module docstring), so it is at most their
+    pointwise maximal solution ``x_hat``: the greedy forward pass is maximal
+    because each row's cap on ``x_{k+1}`` grows with ``x_k`` (rows where it
+    would not, a joint whose ``dq/ds`` nearly vanishes, are dropped, which
+    only relaxes further). On a segment ``|u|`` is bounded through every
+    joint's limit by the bound on ``x`` there, so ``x`` stays under a tent
+    over its end values, which bounds the segment's time from below
+    (:func:`_segment_time_bounds`). The bound on ``x`` over a segment starts
+    as the velocity cap and is tightened to the tent's top in
+    :data:`BOUND_ROUNDS` rounds, each of them valid on its own.
+
+    Parameters
+    ----------
+    segments : int, optional
+        Grid segments; by default :data:`BOUND_DENSITY` per unit of path parameter.
+    """
+    a, b = interval
+    vlim, alim = np.asarray(velocity_limit, dtype=float), np.asarray(acceleration_limit, dtype=float)
+    if segments is None:
+        segments = max(int(BOUND_DENSITY * (b - a)), MIN_SEGMENTS)
+    grid = piece_grid(a, b, segments, joints)
+    dq, ddq = _segment_samples(evaluate, grid)
+    delta = np.diff(grid)
+    caps = _velocity_cap(dq.reshape(-1, dq.shape[2]), vlim).reshape(len(delta), -1)
+    x_segment = SAMPLING_SAFETY * np.max(caps, axis=1)
+    guess = None
+    for _ in range(BOUND_ROUNDS):
+        rows, rates = _outer_rows(grid, dq, ddq, vlim, alim, x_segment)
+        x, controllable = _maximal_profile(_monotone_rows(rows), guess)
+        guess = controllable, x
+        # Round-off in the passes may leave x a hair low: lift it before it bounds anything.
+        x_hat = x * (1.0 + 1e-8) + 1e-15
+        x_segment = np.minimum(x_segment, np.minimum(x_hat[:-1] + 2.0 * rates[0] * delta, x_hat[1:] + 2.0 * rates[1] * delta))
+    times = _segment_time_bounds(grid, x_hat, rates, x_segment)
+    return TimeBound(grid, np.concatenate([[0.0], np.cumsum(times)]))
+
+
+def _monotone_rows(rows: _Rows) -> _Rows:
+    """The rows without those whose cap on ``x_{k+1}`` falls as ``x_k`` grows (``1 - 2 Delta b / a <= 0``)."""
+    delta = np.append(np.diff(rows.grid), 0.0)[:, None]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        keep = (rows.a != 0.0) & (1.0 - 2.0 * delta * rows.b / rows.a > 0.0)
+    return _Rows(
+        rows.grid, rows.a, rows.b, np.where(keep, rows.lower, -np.inf), np.where(keep, rows.upper, np.inf), rows.x_max
+    )
+
+
+def rest_to_rest_bound(
+    evaluate: PathFunction,
+    stops: FloatArray,
+    velocity_limit: FloatArray,
+    acceleration_limit: FloatArray,
+    joints: FloatArray = NO_JOINTS,
+) -> TimeBound:
+    """:func:`law_bound` over ``[stops[0], stops[-1]]`` for laws that rest at every inner stop."""
+    bounds = [
+        law_bound(evaluate, (float(lo), float(hi)), velocity_limit, acceleration_limit, joints)
+        for lo, hi in itertools.pairwise(stops)
+        if hi > lo
+    ]
+    bound = bounds[0]
+    for nxt in bounds[1:]:
+        bound = bound.then(nxt)
+    return bound
+
+
+logging.getLogger(__name__).addHandler(logging.NullHandler())
