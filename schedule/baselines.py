@@ -1,20 +1,24 @@
 """Baseline coordinations: what practice does without a coordination chart.
 
-Each function returns a complete :class:`~schedule.motion.Motion` or ``None``
-when the rule gives no collision-free schedule here. All are verified later
-like any other candidate.
+Each rule returns a complete :class:`~schedule.motion.Motion` or ``None``
+when it gives no collision-free schedule here. All are verified later like
+any other candidate. :data:`BASELINES` registers them once, name to rule;
+results, the bench and the command line read the names from there.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
+from functools import partial
 
 import numpy as np
 from numpy.typing import NDArray
 
 from chart.coordination import CoordinationChart
 from chart.scenario import Scenario
-from schedule.motion import IndependentMotion, MonotoneCurve, Motion, arm_law, time_curve
+from schedule.motion import IndependentMotion, MonotoneCurve, Motion, arm_bound, arm_law, time_curve
+from schedule.reachability import TimeBound
 from schedule.timelaw import TimeLaw
 
 FloatArray = NDArray[np.float64]
@@ -23,45 +27,49 @@ FloatArray = NDArray[np.float64]
 PLAN_MARGIN = 1e-3
 #: Time samples per second used to check a planned motion against the chart's margin.
 CHECK_RATE = 1000.0
-#: Delays tried before bisecting to the least safe one.
-DELAY_STEPS = 48
+#: Time samples per second of the exact-geometry checks while a delay is bisected.
+DELAY_CHECK_RATE = 10000.0
+#: Refinement share of the waiting arm's laws in an interlock (practice's baseline, timed to about 0.1 %).
+INTERLOCK_CONVERGENCE = 1e-3
+#: A least safe delay is bisected to this width, s.
+DELAY_TOLERANCE = 1e-6
 
 
 @dataclass(frozen=True)
 class ArmProfiles:
-    """Each arm's own time-optimal law from s = 0 to 1 (resting at its sharp corners).
+    """Each arm alone, from s = 0 to 1, resting at its sharp corners.
 
     Parameters
     ----------
     laws : tuple of TimeLaw
-        At 99.8 % of the limits, as every exported schedule.
-    optimal : tuple of TimeLaw
-        At the full limits: ``T1*`` and ``T2*``, and the bounds built on them.
+        The time-optimal laws at the full limits: ``T1*`` and ``T2*``, within
+        :data:`~schedule.reachability.CONVERGENCE` of the continuous optimum.
+    bounds : tuple of TimeBound
+        Provable lower bounds on every feasible law's times.
     """
 
     laws: tuple[TimeLaw, TimeLaw]
-    optimal: tuple[TimeLaw, TimeLaw]
+    bounds: tuple[TimeBound, TimeBound]
 
     @property
-    def bounds(self) -> tuple[float, float]:
+    def durations(self) -> tuple[float, float]:
         """``(T1*, T2*)``, s."""
-        return self.optimal[0].duration, self.optimal[1].duration
+        return self.laws[0].duration, self.laws[1].duration
 
     @property
     def lower_bound(self) -> float:
         """``max(T1*, T2*)``, s."""
-        return max(self.bounds)
+        return max(self.durations)
 
 
 def arm_profiles(scenario: Scenario) -> ArmProfiles:
-    """Per-arm time-optimal profiles and the lower bound."""
-    laws = (arm_law(scenario, 0), arm_law(scenario, 1))
-    return ArmProfiles(laws, (arm_law(scenario, 0, limit_share=1.0), arm_law(scenario, 1, limit_share=1.0)))
+    """Per-arm time-optimal laws and their lower bounds."""
+    return ArmProfiles((arm_law(scenario, 0), arm_law(scenario, 1)), (arm_bound(scenario, 0), arm_bound(scenario, 1)))
 
 
-def least_margin(scenario: Scenario, motion: Motion) -> float:
-    """Least chart margin (link gap minus clearance) over the motion, sampled at :data:`CHECK_RATE`."""
-    times = np.linspace(0.0, motion.duration, max(int(motion.duration * CHECK_RATE), 2) + 1)
+def least_margin(scenario: Scenario, motion: Motion, rate: float = CHECK_RATE) -> float:
+    """Least chart margin (link gap minus clearance) over the motion, sampled at ``rate`` per second."""
+    times = np.linspace(0.0, motion.duration, max(int(motion.duration * rate), 2) + 1)
     s = motion.progress(times)[0]
     return float(scenario.margin(s[:, 0], s[:, 1]).min())
 
@@ -70,56 +78,99 @@ def _ordered(first: int, lead: TimeLaw, follow: TimeLaw) -> IndependentMotion:
     return IndependentMotion((lead, follow) if first == 0 else (follow, lead))
 
 
+def screened_delay(chart: CoordinationChart, laws: tuple[TimeLaw, TimeLaw], first: int) -> float:
+    """Least delay of the other arm that the chart, read conservatively between its columns, calls safe, s.
+
+    From the arrival-time tables: robot 1 is between columns ``k`` and
+    ``k + 1`` from ``A = t1(s1_k)`` to ``B = t1(s1_{k+1})``; robot 2 is inside
+    a collision interval ``[lo, hi]`` of either column from ``L = t2(lo)`` to
+    ``H = t2(hi)``. Delaying robot 2 by ``d`` collides for ``d`` in
+    ``(A - H, B - L)``; delaying robot 1, for ``d`` in ``(L - B, H - A)``.
+    An arm rests at ``s = 0`` before it starts and at ``s = 1`` after it ends:
+    robot 1's first span starts at minus infinity, its last column lasts to
+    plus infinity, and so do robot 2's intervals that reach 0 or 1. The least
+    ``d >= 0`` outside every such open interval is returned.
+    """
+    arrive1 = np.array([laws[0].time_at(float(v)) for v in chart.s1])
+    arrive1[0] = -np.inf
+    spans = [(arrive1[k], arrive1[k + 1], np.concatenate(chart.intervals[k : k + 2])) for k in range(chart.columns - 1)]
+    spans.append((arrive1[-1], np.inf, chart.intervals[-1]))
+    unsafe = []
+    for a, b, intervals in spans:
+        for lo, hi in intervals.reshape(-1, 2):
+            low, high = _arrivals(laws[1], np.array([lo, hi]))
+            unsafe.append((a - high, b - low) if first == 0 else (low - b, high - a))
+    delay = 0.0
+    for start, end in sorted(unsafe):
+        if start >= delay:
+            break
+        delay = max(delay, end)
+    return delay
+
+
+def _arrivals(law: TimeLaw, s: FloatArray) -> FloatArray:
+    """First time the law reaches each ``s``; ``-inf`` at ``s = 0`` and ``+inf`` at ``s = 1`` (it rests there)."""
+    times = np.array([law.time_at(float(v)) for v in s])
+    return np.where(s <= 0.0, -np.inf, np.where(s >= 1.0, np.inf, times))
+
+
 def min_delay(scenario: Scenario, chart: CoordinationChart, profiles: ArmProfiles, first: int) -> Motion | None:
     """Robot ``first`` runs its own optimal motion; the other the same, the least safe delay later.
 
-    Delays on a grid are screened on the chart (fast, conservative between
-    columns); around the first one it passes, the grid step is settled and
-    bisected on the exact geometry.
+    The delay the chart screen calls safe is confirmed on the exact geometry,
+    then the least exactly safe delay below it is bisected to
+    :data:`DELAY_TOLERANCE`. Each exact check covers only the time window in
+    which the leading arm is inside the shared zone; the chosen motion is
+    verified whole later, like every candidate.
     """
     lead, follow = profiles.laws[first], profiles.laws[1 - first]
+    zones = shared_zones(chart)
+    if zones is None:
+        return _ordered(first, lead, follow)
+    lead_window = (lead.time_at(zones[first][0]), lead.time_at(zones[first][1]))
+    follow_window = (follow.time_at(zones[1 - first][0]), follow.time_at(zones[1 - first][1]))
 
     def motion(delay: float) -> IndependentMotion:
         return _ordered(first, lead, follow.delayed(delay))
 
-    def clear_on_chart(delay: float) -> bool:
-        moving = motion(delay)
-        times = np.linspace(0.0, moving.duration, max(int(moving.duration * CHECK_RATE), 2) + 1)
-        s = moving.progress(times)[0]
-        return not chart.collides(s[:, 0], s[:, 1]).any()
-
     def clear(delay: float) -> bool:
-        return least_margin(scenario, motion(delay)) >= PLAN_MARGIN
+        # The arms can meet only while both are in their zones.
+        start, end = max(lead_window[0], follow_window[0] + delay), min(lead_window[1], follow_window[1] + delay)
+        if end <= start:
+            return True
+        times = np.linspace(start, end, max(int((end - start) * DELAY_CHECK_RATE), 2) + 1)
+        s = motion(delay).progress(times)[0]
+        return bool(scenario.margin(s[:, 0], s[:, 1]).min() >= PLAN_MARGIN)
 
-    delays = np.linspace(0.0, lead.end, DELAY_STEPS + 1)
-    k = next((k for k, d in enumerate(delays) if clear_on_chart(float(d))), None)
-    if k is None:
+    safe = screened_delay(chart, profiles.laws, first)
+    if not np.isfinite(safe):
         return None
-    # The chart screen is conservative between its columns: settle the grid step on the exact geometry.
-    while k < DELAY_STEPS and not clear(float(delays[k])):
-        k += 1
-    while k > 0 and clear(float(delays[k - 1])):
-        k -= 1
-    if not clear(float(delays[k])):
-        return None
-    return motion(_least(clear, float(delays[k - 1]), float(delays[k])) if k > 0 else 0.0)
+    step = 2.0 * max(lead.duration, follow.duration) / (chart.columns - 1)
+    # The screen is conservative between columns: settle upward if it was not, then step down to a bracket.
+    while not clear(safe):
+        safe += step
+        if safe > lead.duration:
+            return None
+    unsafe = max(safe - step, 0.0)
+    while unsafe > 0.0 and clear(unsafe):
+        safe, unsafe = unsafe, max(unsafe - step, 0.0)
+    if unsafe == 0.0 and clear(0.0):
+        return motion(0.0)
+    return motion(_least(clear, unsafe, safe))
 
 
-def _least(holds, lo: float, hi: float, tolerance: float = 1e-4) -> float:
-    """Bisect to the least value in ``(lo, hi]`` where ``holds`` (true at ``hi``, false at ``lo``).
-
-    0.1 ms is finer than any sample step a schedule is exported at.
-    """
+def _least(holds: Callable[[float], bool], lo: float, hi: float, tolerance: float = DELAY_TOLERANCE) -> float:
+    """Bisect to the least value in ``(lo, hi]`` where ``holds`` (true at ``hi``, false at ``lo``)."""
     while hi - lo > tolerance:
         mid = 0.5 * (lo + hi)
         lo, hi = (lo, mid) if holds(mid) else (mid, hi)
     return hi
 
 
-def sequential(profiles: ArmProfiles, first: int) -> Motion:
-    """Robot ``first`` completes its motion, then the other starts."""
+def sequential(scenario: Scenario, chart: CoordinationChart, profiles: ArmProfiles, first: int) -> Motion | None:
+    """Robot ``first`` completes its motion, then the other starts (if even that is collision-free)."""
     lead, follow = profiles.laws[first], profiles.laws[1 - first]
-    return _ordered(first, lead, follow.delayed(lead.end))
+    return _if_clear(scenario, _ordered(first, lead, follow.delayed(lead.end)))
 
 
 def shared_zones(chart: CoordinationChart) -> tuple[tuple[float, float], tuple[float, float]] | None:
@@ -148,17 +199,37 @@ def interlock(scenario: Scenario, chart: CoordinationChart, profiles: ArmProfile
     entry = zones[1 - first][0]
     own = profiles.laws[1 - first]
     if own.time_at(entry) >= exit_time:
-        return _ordered(first, lead, own)
-    if entry <= 0.0:
-        return _ordered(first, lead, own.delayed(exit_time))
-    approach = arm_law(scenario, 1 - first, (0.0, entry))
-    wait = TimeLaw.hold(entry, approach.end, max(exit_time, approach.end))
-    return _ordered(first, lead, approach.then(wait).then(arm_law(scenario, 1 - first, (entry, 1.0))))
+        motion = _ordered(first, lead, own)
+    elif entry <= 0.0:
+        motion = _ordered(first, lead, own.delayed(exit_time))
+    else:
+        approach = arm_law(scenario, 1 - first, (0.0, entry), INTERLOCK_CONVERGENCE)
+        wait = TimeLaw.hold(entry, approach.end, max(exit_time, approach.end))
+        leave = arm_law(scenario, 1 - first, (entry, 1.0), INTERLOCK_CONVERGENCE)
+        motion = _ordered(first, lead, approach.then(wait).then(leave))
+    return _if_clear(scenario, motion)
 
 
-def synchronized(scenario: Scenario) -> Motion | None:
+def synchronized(scenario: Scenario, chart: CoordinationChart, profiles: ArmProfiles) -> Motion | None:
     """Both arms on one common time law along the chart's diagonal, if that is collision-free."""
     diagonal = np.linspace(0.0, 1.0, 401)
     if scenario.margin(diagonal, diagonal).min() < PLAN_MARGIN:
         return None
     return time_curve(scenario, MonotoneCurve(np.array([[0.0, 0.0], [1.0, 1.0]])))
+
+
+def _if_clear(scenario: Scenario, motion: Motion) -> Motion | None:
+    """The motion if the chart margin says it is collision-free, else ``None``."""
+    return motion if least_margin(scenario, motion) >= PLAN_MARGIN else None
+
+
+#: Every baseline, name to rule ``(scenario, chart, profiles) -> Motion | None``.
+BASELINES: dict[str, Callable[[Scenario, CoordinationChart, ArmProfiles], Motion | None]] = {
+    "min_delay_robot1_first": partial(min_delay, first=0),
+    "min_delay_robot2_first": partial(min_delay, first=1),
+    "sequential_robot1_first": partial(sequential, first=0),
+    "sequential_robot2_first": partial(sequential, first=1),
+    "interlock_robot1_first": partial(interlock, first=0),
+    "interlock_robot2_first": partial(interlock, first=1),
+    "synchronized": synchronized,
+}

@@ -4,13 +4,15 @@ A monotone curve from (0, 0) to (1, 1) splits the chart in two, so every
 connected obstacle lies wholly above-left or wholly below-right of it.
 Above-left, for each obstacle point ``(a, b)`` robot 2 reaches ``s2 = b``
 only after robot 1 has passed ``s1 = a``: ``T >= t1(a) + r2(b)``. Below-right,
-``T >= t2(b) + r1(a)``. Here ``t_i(s)`` is the earliest time arm ``i`` can
-reach ``s`` and ``r_i(s)`` the least time from ``s`` to rest at 1; both come
-from the arm's own time-optimal law, which is the fastest at every ``s``.
-Taking, over every assignment of sides, the largest such bound and then the
-least over assignments bounds every schedule from below. Obstacle points
-are taken only from raster cells the chart certainly blocks, and components
-split by the raster or left out (the smallest) only lower the bound.
+``T >= t2(b) + r1(a)``. Here ``t_i(s)`` is a lower bound on the time arm
+``i`` needs to reach ``s`` from rest and ``r_i(s)`` one on the time from ``s``
+to rest at 1, whatever it did before: both come from
+:func:`~schedule.reachability.law_bound`, which bounds every feasible law
+of the arm's path (waiting only adds time). Taking, over every assignment of
+sides, the largest such bound and then the least over assignments bounds
+every schedule from below. Obstacle points are taken only from raster cells
+the chart certainly blocks, and components split by the raster or left out
+(the smallest) only lower the bound.
 """
 
 from __future__ import annotations
@@ -18,13 +20,10 @@ from __future__ import annotations
 import itertools
 
 import numpy as np
-from numpy.typing import NDArray
 
 from chart.coordination import CoordinationChart
+from schedule.reachability import TimeBound
 from schedule.search import largest_components
-from schedule.timelaw import TimeLaw
-
-FloatArray = NDArray[np.float64]
 
 #: Raster rows in s2 for the bound.
 BOUND_ROWS = 200
@@ -32,24 +31,24 @@ BOUND_ROWS = 200
 MAX_COMPONENTS = 8
 
 
-def chart_lower_bound(chart: CoordinationChart, laws: tuple[TimeLaw, TimeLaw]) -> float:
+def chart_lower_bound(chart: CoordinationChart, bounds: tuple[TimeBound, TimeBound]) -> float:
     """Least duration any monotone collision-free schedule can have, s.
 
     Parameters
     ----------
     chart : CoordinationChart
-    laws : tuple of TimeLaw
-        Each arm's own time-optimal law at the full limits.
+    bounds : tuple of TimeBound
+        Each arm's provable time bounds.
 
     Returns
     -------
     float
-        At least ``max(T1*, T2*)``.
+        At least the larger of the two arms' own lower bounds.
     """
     covered = chart.occupancy(cells2=BOUND_ROWS, conservative=False)
     edges = np.linspace(0.0, 1.0, BOUND_ROWS + 1)
-    arrive1, remain1 = _times(laws[0], chart.s1)
-    arrive2, remain2 = _times(laws[1], edges)
+    arrive1, remain1 = bounds[0].arrival(chart.s1), bounds[0].remaining(chart.s1)
+    arrive2, remain2 = bounds[1].arrival(edges), bounds[1].remaining(edges)
     labels, components = largest_components(covered, MAX_COMPONENTS)
     sides = []
     for component in components:
@@ -58,13 +57,7 @@ def chart_lower_bound(chart: CoordinationChart, laws: tuple[TimeLaw, TimeLaw]) -
         above_left = float(np.max(arrive1[i] + remain2[j + 1]))
         below_right = float(np.max(arrive2[j] + remain1[i + 1]))
         sides.append((above_left, below_right))
-    floor = max(laws[0].duration, laws[1].duration)
+    floor = max(bounds[0].duration, bounds[1].duration)
     if not sides:
         return floor
     return max(floor, min(max(choice) for choice in itertools.product(*sides)))
-
-
-def _times(law: TimeLaw, s: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Earliest arrival at each ``s`` and least remaining time from it, s."""
-    arrive = np.array([law.time_at(float(v)) for v in s]) - law.start
-    return arrive, law.duration - arrive

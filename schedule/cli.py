@@ -43,6 +43,13 @@ def _parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; returns the exit status."""
     args = _parser().parse_args(argv)
+    if args.command == "solve":
+        from schedule.solve import check_dt
+
+        try:
+            check_dt(args.dt)
+        except ScenarioError as exc:
+            return _fail(EXIT_INVALID, str(exc))
     try:
         scenario = _load(args.scenario)
         if args.command == "check":
@@ -93,8 +100,6 @@ def _chart(scenario: Scenario, args: argparse.Namespace) -> int:
 def _solve(scenario: Scenario, args: argparse.Namespace) -> int:
     from schedule.solve import solve
 
-    if not args.dt > 0.0:
-        raise ValueError(f"--dt must be positive, got {args.dt!r}")
     result = solve(scenario, dt=args.dt)
     written = result.write(args.out)
     if not args.no_figures:
@@ -106,8 +111,9 @@ def _solve(scenario: Scenario, args: argparse.Namespace) -> int:
         written.append(animate(result, args.out / "animation.gif"))
     print(
         f"{scenario.name}: {result.duration:.4f} s by {result.method} "
-        f"(max(T1*, T2*) {result.lower_bound:.4f} s, chart lower bound {result.chart_bound:.4f} s, best baseline "
-        f"{_best_baseline(result)}), min clearance {result.verification.min_clearance:.4g}"
+        f"(max(T1*, T2*) {result.lower_bound:.4f} s, chart lower bound {result.chart_bound:.4f} s, "
+        f"gap {100 * result.optimality_gap:.2f} %, best baseline {_best_baseline(result)}), "
+        f"min clearance {result.verification.min_clearance:.4g}"
     )
     _report(written)
     return 0

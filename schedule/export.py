@@ -51,13 +51,13 @@ def _umask() -> int:
 
 
 def trajectory_writer(trajectory: Trajectory) -> Callable[[IO[str]], None]:
-    """A writer of ``trajectory.csv``: the contract's columns, 12 significant digits."""
+    """A writer of ``trajectory.csv``: the contract's columns, 17 significant digits (lossless doubles)."""
     # Adding 0.0 turns -0.0 into 0.0, so a controller reading "at rest" sees plain zeros.
     table = np.column_stack([trajectory.t, trajectory.s, trajectory.q, trajectory.qd, trajectory.qdd]) + 0.0
 
     def write(handle: IO[str]) -> None:
         handle.write(CSV_COLUMNS + "\n")
-        np.savetxt(handle, table, delimiter=",", fmt="%.12g")
+        np.savetxt(handle, table, delimiter=",", fmt="%.17g")
 
     return write
 

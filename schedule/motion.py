@@ -19,13 +19,15 @@ from numpy.typing import NDArray
 from scipy.interpolate import PchipInterpolator
 
 from chart.scenario import Scenario
+from schedule.reachability import CONVERGENCE, TimeBound, rest_to_rest_bound, rest_to_rest_law
 from schedule.timelaw import TimeLaw
-from schedule.toppra_step import LIMIT_SHARE, rest_to_rest_law
 
 FloatArray = NDArray[np.float64]
 
 #: Below this ``ds/dsigma`` an arm counts as at rest where it passes a sharp corner.
 CORNER_SLOPE = 1e-9
+#: Refinement share of the laws along coordination curves: they are candidates, timed to about 0.1 %.
+CURVE_CONVERGENCE = 1e-3
 
 
 @dataclass(frozen=True)
@@ -53,6 +55,14 @@ class IndependentMotion:
     def scaled(self, factor: float) -> IndependentMotion:
         """Both arms slowed uniformly by ``factor`` about t = 0."""
         return IndependentMotion((self.laws[0].scaled(factor), self.laws[1].scaled(factor)))
+
+
+def _exact_ends(s: FloatArray, sigma: FloatArray) -> FloatArray:
+    """``s`` (n, 2) clipped to [0, 1] and exactly (0, 0) and (1, 1) at the curve's ends (no rounding residue)."""
+    s = np.clip(s, 0.0, 1.0)
+    s[sigma <= 0.0] = 0.0
+    s[sigma >= 1.0] = 1.0
+    return s
 
 
 @dataclass(frozen=True)
@@ -85,8 +95,7 @@ class MonotoneCurve:
         """``s(sigma)``, ``ds/dsigma`` and ``d2s/dsigma2``, each shape (n, 2)."""
         sigma = np.clip(np.atleast_1d(np.asarray(sigma, dtype=float)), 0.0, 1.0)
         values = [np.stack([spline(sigma, nu) for spline in self._splines], axis=1) for nu in range(3)]
-        values[0] = np.clip(values[0], 0.0, 1.0)
-        return values[0], values[1], values[2]
+        return _exact_ends(values[0], sigma), values[1], values[2]
 
     def crossings(self, arm: int, levels: FloatArray) -> FloatArray:
         """``sigma`` where ``s_arm`` first reaches each level in ``levels`` (inside (0, 1)), sorted."""
@@ -134,7 +143,7 @@ class QuadraticCurve:
         tau = (sigma - self.sigma[k])[:, None]
         curvature = (self.slopes[k + 1] - self.slopes[k]) / h
         s = self.points[k] + self.slopes[k] * tau + 0.5 * curvature * tau**2
-        return np.clip(s, 0.0, 1.0), self.slopes[k] + curvature * tau, curvature
+        return _exact_ends(s, sigma), self.slopes[k] + curvature * tau, curvature
 
     def crossings(self, arm: int, levels: FloatArray) -> FloatArray:
         """``sigma`` where ``s_arm`` first reaches each level inside (0, 1), sorted."""
@@ -222,29 +231,47 @@ def time_curve(scenario: Scenario, curve: MonotoneCurve | QuadraticCurve) -> Cur
         for key in ("velocity_limit", "acceleration_limit")
     ]
     law = rest_to_rest_law(
-        combined_path(scenario, curve), np.unique(stops), limits[0], limits[1], np.unique(np.concatenate(joints))
+        combined_path(scenario, curve),
+        np.unique(stops),
+        limits[0],
+        limits[1],
+        np.unique(np.concatenate(joints)),
+        convergence=CURVE_CONVERGENCE,
     )
     return CurveMotion(curve, law)
 
 
 def arm_law(
-    scenario: Scenario,
-    arm: int,
-    interval: tuple[float, float] = (0.0, 1.0),
-    limit_share: float = LIMIT_SHARE,
+    scenario: Scenario, arm: int, interval: tuple[float, float] = (0.0, 1.0), convergence: float = CONVERGENCE
 ) -> TimeLaw:
     """Arm ``arm``'s own time-optimal rest-to-rest law over ``interval`` of s, resting at its sharp corners."""
     robot = scenario.robots[arm]
-    lo, hi = interval
-    corners = [c for c in robot.corners if lo < c < hi]
     return rest_to_rest_law(
         robot.evaluate,
-        np.array([lo, *corners, hi]),
+        _stops(robot, interval),
         robot.arm.velocity_limit,
         robot.arm.acceleration_limit,
         robot.path.joints,
-        limit_share,
+        convergence=convergence,
     )
+
+
+def arm_bound(scenario: Scenario, arm: int) -> TimeBound:
+    """Provable lower bounds on arm ``arm``'s times over its whole path (:func:`~schedule.reachability.law_bound`)."""
+    robot = scenario.robots[arm]
+    return rest_to_rest_bound(
+        robot.evaluate,
+        _stops(robot, (0.0, 1.0)),
+        robot.arm.velocity_limit,
+        robot.arm.acceleration_limit,
+        robot.path.joints,
+    )
+
+
+def _stops(robot, interval: tuple[float, float]) -> FloatArray:
+    """The interval's ends and the sharp corners inside it."""
+    lo, hi = interval
+    return np.array([lo, *(c for c in robot.corners if lo < c < hi), hi])
 
 
 @dataclass(frozen=True)
@@ -278,12 +305,36 @@ class Trajectory:
         return float(self.t[1] - self.t[0])
 
 
+def joint_motion(
+    scenario: Scenario, s: FloatArray, sd: FloatArray, sdd: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Joint positions, velocities and accelerations of both arms from their path progress.
+
+    Parameters
+    ----------
+    s, sd, sdd : ndarray, shape (n, 2)
+        ``s``, ``ds/dt`` and ``d2s/dt2`` of each arm.
+
+    Returns
+    -------
+    q, qd, qdd : ndarray, shape (n, 4)
+        rad, rad/s, rad/s^2 (chain rule through the exact joint paths).
+    """
+    q, qd, qdd = [], [], []
+    for i, robot in enumerate(scenario.robots):
+        qi, dqi, ddqi = robot.evaluate(s[:, i])
+        q.append(qi)
+        qd.append(dqi * sd[:, i : i + 1])
+        qdd.append(ddqi * sd[:, i : i + 1] ** 2 + dqi * sdd[:, i : i + 1])
+    return np.hstack(q), np.hstack(qd), np.hstack(qdd)
+
+
 def sample(scenario: Scenario, motion: Motion, dt: float) -> tuple[Trajectory, Motion]:
     """Sample a coordination every ``dt`` seconds, ending exactly at its duration.
 
     The motion is first slowed by the least factor >= 1 that makes its
-    duration a whole number of steps, so the last row falls on the grid and
-    the limits still hold.
+    duration a whole number of steps (so it lasts at most one step longer),
+    the last row falls on the grid, and the limits hold all the more.
 
     Returns
     -------
@@ -296,10 +347,4 @@ def sample(scenario: Scenario, motion: Motion, dt: float) -> tuple[Trajectory, M
     t[-1] = motion.duration  # equal up to rounding; exact so the arms are exactly at rest in the last row
     s, sd, sdd = motion.progress(t)
     s[0], s[-1] = 0.0, 1.0
-    q, qd, qdd = [], [], []
-    for i, robot in enumerate(scenario.robots):
-        qi, dqi, ddqi = robot.evaluate(s[:, i])
-        q.append(qi)
-        qd.append(dqi * sd[:, i : i + 1])
-        qdd.append(ddqi * sd[:, i : i + 1] ** 2 + dqi * sdd[:, i : i + 1])
-    return Trajectory(t, s, np.hstack(q), np.hstack(qd), np.hstack(qdd)), motion
+    return Trajectory(t, s, *joint_motion(scenario, s, sd, sdd)), motion

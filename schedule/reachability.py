@@ -166,7 +166,9 @@ class _StageRows:
         return cls(nu, top, bottom, twice_delta, _static_cap(rows, nu, top, bottom, twice_delta))
 
 
-def _static_cap(rows: _Rows, nu: FloatArray, top: FloatArray, bottom: FloatArray, twice_delta: FloatArray) -> FloatArray:
+def _static_cap(
+    rows: _Rows, nu: FloatArray, top: FloatArray, bottom: FloatArray, twice_delta: FloatArray
+) -> FloatArray:
     """Largest ``x`` per stage with ``max_r lowest_r(x) <= min_r highest_r(x)`` and ``x + 2 Delta u >= 0`` possible.
 
     ``x = 0`` meets every condition (all limits bracket zero), and each is
@@ -246,7 +248,9 @@ def _recursion(slope: FloatArray, offset: FloatArray, cap: FloatArray, guess: Fl
         for _ in range(SCAN_ROUNDS):
             part = slice(begin, count)
             solved = _scan_from(slope[part], offset[part], cap[part], z[begin], guess[begin:])
-            agree = np.isclose(_step(slope[part], offset[part], cap[part], solved[:-1]), solved[1:], rtol=SCAN_TOLERANCE, atol=0.0)
+            agree = np.isclose(
+                _step(slope[part], offset[part], cap[part], solved[:-1]), solved[1:], rtol=SCAN_TOLERANCE, atol=0.0
+            )
             if agree.all():
                 z[begin:] = solved
                 return z
@@ -370,11 +374,13 @@ def _inner_rows(
     segment_cap = np.min(_velocity_cap(dq, share[:, None, None] * vlim), axis=1)
     x_max = np.minimum(np.append(segment_cap, np.inf), np.insert(segment_cap, 0, np.inf))
     pad = np.zeros((1, count))
-    return _Rows(grid, np.vstack([a, pad]), np.vstack([b, pad]), np.vstack([-upper, pad]), np.vstack([upper, pad]), x_max)
+    return _Rows(
+        grid, np.vstack([a, pad]), np.vstack([b, pad]), np.vstack([-upper, pad]), np.vstack([upper, pad]), x_max
+    )
 
 
 def _velocity_cap(dq: FloatArray, vlim: FloatArray) -> FloatArray:
-    """Largest ``x`` with every ``|q_j' sqrt(x)| <= vlim_j``: ``dq`` (..., dof) and ``vlim`` broadcastable, shape (...)."""
+    """Largest ``x`` with every ``|q_j' sqrt(x)| <= vlim_j``; ``dq`` (..., dof), ``vlim`` broadcastable; shape (...)."""
     with np.errstate(divide="ignore"):
         return np.min((vlim / np.abs(dq)) ** 2, axis=-1)
 
@@ -448,9 +454,7 @@ def piece_grid(a: float, b: float, segments: int, joints: FloatArray = NO_JOINTS
     grid[[0, -1]] = a, b
     inner = joints[(joints > a + 2 * JOINT_GAP) & (joints < b - 2 * JOINT_GAP)]
     local_step = (b - a) / (segments * JOINT_REFINEMENT)
-    windows = [
-        np.arange(max(a, joint - JOINT_WINDOW), min(b, joint + JOINT_WINDOW), local_step) for joint in inner
-    ]
+    windows = [np.arange(max(a, joint - JOINT_WINDOW), min(b, joint + JOINT_WINDOW), local_step) for joint in inner]
     points = np.unique(np.concatenate([grid, *windows, inner - JOINT_GAP, inner + JOINT_GAP]))
     return _thinned(points, 0.5 * JOINT_GAP)
 
@@ -717,7 +721,9 @@ def law_bound(
         guess = controllable, x
         # Round-off in the passes may leave x a hair low: lift it before it bounds anything.
         x_hat = x * (1.0 + 1e-8) + 1e-15
-        x_segment = np.minimum(x_segment, np.minimum(x_hat[:-1] + 2.0 * rates[0] * delta, x_hat[1:] + 2.0 * rates[1] * delta))
+        x_segment = np.minimum(
+            x_segment, np.minimum(x_hat[:-1] + 2.0 * rates[0] * delta, x_hat[1:] + 2.0 * rates[1] * delta)
+        )
     times = _segment_time_bounds(grid, x_hat, rates, x_segment)
     return TimeBound(grid, np.concatenate([[0.0], np.cumsum(times)]))
 

@@ -10,6 +10,7 @@ import numpy as np
 
 from chart.coordination import CoordinationChart
 from chart.scenario import Scenario
+from schedule.baselines import BASELINES
 from schedule.export import commit_all, json_writer, trajectory_writer
 from schedule.motion import Motion, Trajectory
 from schedule.nlp import NlpSolution
@@ -17,17 +18,6 @@ from schedule.verify import Verification
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
-
-#: Baseline names always present in ``summary.json``'s ``baselines`` object.
-BASELINE_NAMES = (
-    "min_delay_robot1_first",
-    "min_delay_robot2_first",
-    "sequential_robot1_first",
-    "sequential_robot2_first",
-    "interlock_robot1_first",
-    "interlock_robot2_first",
-    "synchronized",
-)
 
 
 @dataclass(frozen=True)
@@ -44,6 +34,8 @@ class Candidate:
     verification : Verification
     motion : Motion
         The continuous coordination the samples were taken from.
+    planned_duration : float
+        Duration of the plan before it was stretched onto whole sample steps, s.
     """
 
     name: str
@@ -51,6 +43,7 @@ class Candidate:
     trajectory: Trajectory
     verification: Verification
     motion: Motion = field(repr=False)
+    planned_duration: float = float("nan")
 
 
 @dataclass(frozen=True)
@@ -63,11 +56,11 @@ class Result:
     chart : CoordinationChart
     best : Candidate
         The returned schedule.
-    bounds : tuple of float
-        ``(T1*, T2*)``, each arm's own time-optimal duration, s.
+    robot_durations : tuple of float
+        ``(T1*, T2*)``, each arm's own time-optimal duration, s (within 0.01 % of the continuous optimum).
     chart_bound : float
-        A lower bound on every schedule from the chart obstacles
-        (:func:`schedule.bounds.chart_lower_bound`), s; at least ``max(T1*, T2*)``.
+        A provable lower bound on every schedule from the chart obstacles
+        (:func:`schedule.bounds.chart_lower_bound`), s.
     candidates : tuple of Candidate
         Every verified schedule, fastest first.
     rejected : dict
@@ -83,7 +76,7 @@ class Result:
     scenario: Scenario
     chart: CoordinationChart
     best: Candidate
-    bounds: tuple[float, float]
+    robot_durations: tuple[float, float]
     chart_bound: float
     candidates: tuple[Candidate, ...]
     rejected: dict[str, str]
@@ -112,7 +105,12 @@ class Result:
     @property
     def lower_bound(self) -> float:
         """``max(T1*, T2*)``, s."""
-        return max(self.bounds)
+        return max(self.robot_durations)
+
+    @property
+    def optimality_gap(self) -> float:
+        """``duration / chart_bound - 1``: at most this share could any schedule gain."""
+        return self.duration / self.chart_bound - 1.0
 
     @property
     def method(self) -> str:
@@ -126,7 +124,7 @@ class Result:
     @property
     def baselines(self) -> dict[str, float | None]:
         """Every baseline's verified duration (``None``: not possible here)."""
-        return {name: self.baseline(name) for name in BASELINE_NAMES}
+        return {name: self.baseline(name) for name in BASELINES}
 
     @property
     def sequential(self) -> float | None:
@@ -137,20 +135,21 @@ class Result:
         return min(durations) if durations else None
 
     def summary(self) -> dict[str, Any]:
-        """The ``summary.json`` object."""
+        """The ``summary.json`` object; durations rounded to 1e-9 s."""
         return {
-            "duration": self.duration,
-            "lower_bound": self.lower_bound,
-            "chart_lower_bound": self.chart_bound,
-            "sequential": self.sequential,
-            "baselines": self.baselines,
+            "duration": _rounded(self.duration),
+            "lower_bound": _rounded(self.lower_bound),
+            "chart_lower_bound": _rounded(self.chart_bound),
+            "optimality_gap": round(self.optimality_gap, 9),
+            "sequential": _rounded(self.sequential),
+            "baselines": {name: _rounded(d) for name, d in self.baselines.items()},
             "min_clearance": self.verification.min_clearance,
             "method": self.method,
             "dt": self.dt,
             "scenario": self.scenario.name,
-            "robot_optimal_durations": list(self.bounds),
+            "robot_optimal_durations": [_rounded(d) for d in self.robot_durations],
             "verification": self.verification.as_dict(),
-            "candidates": {c.name: c.duration for c in self.candidates},
+            "candidates": {c.name: _rounded(c.duration) for c in self.candidates},
             "rejected": self.rejected,
             "nlp": [
                 {
@@ -240,3 +239,8 @@ class Result:
         for ax in axes[-1]:
             ax.set_xlabel("t (s)")
         return axes
+
+
+def _rounded(duration: float | None) -> float | None:
+    """A duration to 1e-9 s (its float noise is not information)."""
+    return None if duration is None else round(duration, 9)

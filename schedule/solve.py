@@ -1,28 +1,32 @@
-"""The planning pipeline: chart, baselines, route search, NLP, TOPPRA, verification.
+"""The planning pipeline: chart, baselines, route search, NLP, time laws, verification.
 
 ``result = schedule.solve(scenario)`` returns the fastest schedule that passed
 independent verification, among the NLP results, the searched routes and
 the baselines, so it is never slower than a verified baseline.
+
+Every schedule is planned and verified as a continuous motion and only
+then sampled at ``dt``: the plan is the same at every sample rate, and the
+exported trajectory is the plan stretched by less than one step.
 """
 
 from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from chart.coordination import CoordinationChart, build_chart
-from chart.errors import NoCoordinationError, PlanningError
+from chart.errors import NoCoordinationError, PlanningError, ScenarioError
 from chart.scenario import Scenario, load_scenario
 from schedule import baselines
 from schedule.bounds import chart_lower_bound
 from schedule.motion import Motion, sample, time_curve
 from schedule.nlp import CoordinationNlp, NlpSolution
 from schedule.result import Candidate, Result
-from schedule.search import find_routes
-from schedule.verify import verify_trajectory
+from schedule.search import Route, find_routes
+from schedule.verify import verify_motion, verify_trajectory
 
 #: Chart-distance margins (units of s) tried by the NLP, in order, until its schedule verifies.
 NLP_MARGINS = (0.002, 0.006, 0.015)
@@ -34,13 +38,17 @@ PLANNING_COLUMNS = 201
 NLP_WORTHWHILE = 0.02
 #: Routes whose estimated cost is within this factor of the cheapest get an NLP solve.
 PROMISING = 1.25
+#: Sample steps of the exported trajectory allowed, s.
+DT_RANGE = (1e-4, 0.05)
+#: Most rows an exported trajectory may have.
+MAX_ROWS = 2_000_000
 
 
 @dataclass
 class _Stages:
     """Wall time per pipeline stage, s."""
 
-    seconds: dict[str, float]
+    seconds: dict[str, float] = field(default_factory=dict)
 
     def timed(self, stage: str, work: Callable):
         started = time.perf_counter()
@@ -48,6 +56,50 @@ class _Stages:
             return work()
         finally:
             self.seconds[stage] = self.seconds.get(stage, 0.0) + time.perf_counter() - started
+
+
+@dataclass
+class CandidatePool:
+    """Every schedule tried: the verified ones and why the others were not.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    dt : float
+        Sample step of the exported trajectories, s.
+    stages : _Stages
+        Where verification time is booked.
+    """
+
+    scenario: Scenario
+    dt: float
+    stages: _Stages
+    accepted: list[Candidate] = field(default_factory=list)
+    rejected: dict[str, str] = field(default_factory=dict)
+
+    def consider(
+        self, name: str, motion: Motion | None, reason: str = "the rule gives no collision-free schedule"
+    ) -> bool:
+        """Verify a motion and keep it if it passes; ``None`` records ``reason``. Whether it verified."""
+        if motion is None:
+            self.rejected[name] = reason
+            return False
+        if motion.duration / self.dt > MAX_ROWS:
+            raise ScenarioError(
+                f"the motion takes {motion.duration:.6g} s, so --dt {self.dt:g} would export more than {MAX_ROWS} "
+                "rows: choose a larger --dt"
+            )
+        candidate = self.stages.timed("verification", lambda: realize(self.scenario, name, motion, self.dt))
+        if isinstance(candidate, str):
+            self.rejected[name] = candidate
+            return False
+        self.accepted.append(candidate)
+        return True
+
+    @property
+    def best(self) -> Candidate | None:
+        """The fastest verified candidate."""
+        return min(self.accepted, key=lambda c: c.duration, default=None)
 
 
 def solve(scenario: Scenario | str, dt: float = 1e-3, columns: int = PLANNING_COLUMNS, nlp: str = "auto") -> Result:
@@ -58,7 +110,7 @@ def solve(scenario: Scenario | str, dt: float = 1e-3, columns: int = PLANNING_CO
     scenario : Scenario or path
         A scenario, or the path of its TOML file.
     dt : float
-        Sample step of the exported trajectory, s.
+        Sample step of the exported trajectory, s, within :data:`DT_RANGE`.
     columns : int
         Chart columns in s1 (the chart is kept in the result).
     nlp : {"auto", "always", "never"}
@@ -73,7 +125,7 @@ def solve(scenario: Scenario | str, dt: float = 1e-3, columns: int = PLANNING_CO
     Raises
     ------
     ScenarioError
-        The scenario is invalid.
+        The scenario is invalid, or ``dt`` is out of range.
     NoCoordinationError
         No monotone collision-free coordination exists.
     PlanningError
@@ -81,58 +133,57 @@ def solve(scenario: Scenario | str, dt: float = 1e-3, columns: int = PLANNING_CO
     """
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
-    if not dt > 0.0:
-        raise ValueError(f"dt must be positive, got {dt!r}")
+    check_dt(dt)
     if nlp not in ("auto", "always", "never"):
         raise ValueError(f"nlp must be 'auto', 'always' or 'never', got {nlp!r}")
-    stages = _Stages({})
+    stages = _Stages()
     chart = stages.timed("chart", lambda: build_chart(scenario, columns=columns))
     connectivity = stages.timed("chart", chart.connectivity)
     if connectivity.blocked:
         raise NoCoordinationError(connectivity.message)
-    profiles = stages.timed("toppra", lambda: baselines.arm_profiles(scenario))
-    chart_bound = stages.timed("search", lambda: chart_lower_bound(chart, profiles.optimal))
-    accepted: list[Candidate] = []
-    rejected: dict[str, str] = {}
-
-    def consider(name: str, motion: Motion | None, reason: str = "the rule gives no collision-free schedule") -> None:
-        if motion is None:
-            rejected[name] = reason
-            return
-        candidate = stages.timed("verification", lambda: realize(scenario, name, motion, dt))
-        if isinstance(candidate, Candidate):
-            accepted.append(candidate)
-        else:
-            rejected[name] = candidate
-
-    for name, make in _baseline_rules(scenario, chart, profiles).items():
-        consider(name, _attempt(stages, "baselines", make))
-    routes = stages.timed("search", lambda: find_routes(scenario, chart, profiles.bounds))
+    profiles = stages.timed("time laws", lambda: baselines.arm_profiles(scenario))
+    chart_bound = stages.timed("search", lambda: chart_lower_bound(chart, profiles.bounds))
+    pool = CandidatePool(scenario, dt, stages)
+    for name, rule in baselines.BASELINES.items():
+        pool.consider(name, _attempt(stages, "baselines", lambda r=rule: r(scenario, chart, profiles)))
+    routes = stages.timed("search", lambda: find_routes(scenario, chart, profiles.durations))
     route_motions = {}
     for route in routes:
-        motion = _attempt(stages, "toppra", lambda r=route: time_curve(scenario, r.curve))
+        motion = _attempt(stages, "time laws", lambda r=route: time_curve(scenario, r.curve))
         route_motions[route.label] = motion
-        consider(f"search {route.label}", motion, "TOPPRA found no time law on the route's curve")
-    fastest = min((c.duration for c in accepted), default=np.inf)
+        pool.consider(f"search {route.label}", motion, "no time law on the route's curve")
+    fastest = pool.best.duration if pool.best else np.inf
     worthwhile = nlp == "always" or (nlp == "auto" and fastest > (1.0 + NLP_WORTHWHILE) * chart_bound)
-    solutions = _run_nlp(scenario, chart, stages, accepted, routes, route_motions, consider) if worthwhile else []
-    if not accepted:
+    solutions = _run_nlp(scenario, chart, stages, pool, routes, route_motions) if worthwhile else []
+    best = pool.best
+    if best is None:
         raise PlanningError(
-            "no candidate schedule passed verification: " + "; ".join(f"{k}: {v}" for k, v in rejected.items())
+            "no candidate schedule passed verification: " + "; ".join(f"{k}: {v}" for k, v in pool.rejected.items())
         )
-    best = min(accepted, key=lambda c: c.duration)
     return Result(
         scenario=scenario,
         chart=chart,
         best=best,
-        bounds=profiles.bounds,
+        robot_durations=profiles.durations,
         chart_bound=chart_bound,
-        candidates=tuple(sorted(accepted, key=lambda c: c.duration)),
-        rejected=rejected,
+        candidates=tuple(sorted(pool.accepted, key=lambda c: c.duration)),
+        rejected=pool.rejected,
         nlp=tuple(solutions),
         stages=dict(stages.seconds),
         dt=dt,
     )
+
+
+def check_dt(dt: float) -> None:
+    """Refuse a sample step outside :data:`DT_RANGE` with a sentence naming ``--dt``.
+
+    Raises
+    ------
+    ScenarioError
+    """
+    low, high = DT_RANGE
+    if not (isinstance(dt, (int, float)) and low <= dt <= high):
+        raise ScenarioError(f"--dt must be between {low:g} and {high:g} s, got {dt!r}")
 
 
 def _attempt(stages: _Stages, stage: str, make: Callable[[], Motion | None]) -> Motion | None:
@@ -142,33 +193,21 @@ def _attempt(stages: _Stages, stage: str, make: Callable[[], Motion | None]) -> 
         return None
 
 
-def _baseline_rules(scenario: Scenario, chart: CoordinationChart, profiles) -> dict[str, Callable]:
-    rules: dict[str, Callable] = {}
-    for first, label in ((0, "robot1_first"), (1, "robot2_first")):
-        rules[f"min_delay_{label}"] = lambda f=first: baselines.min_delay(scenario, chart, profiles, f)
-        rules[f"sequential_{label}"] = lambda f=first: _if_clear(scenario, baselines.sequential(profiles, f))
-        rules[f"interlock_{label}"] = lambda f=first: _if_clear(
-            scenario, baselines.interlock(scenario, chart, profiles, f)
-        )
-    rules["synchronized"] = lambda: baselines.synchronized(scenario)
-    return rules
-
-
-def _if_clear(scenario: Scenario, motion: Motion | None) -> Motion | None:
-    """The motion if the chart margin says it is collision-free, else ``None``."""
-    if motion is None or baselines.least_margin(scenario, motion) < baselines.PLAN_MARGIN:
-        return None
-    return motion
-
-
-def _run_nlp(scenario, chart, stages, accepted, routes, route_motions, consider) -> list[NlpSolution]:
+def _run_nlp(
+    scenario: Scenario,
+    chart: CoordinationChart,
+    stages: _Stages,
+    pool: CandidatePool,
+    routes: list[Route],
+    route_motions: dict[str, Motion | None],
+) -> list[NlpSolution]:
     """One NLP solve per promising route, widening the chart margin until its schedule verifies.
 
     The cheapest route starts from the fastest verified schedule (a baseline
     usually lies in it), every other route within :data:`PROMISING` of its
     estimated cost from its own searched schedule.
     """
-    best = min(accepted, key=lambda c: c.duration, default=None)
+    best = pool.best
     warm = []
     for k, route in enumerate(r for r in routes if r.cost <= PROMISING * routes[0].cost):
         motion = route_motions.get(route.label)
@@ -188,30 +227,19 @@ def _run_nlp(scenario, chart, stages, accepted, routes, route_motions, consider)
             solutions.append(solution)
             name = f"nlp from {label}"
             if solution.curve is None:
-                consider(name, None, f"IPOPT diverged: {solution.status}")
+                pool.consider(name, None, f"IPOPT diverged: {solution.status}")
                 break
-            before = len(accepted)
-            consider(name, _attempt(stages, "toppra", lambda c=solution.curve: time_curve(scenario, c)))
-            if len(accepted) > before:
+            timed = _attempt(stages, "time laws", lambda c=solution.curve: time_curve(scenario, c))
+            if pool.consider(name, timed):
                 break
     return solutions
 
 
 def realize(scenario: Scenario, name: str, motion: Motion, dt: float) -> Candidate | str:
-    """Sample a motion, fit it to the limits, and verify it; a :class:`Candidate` or the reason it failed.
-
-    TOPPRA enforces limits at its grid points only; when the finite
-    differences of the sampled motion exceed a limit anyway, the motion is
-    slowed uniformly by the exact factor that brings it back inside (the
-    chart curve, hence collision-freedom, is unchanged by a time scaling).
-    """
+    """Verify a motion, sample it at ``dt`` and verify the samples; a :class:`Candidate` or why it failed."""
+    planned = verify_motion(scenario, motion)
     trajectory, timed = sample(scenario, motion, dt)
-    verification = verify_trajectory(scenario, trajectory)
-    excess = max(verification.velocity_ratio, np.sqrt(max(verification.acceleration_ratio, 0.0)))
-    if not verification.passed and excess > 1.0:
-        trajectory, timed = sample(scenario, timed.scaled(excess / 0.999), dt)
-        verification = verify_trajectory(scenario, trajectory)
+    verification = planned.joined(verify_trajectory(scenario, trajectory))
     if not verification.passed:
         return "; ".join(verification.failures)
-    return Candidate(name, trajectory.duration, trajectory, verification, timed)
-
+    return Candidate(name, trajectory.duration, trajectory, verification, timed, motion.duration)

@@ -1,10 +1,21 @@
-"""Independent verification of a sampled schedule before it is returned or written.
+"""Independent verification of a schedule: the continuous motion first, then its samples.
 
 Nothing here reuses the planner's geometry: forward kinematics is written
 again from the scenario contract, and link distances use the closest-point
-(clamped parameter) method rather than the chart's end-point/crossing test.
-Velocities and accelerations are finite differences of the exported
-positions, not the planner's analytic values.
+(clamped parameter) method rather than the chart's virtual obstacles.
+
+- :func:`verify_motion` checks the planned motion itself, densely in time:
+  the exact joint rates against the limits, and the clearance *certified*
+  between samples (the gap between the arms changes no faster than their
+  link points can move, so a sampled gap far enough above the clearance
+  proves the gap on the whole step; other steps are halved until proven or
+  refuted).
+- :func:`verify_trajectory` checks the exported samples: the exported
+  ``qd`` and ``qdd`` within the limits, finite differences of the positions
+  within the limits (by the mean-value theorem, divided differences of a
+  motion within its limits are within them; only the floating-point error of
+  the positions is allowed for), and ``qd`` consistent with the central
+  differences within ``A dt / 2`` (the exact bound for ``|qdd| <= A``).
 """
 
 from __future__ import annotations
@@ -15,21 +26,24 @@ import numpy as np
 from numpy.typing import NDArray
 
 from chart.scenario import Scenario
-from schedule.motion import Trajectory
+from schedule.motion import Motion, Trajectory, joint_motion
 
 FloatArray = NDArray[np.float64]
 
-#: Finite differences of positions sampled at ``dt`` may exceed a limit by this share (their own error).
-LIMIT_TOLERANCE = 1e-3
 #: Largest allowed distance between the forward-kinematics tip and the designated path, relative to its length.
 PATH_TOLERANCE = 1e-7
-#: Exported and finite-difference velocities may differ by this share of the limit.
-CONSISTENCY_TOLERANCE = 2e-2
+#: Floating-point error of a joint position, rad: finite differences of positions are allowed this much noise.
+POSITION_ROUNDING = 1e-12
+#: Time samples per second of the continuous check, and most samples of one check.
+MOTION_CHECK_RATE = 4000.0
+MOTION_CHECK_SAMPLES = 200_000
+#: Halvings of a time step at most while certifying the clearance.
+CERTIFY_ROUNDS = 24
 
 
 @dataclass(frozen=True)
 class Verification:
-    """Outcome of :func:`verify_trajectory`.
+    """Outcome of :func:`verify_motion` or :func:`verify_trajectory` (or both, :meth:`joined`).
 
     Parameters
     ----------
@@ -37,9 +51,9 @@ class Verification:
     failures : tuple of str
         One sentence per failed check.
     min_clearance : float
-        Least distance between link surfaces over the samples, length unit.
+        Least distance between link surfaces found, length unit.
     velocity_ratio, acceleration_ratio : float
-        Largest finite-difference joint velocity / acceleration over its limit.
+        Largest joint velocity / acceleration over its limit (exact values and finite differences).
     path_error : float
         Largest tip distance from the designated path point, length unit.
     """
@@ -50,6 +64,22 @@ class Verification:
     velocity_ratio: float = float("nan")
     acceleration_ratio: float = float("nan")
     path_error: float = float("nan")
+
+    @classmethod
+    def of(cls, failures: list[str], clearance: float, ratios: tuple[float, float], path_error: float):
+        return cls(not failures, tuple(failures), clearance, ratios[0], ratios[1], path_error)
+
+    def joined(self, other: Verification) -> Verification:
+        """Both verifications as one: every failure, the worst figures."""
+        failures = self.failures + other.failures
+        return Verification(
+            not failures,
+            failures,
+            min(self.min_clearance, other.min_clearance),
+            max(self.velocity_ratio, other.velocity_ratio),
+            max(self.acceleration_ratio, other.acceleration_ratio),
+            max(self.path_error, other.path_error),
+        )
 
     def as_dict(self) -> dict:
         """JSON-ready figures."""
@@ -104,27 +134,118 @@ def link_surface_distance(scenario: Scenario, q: FloatArray) -> FloatArray:
     return np.min(gaps, axis=0) - scenario.arms[0].radius - scenario.arms[1].radius
 
 
-def verify_trajectory(scenario: Scenario, trajectory: Trajectory) -> Verification:
-    """Check a sampled schedule against every requirement of the problem.
+def _limits(scenario: Scenario) -> tuple[FloatArray, FloatArray]:
+    """Velocity and acceleration limits of the four joints, each shape (4,)."""
+    return tuple(  # type: ignore[return-value]
+        np.concatenate([np.asarray(getattr(arm, key), dtype=float) for arm in scenario.arms])
+        for key in ("velocity_limit", "acceleration_limit")
+    )
 
-    Checks: uniform time grid ending at the duration; monotone progress from
-    s = 0 to s = 1; the tip on the designated path; clearance; rest at both
-    ends and at sharp corners; joint velocity and acceleration limits by
-    finite differences of the positions; exported velocities consistent with
-    the positions.
+
+def _gap_speed(scenario: Scenario) -> float:
+    """Fastest the gap between the arms can change, length unit / s: no link point outruns its tip's bound."""
+    return float(
+        sum(
+            (arm.links[0] + arm.links[1]) * arm.velocity_limit[0] + arm.links[1] * arm.velocity_limit[1]
+            for arm in scenario.arms
+        )
+    )
+
+
+def verify_motion(scenario: Scenario, motion: Motion) -> Verification:
+    """Check a planned motion on its continuous time law.
+
+    Checks, at :data:`MOTION_CHECK_RATE` samples per second: monotone progress
+    from rest at s = 0 to rest at s = 1; the tip on the designated path;
+    every joint's exact velocity and acceleration within its limit; rest at
+    sharp corners; and the clearance, certified between the samples.
     """
-    failures: list[str] = []
-    t, s, q, qd = trajectory.t, trajectory.s, trajectory.q, trajectory.qd
-    dt = float(t[1] - t[0])
-    if np.max(np.abs(np.diff(t) - dt)) > 1e-9:
-        failures.append("the samples are not uniform in time")
+    duration = motion.duration
+    count = min(max(int(duration * MOTION_CHECK_RATE), 2), MOTION_CHECK_SAMPLES)
+    times = np.linspace(0.0, duration, count + 1)
+    s, sd, sdd = motion.progress(times)
+    q, qd, qdd = joint_motion(scenario, s, sd, sdd)
+    failures = _progress_failures(s, qd)
+    vlim, alim = _limits(scenario)
+    ratios = (float(np.max(np.abs(qd) / vlim)), float(np.max(np.abs(qdd) / alim)))
+    for name, ratio in zip(("velocity", "acceleration"), ratios, strict=True):
+        if ratio > 1.0:
+            failures.append(f"a joint {name} of the planned motion reaches {ratio:.9f} of its limit")
+    path_error = _path_error(scenario, s, q)
+    if path_error > PATH_TOLERANCE * max(r.path.length for r in scenario.robots):
+        failures.append(f"a tip leaves its designated path by {path_error:.3g}")
+    failures.extend(_corner_failures(scenario, s, qd, alim, times[1] - times[0]))
+    clearance, certified = _certified_clearance(scenario, motion, times, link_surface_distance(scenario, q))
+    if not certified:
+        failures.append(
+            f"the planned motion comes {clearance:.4g} apart (the clearance is {scenario.clearance:.4g}) "
+            "or cannot be proven clear between its samples"
+        )
+    return Verification.of(failures, clearance, ratios, path_error)
+
+
+def _certified_clearance(scenario: Scenario, motion: Motion, times: FloatArray, gaps: FloatArray) -> tuple[float, bool]:
+    """Least sampled link gap, and whether the gap provably stays at or above the clearance throughout.
+
+    Between samples ``h`` apart the gap is at least ``(g_k + g_{k+1} - V h) / 2``, ``V`` the
+    fastest it can change; steps that this does not prove are halved, up to
+    :data:`CERTIFY_ROUNDS` times, and any sample below the clearance refutes.
+    """
+    speed, clearance = _gap_speed(scenario), scenario.clearance
+    least = float(gaps.min())
+    for _ in range(CERTIFY_ROUNDS):
+        if least < clearance:
+            return least, False
+        step = np.diff(times)
+        margin = gaps - clearance
+        doubtful = (margin[:-1] + margin[1:] - speed * step) / 2.0 < 0.0
+        if not doubtful.any():
+            return least, True
+        middles = 0.5 * (times[:-1][doubtful] + times[1:][doubtful])
+        s, sd, sdd = motion.progress(middles)
+        middle_gaps = link_surface_distance(scenario, joint_motion(scenario, s, sd, sdd)[0])
+        least = min(least, float(middle_gaps.min()))
+        # Keep only the doubtful steps, each now split in two.
+        times = np.column_stack([times[:-1][doubtful], middles, times[1:][doubtful]])
+        gaps = np.column_stack([gaps[:-1][doubtful], middle_gaps, gaps[1:][doubtful]])
+        times, gaps = _split_steps(times), _split_steps(gaps)
+    return least, False
+
+
+def _split_steps(triples: FloatArray) -> FloatArray:
+    """Rows ``(a, m, b)`` of independent steps as a flat sequence of steps ``a-m, m-b`` separated by NaN gaps."""
+    separated = np.column_stack([triples, np.full(len(triples), np.nan)])
+    return separated.ravel()[:-1]
+
+
+def _progress_failures(s: FloatArray, qd: FloatArray) -> list[str]:
+    failures = []
     if np.any(np.diff(s, axis=0) < -1e-12):
         arm = int(np.argmin(np.diff(s, axis=0).min(axis=0))) + 1
         failures.append(f"robot{arm} moves backward along its path")
     if not (np.all(s[0] == 0.0) and np.all(s[-1] == 1.0)):
         failures.append("the schedule does not run from s = 0 to s = 1")
+    if np.any(qd[0] != 0.0) or np.any(qd[-1] != 0.0):
+        failures.append("the arms are not at rest at the start and the end")
+    return failures
+
+
+def verify_trajectory(scenario: Scenario, trajectory: Trajectory) -> Verification:
+    """Check exported samples against every requirement of the problem.
+
+    Checks: uniform time grid ending at the duration; monotone progress from
+    rest at s = 0 to rest at s = 1; the tip on the designated path;
+    clearance at the samples; rest at sharp corners; the exported ``qd`` and
+    ``qdd`` and the finite differences of the positions within the limits;
+    exported velocities consistent with the positions.
+    """
+    t, s, q, qd, qdd = trajectory.t, trajectory.s, trajectory.q, trajectory.qd, trajectory.qdd
+    dt = float(t[1] - t[0])
+    failures = _progress_failures(s, qd)
+    if np.max(np.abs(np.diff(t) - dt)) > 1e-9:
+        failures.append("the samples are not uniform in time")
     clearance = link_surface_distance(scenario, q)
-    if clearance.min() < scenario.clearance - 1e-9:
+    if clearance.min() < scenario.clearance:
         k = int(np.argmin(clearance))
         failures.append(
             f"the arms come {clearance[k]:.4g} apart at t = {t[k]:.4f} s, "
@@ -133,22 +254,22 @@ def verify_trajectory(scenario: Scenario, trajectory: Trajectory) -> Verificatio
     path_error = _path_error(scenario, s, q)
     if path_error > PATH_TOLERANCE * max(r.path.length for r in scenario.robots):
         failures.append(f"a tip leaves its designated path by {path_error:.3g}")
-    velocity = np.gradient(q, dt, axis=0, edge_order=2)
-    accel = np.diff(q, 2, axis=0) / dt**2
-    vlim = np.concatenate([a.velocity_limit for a in scenario.arms])
-    alim = np.concatenate([a.acceleration_limit for a in scenario.arms])
-    v_ratio = float(np.max(np.abs(velocity) / vlim))
-    a_ratio = float(np.max(np.abs(accel) / alim))
-    if v_ratio > 1.0 + LIMIT_TOLERANCE:
-        failures.append(f"a joint velocity reaches {v_ratio:.4f} of its limit")
-    if a_ratio > 1.0 + LIMIT_TOLERANCE:
-        failures.append(f"a joint acceleration reaches {a_ratio:.4f} of its limit")
-    if np.max(np.abs(velocity - qd) / vlim) > CONSISTENCY_TOLERANCE:
+    vlim, alim = _limits(scenario)
+    difference_v = np.abs(np.diff(q, axis=0)) / dt
+    difference_a = np.abs(np.diff(q, 2, axis=0)) / dt**2
+    noise_v, noise_a = 2.0 * POSITION_ROUNDING / dt, 4.0 * POSITION_ROUNDING / dt**2
+    ratios = (
+        float(max(np.max(np.abs(qd) / vlim), np.max((difference_v - noise_v) / vlim))),
+        float(max(np.max(np.abs(qdd) / alim), np.max((difference_a - noise_a) / alim))),
+    )
+    for name, ratio in zip(("velocity", "acceleration"), ratios, strict=True):
+        if ratio > 1.0:
+            failures.append(f"an exported joint {name} reaches {ratio:.9f} of its limit")
+    central = (q[2:] - q[:-2]) / (2.0 * dt)
+    if np.any(np.abs(central - qd[1:-1]) > alim * dt / 2.0 + noise_v):
         failures.append("the exported joint velocities do not match the positions")
-    if np.any(qd[0] != 0.0) or np.any(qd[-1] != 0.0):
-        failures.append("the arms are not at rest at the start and the end")
     failures.extend(_corner_failures(scenario, s, qd, alim, dt))
-    return Verification(not failures, tuple(failures), float(clearance.min()), v_ratio, a_ratio, path_error)
+    return Verification.of(failures, float(clearance.min()), ratios, path_error)
 
 
 def _path_error(scenario: Scenario, s: FloatArray, q: FloatArray) -> float:

@@ -14,7 +14,10 @@ from pathlib import Path
 
 import numpy as np
 
-TOLERANCE = 1e-3  # finite differences of positions may exceed a limit by this share
+# No allowance over any limit: divided differences of a motion within its limits stay within them
+# (mean-value theorem). Only the floating-point error of a position, in the file and in the inverse
+# kinematics that made it, is allowed for.
+POSITION_ROUNDING = 1e-12  # rad
 
 
 def polyline_pieces(points: np.ndarray, blend: float) -> list[tuple]:
@@ -134,11 +137,22 @@ def audit(scenario_file: Path, folder: Path) -> list[str]:
             problems.append(f"{name} leaves its path by {np.linalg.norm(tip - points, axis=1).max():.3g}")
         velocity = np.diff(q, axis=0) / dt
         accel = np.diff(q, 2, axis=0) / dt**2
-        vratio = (np.abs(velocity) / np.array(robot["velocity_limit"])).max()
-        aratio = (np.abs(accel) / np.array(robot["acceleration_limit"])).max()
-        print(f"{name}: velocity {vratio:.4f} of limit, acceleration {aratio:.4f} of limit")
-        if vratio > 1 + TOLERANCE or aratio > 1 + TOLERANCE:
-            problems.append(f"{name} exceeds a joint limit (velocity {vratio:.4f}, acceleration {aratio:.4f})")
+        vlim, alim = np.array(robot["velocity_limit"]), np.array(robot["acceleration_limit"])
+        vratio = ((np.abs(velocity) - 2 * POSITION_ROUNDING / dt) / vlim).max()
+        aratio = ((np.abs(accel) - 4 * POSITION_ROUNDING / dt**2) / alim).max()
+        exported = [
+            (np.abs(np.column_stack([col[f"{name}_{kind}1"], col[f"{name}_{kind}2"]])) / limit).max()
+            for kind, limit in (("qd", vlim), ("qdd", alim))
+        ]
+        print(
+            f"{name}: finite differences reach velocity {vratio:.6f} and acceleration {aratio:.6f} of the limits; "
+            f"exported columns {exported[0]:.6f} and {exported[1]:.6f}"
+        )
+        if max(vratio, aratio, *exported) > 1.0:
+            problems.append(
+                f"{name} exceeds a joint limit (velocity {vratio:.6f}, acceleration {aratio:.6f}, "
+                f"exported {exported[0]:.6f}, {exported[1]:.6f})"
+            )
         if (
             np.abs(velocity[0]).max() > np.max(robot["acceleration_limit"]) * dt
             or np.abs(velocity[-1]).max() > np.max(robot["acceleration_limit"]) * dt
