@@ -51,11 +51,15 @@ def segments_intersect(a: FloatArray, b: FloatArray, c: FloatArray, d: FloatArra
     -------
     ndarray of bool, shape (...)
     """
-    d1 = _cross(b - a, c - a)
-    d2 = _cross(b - a, d - a)
-    d3 = _cross(d - c, a - c)
-    d4 = _cross(d - c, b - c)
+    d1, d2, d3, d4 = _orientations(a, b, c, d)
     return (d1 * d2 < 0.0) & (d3 * d4 < 0.0)
+
+
+def _orientations(
+    a: FloatArray, b: FloatArray, c: FloatArray, d: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Twice the signed areas of (a, b, c), (a, b, d), (c, d, a), (c, d, b), each shape (...)."""
+    return _cross(b - a, c - a), _cross(b - a, d - a), _cross(d - c, a - c), _cross(d - c, b - c)
 
 
 def segment_segment_distance(a: FloatArray, b: FloatArray, c: FloatArray, d: FloatArray) -> FloatArray:
@@ -73,8 +77,42 @@ def segment_segment_distance(a: FloatArray, b: FloatArray, c: FloatArray, d: Flo
     -------
     ndarray, shape (...)
     """
+    return np.maximum(signed_segment_distance(a, b, c, d), 0.0)
+
+
+def signed_segment_distance(a: FloatArray, b: FloatArray, c: FloatArray, d: FloatArray) -> FloatArray:
+    """Signed separation of segments ``[a, b]`` and ``[c, d]``: negative where they cross.
+
+    Where the segments are disjoint it is their least distance; where they
+    cross it is minus the penetration depth, the shortest translation that
+    separates them: the least distance of an end point to the other
+    segment's line (the depth of the origin in the parallelogram
+    ``[a, b] - [c, d]``, whose edges are parallel to the two segments). Both
+    branches meet at 0 when an end point touches the other segment, so the
+    value is continuous, and it changes no faster than the segments' points
+    move: a crossing is a sign change, which bisection can bracket, rather
+    than a range where the distance stays 0.
+
+    Parameters
+    ----------
+    a, b, c, d : ndarray, shape (..., 2)
+        Segment end points, length unit (broadcast together).
+
+    Returns
+    -------
+    ndarray, shape (...)
+        Length unit.
+    """
     dist = np.minimum(
         np.minimum(point_segment_distance(a, c, d), point_segment_distance(b, c, d)),
         np.minimum(point_segment_distance(c, a, b), point_segment_distance(d, a, b)),
     )
-    return np.where(segments_intersect(a, b, c, d), 0.0, dist)
+    d1, d2, d3, d4 = _orientations(a, b, c, d)
+    crossing = (d1 * d2 < 0.0) & (d3 * d4 < 0.0)
+    if not np.any(crossing):
+        return dist
+    # A proper crossing implies both segments have positive length, so the divisions are safe there.
+    len_ab = np.where(crossing, np.hypot(b[..., 0] - a[..., 0], b[..., 1] - a[..., 1]), 1.0)
+    len_cd = np.where(crossing, np.hypot(d[..., 0] - c[..., 0], d[..., 1] - c[..., 1]), 1.0)
+    depth = np.minimum(np.minimum(np.abs(d1), np.abs(d2)) / len_ab, np.minimum(np.abs(d3), np.abs(d4)) / len_cd)
+    return np.where(crossing, -depth, dist)

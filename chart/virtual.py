@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from chart.arm import Arm, unit
-from chart.geometry import point_segment_distance, segment_segment_distance
+from chart.geometry import point_segment_distance, signed_segment_distance
 
 FloatArray = NDArray[np.float64]
 
@@ -65,10 +65,15 @@ class Obstacle:
         return np.maximum(self.signed_segment_distance(a, b), 0.0)
 
     def signed_segment_distance(self, a: FloatArray, b: FloatArray) -> FloatArray:
-        """Core distance minus ``grow``: negative when the segment enters the grown cores."""
+        """Signed core separation minus ``grow``: negative when the segment enters the grown cores.
+
+        A segment crossing a core counts minus its penetration depth (see
+        :func:`~chart.geometry.signed_segment_distance`), so even with
+        ``grow = 0`` a crossing is negative, not a touch.
+        """
         a_ = np.asarray(a, dtype=float)[..., None, :]
         b_ = np.asarray(b, dtype=float)[..., None, :]
-        core = segment_segment_distance(a_, b_, self.cores[..., 0, :], self.cores[..., 1, :]).min(axis=-1)
+        core = signed_segment_distance(a_, b_, self.cores[..., 0, :], self.cores[..., 1, :]).min(axis=-1)
         gap = core - self.grow
         if self.filled:
             gap = np.where(self.contains(np.asarray(a, dtype=float)), np.minimum(gap, 0.0), gap)
