@@ -6,11 +6,15 @@ collision intervals ``[s2_start, s2_end]`` are the path's intersection with
 the virtual obstacle of those links (Theorem 1: the end-effector is inside
 exactly when robot 2's links touch the grown links).
 
-Interval ends are certified, not merely sampled: the gap between the arms
-changes with ``s2`` no faster than the fastest point of robot 2's links, so a
-grid cell whose two end values are far enough from zero provably holds no
-crossing; other cells are split until they do or a sign change is bracketed,
-and brackets are bisected to :data:`END_TOLERANCE`.
+Interval ends are certified, not merely sampled: the signed gap between the
+arms (negative by the penetration depth where line links cross, so that zero
+safe distance has sign changes too) changes with ``s2`` no faster than the
+fastest point of robot 2's links, so a grid cell whose two end values are far
+enough from zero provably holds no crossing; other cells are split until they
+do or a sign change is bracketed, and brackets are bisected to
+:data:`END_TOLERANCE`. Where the gap is zero to rounding at both ends of a
+cell (a link end resting on the other arm, a shared point) halving would
+never certify it; such cells stop at :data:`TOUCH_CELL` and are blocked.
 """
 
 from __future__ import annotations
@@ -30,6 +34,13 @@ BoolArray = NDArray[np.bool_]
 END_TOLERANCE = 1e-9
 #: Safety factor on the sampled speed bound (the speed is sampled, not maximized exactly).
 SPEED_SAFETY = 1.25
+#: Gaps within this share of the cell's size of zero are touching: rounding cannot sign them.
+TOUCH_RELATIVE = 1e-12
+#: Width in s2 at which a cell touching at both ends is blocked instead of split (bounds the work
+#: at K / TOUCH_CELL cells where the gap stays zero over a range).
+TOUCH_CELL = 2.0**-12
+#: Gaps evaluated per batch: bounds the temporary arrays however many cells are refined.
+BATCH = 2**15
 
 
 @dataclass(frozen=True)
@@ -345,37 +356,97 @@ def build_chart(scenario: Scenario, columns: int = 401, samples: int = 129) -> C
     """
     s1 = np.linspace(0.0, 1.0, columns)
     s2 = np.linspace(0.0, 1.0, samples)
-    arm1, arm2 = scenario.arms
-    robot2 = scenario.robots[1]
-    grow = arm1.radius + scenario.clearance
-    cores = links_obstacle(arm1, scenario.robots[0].positions(s1), grow).cores
-
-    def margin_at(column: NDArray[np.intp], q2: FloatArray) -> FloatArray:
-        return VirtualObstacle(arm2, Obstacle("links", cores[column], grow)).margin_at_joints(q2)
-
-    def margin(column: NDArray[np.intp], s2_values: FloatArray) -> FloatArray:
-        return margin_at(column, robot2.positions(s2_values))
-
-    speed = _speed_bound(scenario)
-    q2 = robot2.positions(s2)
-    grid = _margin_lower_bound(cores, links_obstacle(arm2, q2, 0.0).cores, grow + arm2.radius)
-    # Far pairs keep the cheap bound: it is positive and large enough to certify their cells.
-    near = np.nonzero(grid < speed / (samples - 1))
-    grid[near] = margin_at(near[0], q2[near[1]])
+    gap = _LinkGap.of(scenario, s1)
+    grid = gap.grid(s2)
     k_idx = np.repeat(np.arange(columns), samples - 1)
-    a = np.tile(s2[:-1], columns)
-    b = np.tile(s2[1:], columns)
-    brackets = _certify(margin, speed, k_idx, a, b, grid[:, :-1].ravel(), grid[:, 1:].ravel())
-    column_of_root, roots = _bisect(margin, *brackets)
+    a, b = np.tile(s2[:-1], columns), np.tile(s2[1:], columns)
+    brackets, touching = _certify(gap, k_idx, a, b, grid[:, :-1].ravel(), grid[:, 1:].ravel())
+    column_of_root, roots = _bisect(gap, *brackets)
     per_column = np.split(roots, np.searchsorted(column_of_root, np.arange(1, columns)))
-    intervals = tuple(_intervals(r, bool(inside)) for r, inside in zip(per_column, grid[:, 0] < 0.0, strict=True))
+    blocked = _per_column(touching, columns)
+    starts_inside = gap.inside(grid[:, 0])
+    intervals = tuple(
+        _union(_intervals(r, bool(inside)), cells)
+        for r, inside, cells in zip(per_column, starts_inside, blocked, strict=True)
+    )
     return CoordinationChart(s1, intervals, scenario.name)
 
 
-def _margin_lower_bound(cores1: FloatArray, cores2: FloatArray, grow: float) -> FloatArray:
-    """Cheap lower bound of the link gap for every column/sample pair, shape (K, N).
+@dataclass(frozen=True)
+class _LinkGap:
+    """The signed gap between robot 1's grown links at the chart columns and robot 2 on its path.
 
-    Two segments are no closer than their midpoints' distance less both half lengths.
+    Parameters
+    ----------
+    scenario : Scenario
+    cores : ndarray, shape (K, 2, 2, 2)
+        Robot 1's two link segments at each column, length unit.
+    grow : float
+        Robot 1's radius plus the clearance, length unit.
+    speed : float
+        Upper bound of ``|d gap / d s2|``, length unit.
+    touch : float
+        Gaps no further than this from zero count as touching, length unit.
+    """
+
+    scenario: Scenario
+    cores: FloatArray
+    grow: float
+    speed: float
+    touch: float
+
+    @classmethod
+    def of(cls, scenario: Scenario, s1: FloatArray) -> _LinkGap:
+        """The gap at columns ``s1`` (shape (K,))."""
+        arm1, arm2 = scenario.arms
+        grow = arm1.radius + scenario.clearance
+        cores = links_obstacle(arm1, scenario.robots[0].positions(s1), grow).cores
+        # Rounding in the distances grows with the coordinates' magnitude, not with the links alone.
+        size = max(float(np.abs(arm.base_array).max()) + sum(arm.links) for arm in (arm1, arm2))
+        return cls(scenario, cores, grow, _speed_bound(scenario), TOUCH_RELATIVE * size)
+
+    def __call__(self, column: NDArray[np.intp], s2: FloatArray) -> FloatArray:
+        """Gap at pairs ``(s1[column], s2)`` (both shape (n,)), length unit."""
+        robot2 = self.scenario.robots[1]
+        parts = [
+            self.at_joints(column[i : i + BATCH], robot2.positions(s2[i : i + BATCH]))
+            for i in range(0, len(column), BATCH)
+        ]
+        return np.concatenate(parts) if parts else np.empty(0)
+
+    def at_joints(self, column: NDArray[np.intp], q2: FloatArray) -> FloatArray:
+        """Gap at columns ``column`` (shape (n,)) against robot 2 at joints ``q2`` (shape (n, 2))."""
+        obstacle = Obstacle("links", self.cores[column], self.grow)
+        return VirtualObstacle(self.scenario.arms[1], obstacle).margin_at_joints(q2)
+
+    def grid(self, s2: FloatArray) -> FloatArray:
+        """Gap or a lower bound of it at every column and ``s2`` (shape (N,)), shape (K, N).
+
+        Exact wherever the bound is too small to certify a cell of the grid:
+        far pairs keep the cheap bound, which is positive and large enough.
+        """
+        arm2 = self.scenario.arms[1]
+        q2 = self.scenario.robots[1].positions(s2)
+        grid = _margin_lower_bound(self.cores, links_obstacle(arm2, q2, 0.0).cores, self.grow + arm2.radius)
+        near = np.nonzero(grid < self.speed / (len(s2) - 1))
+        grid[near] = self.at_joints(near[0], q2[near[1]])
+        return grid
+
+    def inside(self, gap: FloatArray) -> BoolArray:
+        """Whether gaps are collisions (below zero beyond rounding)."""
+        return gap < -self.touch
+
+    def touching(self, gap: FloatArray) -> BoolArray:
+        """Whether gaps are zero to rounding."""
+        return np.abs(gap) <= self.touch
+
+
+def _margin_lower_bound(cores1: FloatArray, cores2: FloatArray, grow: float) -> FloatArray:
+    """Cheap lower bound of the signed link gap for every column/sample pair, shape (K, N).
+
+    Two segments are no closer than their midpoints' distance less both half
+    lengths; nor do they overlap deeper than that, since their difference set
+    lies in the disc of that radius about the midpoints' difference.
     """
     mid1, half1 = cores1.mean(axis=-2), 0.5 * np.linalg.norm(np.diff(cores1, axis=-2)[..., 0, :], axis=-1)
     mid2, half2 = cores2.mean(axis=-2), 0.5 * np.linalg.norm(np.diff(cores2, axis=-2)[..., 0, :], axis=-1)
@@ -393,33 +464,71 @@ def _speed_bound(scenario: Scenario) -> float:
     return SPEED_SAFETY * max(elbow_speed, robot2.path.length)
 
 
-def _certify(margin, speed, k, a, b, ma, mb):
-    """Split grid cells until each is certified crossing-free or brackets a sign change."""
+Cells = tuple[NDArray[np.intp], FloatArray, FloatArray]
+
+
+def _certify(
+    gap: _LinkGap, k: NDArray[np.intp], a: FloatArray, b: FloatArray, ma: FloatArray, mb: FloatArray
+) -> tuple[tuple[NDArray[np.intp], FloatArray, FloatArray, FloatArray], Cells]:
+    """Split grid cells until each is certified crossing-free, brackets a sign change, or touches.
+
+    Parameters
+    ----------
+    gap : _LinkGap
+    k : ndarray of int, shape (n,)
+        Column of each cell.
+    a, b : ndarray, shape (n,)
+        Cell ends in ``s2``.
+    ma, mb : ndarray, shape (n,)
+        Gap (or a lower bound where it certifies) at the cell ends, length unit.
+
+    Returns
+    -------
+    brackets : tuple (column, a, b, gap at a) of ndarray, shape (m,)
+        Cells whose ends lie on either side of a collision boundary.
+    touching : tuple (column, a, b) of ndarray, shape (t,)
+        Cells no wider than :data:`TOUCH_CELL` touching at both ends, blocked conservatively.
+    """
     found: list[tuple[FloatArray, ...]] = []
+    touching: list[tuple[FloatArray, ...]] = []
     while k.size:
-        crossing = (ma < 0.0) != (mb < 0.0)
+        width = b - a
+        crossing = gap.inside(ma) != gap.inside(mb)
+        flat = ~crossing & gap.touching(ma) & gap.touching(mb) & (width <= TOUCH_CELL)
         found.append((k[crossing], a[crossing], b[crossing], ma[crossing]))
-        uncertain = ~crossing & (np.abs(ma) + np.abs(mb) <= speed * (b - a)) & (b - a > END_TOLERANCE)
+        touching.append((k[flat], a[flat], b[flat]))
+        uncertain = ~(crossing | flat) & (np.abs(ma) + np.abs(mb) <= gap.speed * width) & (width > END_TOLERANCE)
         k, a, b, ma, mb = k[uncertain], a[uncertain], b[uncertain], ma[uncertain], mb[uncertain]
         mid = 0.5 * (a + b)
-        mm = margin(k, mid)
+        mm = gap(k, mid)
         k = np.concatenate([k, k])
         a, b = np.concatenate([a, mid]), np.concatenate([mid, b])
         ma, mb = np.concatenate([ma, mm]), np.concatenate([mm, mb])
-    return tuple(np.concatenate(parts) for parts in zip(*found, strict=True))
+    brackets = tuple(np.concatenate(parts) for parts in zip(*found, strict=True))
+    return brackets, tuple(np.concatenate(parts) for parts in zip(*touching, strict=True))
 
 
-def _bisect(margin, k, a, b, ma):
-    """Bisect sign-change brackets to :data:`END_TOLERANCE`; returns (column, root) sorted."""
+def _bisect(
+    gap: _LinkGap, k: NDArray[np.intp], a: FloatArray, b: FloatArray, ma: FloatArray
+) -> tuple[NDArray[np.intp], FloatArray]:
+    """Bisect sign-change brackets to :data:`END_TOLERANCE`; returns (column, root) sorted, shapes (m,)."""
     while k.size and np.max(b - a) > END_TOLERANCE:
         mid = 0.5 * (a + b)
-        mm = margin(k, mid)
-        same = (mm < 0.0) == (ma < 0.0)
+        mm = gap(k, mid)
+        same = gap.inside(mm) == gap.inside(ma)
         a, ma = np.where(same, mid, a), np.where(same, mm, ma)
         b = np.where(same, b, mid)
     roots = 0.5 * (a + b)
     order = np.lexsort((roots, k))
     return k[order], roots[order]
+
+
+def _per_column(cells: Cells, columns: int) -> list[FloatArray]:
+    """Cells ``(column, a, b)`` grouped by column, each sorted, shapes (m_k, 2)."""
+    k, a, b = cells
+    order = np.lexsort((a, k))
+    bounds = np.column_stack([a, b])[order]
+    return np.split(bounds, np.searchsorted(k[order], np.arange(1, columns)))
 
 
 def _intervals(roots: FloatArray, starts_inside: bool) -> FloatArray:
@@ -428,3 +537,20 @@ def _intervals(roots: FloatArray, starts_inside: bool) -> FloatArray:
     if len(edges) % 2:
         edges = np.concatenate([edges, [1.0]])
     return edges.reshape(-1, 2)
+
+
+def _union(intervals: FloatArray, cells: FloatArray) -> FloatArray:
+    """Sorted disjoint union of intervals and blocked cells, shape (m, 2).
+
+    Pieces apart by no more than twice :data:`END_TOLERANCE` join: ends are
+    only that accurate, and a link passing exactly over the other arm's elbow
+    zeroes the penetration depth for an instant, which must not cut a
+    collision interval in two.
+    """
+    pieces = np.concatenate([intervals, cells])
+    if len(pieces) < 2:
+        return pieces
+    pieces = pieces[np.argsort(pieces[:, 0], kind="stable")]
+    reach = np.maximum.accumulate(pieces[:, 1])
+    starts = np.flatnonzero(np.concatenate([[True], pieces[1:, 0] > reach[:-1] + 2.0 * END_TOLERANCE]))
+    return np.column_stack([pieces[starts, 0], np.maximum.reduceat(pieces[:, 1], starts)])
