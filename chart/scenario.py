@@ -84,10 +84,13 @@ class Scenario:
         return self.arms[0].radius + self.arms[1].radius + self.clearance
 
     def margin(self, s1: FloatArray, s2: FloatArray) -> FloatArray:
-        """Signed gap between link surfaces minus the clearance at ``(s1, s2)`` (broadcast).
+        """Signed gap between link surfaces minus the clearance at ``(s1, s2)`` (broadcast), length unit.
 
-        Negative where the arms collide. Computed as robot 2's end-effector
-        against the virtual obstacle of robot 1's grown links.
+        Negative where the arms collide, also with zero safe distance: where
+        link centre lines cross it is minus the penetration depth (see
+        :func:`~chart.geometry.signed_segment_distance`), not 0. Computed as
+        robot 2's end-effector against the virtual obstacle of robot 1's
+        grown links.
         """
         s1, s2 = np.broadcast_arrays(np.asarray(s1, dtype=float), np.asarray(s2, dtype=float))
         q1 = self.robots[0].positions(s1.ravel())
@@ -250,8 +253,9 @@ def _check_ends(scenario: Scenario) -> None:
         margin = float(scenario.margin(s, s))
         if margin < 0.0:
             gap = margin + scenario.clearance
+            apart = f"are {gap:.4g} apart" if gap >= 0.0 else f"overlap by {-gap:.4g}"
             raise ScenarioError(
-                f"robot1 and robot2 collide at the {label}: their link surfaces are {gap:.4g} apart, "
+                f"robot1 and robot2 collide at the {label}: their link surfaces {apart}, "
                 f"key 'clearance' asks for {scenario.clearance:.4g}"
             )
 
