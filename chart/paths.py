@@ -8,6 +8,7 @@ inverse kinematics to the exact joint path ``q(s)`` and its derivatives.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -197,18 +198,23 @@ def arc_path(start: FloatArray, via: FloatArray, end: FloatArray) -> CartesianPa
 def polyline_path(points: FloatArray, blend: float = 0.0) -> CartesianPath:
     """Straight segments through ``points``, inner corners blended by arcs of radius ``blend``.
 
+    Collinear inner points are no corner: each run of segments between
+    corners becomes one straight piece, so a line given as many points costs
+    what a line costs (every piece joint is a grid point of the time law),
+    and a blend need only fit on the whole run.
+
     Parameters
     ----------
     points : array_like, shape (m, 2)
-        At least two points, no two consecutive equal.
+        At least two points, no two consecutive equal, length unit.
     blend : float
         Blend radius, length unit; 0 keeps sharp corners (the arm rests there).
 
     Raises
     ------
     ValueError
-        If consecutive points coincide, a blend does not fit on its segments,
-        or a blended corner turns back on itself.
+        If consecutive points coincide, a blend does not fit on the straight
+        stretch between its corners, or a blended corner turns back on itself.
     """
     pts = np.asarray(points, dtype=float)
     seg = np.diff(pts, axis=0)
@@ -216,8 +222,52 @@ def polyline_path(points: FloatArray, blend: float = 0.0) -> CartesianPath:
     if np.any(seg_len <= 0.0):
         raise ValueError(f"points {int(np.argmin(seg_len))} and {int(np.argmin(seg_len)) + 1} are equal")
     direction = np.arctan2(seg[:, 1], seg[:, 0])
+    keep, corner = _straight_runs(direction, np.abs(wrap_angle(np.diff(direction))) > COLLINEAR_TURN)
+    return _polyline_pieces(pts, keep, corner, blend)
+
+
+def _straight_runs(direction: FloatArray, is_corner: NDArray[np.bool_]) -> tuple[NDArray[np.intp], NDArray[np.bool_]]:
+    """Points that end the straight runs of a polyline, and which of the inner ones are corners.
+
+    A run also ends where its segments have turned by more than
+    :data:`COLLINEAR_TURN` in all from its first one, so that many nearly
+    collinear points cannot bend the merged piece away from them; such an end
+    is no corner.
+
+    Parameters
+    ----------
+    direction : ndarray, shape (n,)
+        Direction of each segment, rad.
+    is_corner : ndarray of bool, shape (n - 1,)
+        Whether the turn at each inner point exceeds :data:`COLLINEAR_TURN`.
+
+    Returns
+    -------
+    keep : ndarray of int, shape (r + 1,)
+        Indices of the points kept, first and last included.
+    corner : ndarray of bool, shape (r - 1,)
+        Whether each kept inner point is a corner.
+    """
+    keep, corner = [0], []
+    run_direction = float(direction[0])
+    for k, (heading, turns) in enumerate(zip(direction[1:].tolist(), is_corner.tolist(), strict=True), start=1):
+        if turns or abs(math.remainder(heading - run_direction, 2.0 * math.pi)) > COLLINEAR_TURN:
+            keep.append(k)
+            corner.append(turns)
+            run_direction = heading
+    keep.append(len(direction))
+    return np.asarray(keep), np.asarray(corner, dtype=bool)
+
+
+def _polyline_pieces(
+    points: FloatArray, keep: NDArray[np.intp], is_corner: NDArray[np.bool_], blend: float
+) -> CartesianPath:
+    """Pieces of the polyline through ``points[keep]`` (shape (r + 1, 2)), corners where ``is_corner`` says."""
+    pts = points[keep]
+    seg = np.diff(pts, axis=0)
+    seg_len = np.hypot(seg[:, 0], seg[:, 1])
+    direction = np.arctan2(seg[:, 1], seg[:, 0])
     turn = wrap_angle(np.diff(direction))  # signed, counter-clockwise positive
-    is_corner = np.abs(turn) > COLLINEAR_TURN
     if blend > 0.0 and np.any(is_corner & (np.abs(turn) >= np.pi - 1e-9)):
         raise ValueError("a blended corner turns back on itself (180 degrees)")
     tangent = np.where(is_corner, blend * np.tan(np.abs(turn) / 2.0), 0.0)
@@ -225,7 +275,10 @@ def polyline_path(points: FloatArray, blend: float = 0.0) -> CartesianPath:
     straight = seg_len - trim[0] - trim[1]
     if np.any(straight < -1e-9 * seg_len):
         bad = int(np.argmin(straight))
-        raise ValueError(f"blend {blend} does not fit on segment {bad} (length {seg_len[bad]:.6g})")
+        raise ValueError(
+            f"blend {blend} does not fit on the straight stretch from point {keep[bad]} to point {keep[bad + 1]} "
+            f"(length {seg_len[bad]:.6g})"
+        )
     pieces: list[Piece] = []
     corner_arcs: list[float] = []
     travelled = 0.0
