@@ -50,6 +50,9 @@ PATH_KEYS = {"line": {"start", "end"}, "arc": {"start", "via", "end"}, "polyline
 OBSTACLE_KEYS = {"point": {"at"}, "segment": {"start", "end"}, "polygon": {"points"}, "disc": {"centre", "radius"}}
 #: Samples of ``s`` used to check joint limits and static obstacles along a path.
 CHECK_SAMPLES = 2001
+#: Largest scenario file read, bytes (1 MiB). Scenarios take a few kB; the cap refuses devices
+#: such as /dev/zero and runaway files before they fill the memory.
+MAX_FILE_BYTES = 2**20
 
 
 @dataclass(frozen=True)
@@ -132,14 +135,34 @@ def load_scenario(path: str | Path) -> Scenario:
     """
     path = Path(path)
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
+        text = _read_text(path)
     except FileNotFoundError:
         raise ScenarioError(f"scenario file {str(path)!r} does not exist") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise ScenarioError(f"scenario file {str(path)!r} cannot be read: {exc}") from None
+    try:
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"scenario file {str(path)!r} is not valid TOML: {exc}") from None
+    except RecursionError:
+        reason = "its arrays or tables nest too deep"
+        raise ScenarioError(f"scenario file {str(path)!r} is not valid TOML: {reason}") from None
+    except ValueError as exc:
+        # tomllib lets int() refuse an integer of more than 4300 digits with a plain ValueError.
+        reason = str(exc).split(";")[0]
+        raise ScenarioError(f"scenario file {str(path)!r} is not valid TOML: {reason}") from None
     return parse_scenario(data, name=path.stem)
+
+
+def _read_text(path: Path) -> str:
+    """The file's text, read no further than :data:`MAX_FILE_BYTES` (UTF-8)."""
+    with path.open("rb") as stream:
+        raw = stream.read(MAX_FILE_BYTES + 1)
+    if len(raw) > MAX_FILE_BYTES:
+        raise ScenarioError(
+            f"scenario file {str(path)!r} is larger than {MAX_FILE_BYTES} bytes (1 MiB), the most a scenario may take"
+        )
+    return raw.decode("utf-8")
 
 
 def parse_scenario(data: Mapping[str, Any], name: str = "scenario") -> Scenario:
