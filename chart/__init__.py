@@ -5,7 +5,7 @@ numpy only; plotting lives in :mod:`chart.plot` and imports matplotlib lazily.
 
 from chart.arm import Arm
 from chart.coordination import Connectivity, CoordinationChart, build_chart, monotone_reachable
-from chart.errors import CoordChartError, NoCoordinationError, PlanningError, ScenarioError
+from chart.errors import CoordChartError, NoCoordinationError, PlanningError, ScenarioError, ScenarioWarning
 from chart.paths import CartesianPath, JointPath, arc_path, line_path, polyline_path
 from chart.scenario import (
     Scenario,
@@ -41,6 +41,7 @@ __all__ = [
     "PointVirtualObstacle",
     "Scenario",
     "ScenarioError",
+    "ScenarioWarning",
     "VirtualObstacle",
     "arc_path",
     "build_chart",

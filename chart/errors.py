@@ -18,6 +18,10 @@ class ScenarioError(CoordChartError, ValueError):
     """
 
 
+class ScenarioWarning(UserWarning):
+    """The scenario is valid but a value looks like a mistake (a heading in degrees)."""
+
+
 class NoCoordinationError(CoordChartError, RuntimeError):
     """The scenario is valid but no monotone collision-free coordination exists."""
 

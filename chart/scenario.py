@@ -9,7 +9,9 @@ key and the value.
 from __future__ import annotations
 
 import math
+import sys
 import tomllib
+import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass
 from importlib import resources
@@ -20,7 +22,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from chart.arm import Arm
-from chart.errors import ScenarioError
+from chart.errors import ScenarioError, ScenarioWarning
 from chart.paths import CartesianPath, JointPath, arc_path, line_path, polyline_path
 from chart.virtual import (
     Obstacle,
@@ -53,6 +55,13 @@ CHECK_SAMPLES = 2001
 #: Largest scenario file read, bytes (1 MiB). Scenarios take a few kB; the cap refuses devices
 #: such as /dev/zero and runaway files before they fill the memory.
 MAX_FILE_BYTES = 2**20
+#: Largest magnitude of any coordinate, length, radius, clearance or blend, length unit. Far
+#: beyond any cell in any unit, and squares of lengths stay exact enough for the chart.
+MAX_LENGTH = 1e6
+#: Largest magnitude of a heading, rad: larger ones make every angle lose its precision.
+MAX_HEADING = 1e3
+#: Longest text of a value quoted in a message; longer ones are cut.
+SHOWN_CHARACTERS = 60
 
 
 @dataclass(frozen=True)
@@ -170,7 +179,7 @@ def parse_scenario(data: Mapping[str, Any], name: str = "scenario") -> Scenario:
     _reject_unknown("the scenario", "section", data, {"schedule", "robot1", "robot2", "obstacle"})
     settings = _table(data, "schedule", "the scenario", required=False)
     _reject_unknown("[schedule]", "key", settings, {"clearance"})
-    clearance = _number(settings, "clearance", "[schedule]", default=0.0, minimum=0.0)
+    clearance = _number(settings, "clearance", "[schedule]", default=0.0, minimum=0.0, bound=MAX_LENGTH)
     obstacles = tuple(_obstacle(entry, k + 1) for k, entry in enumerate(_obstacle_list(data)))
     robots = tuple(_robot(_table(data, robot, "the scenario"), robot) for robot in ROBOTS)
     scenario = Scenario((robots[0], robots[1]), clearance, obstacles, name)
@@ -182,13 +191,12 @@ def parse_scenario(data: Mapping[str, Any], name: str = "scenario") -> Scenario:
 
 def _robot(table: Mapping[str, Any], robot: str) -> JointPath:
     _reject_unknown(robot, "key", table, ROBOT_KEYS)
-    links = _vector(table, "links", robot, positive=True)
     arm = Arm(
         name=robot,
-        base=_vector(table, "base", robot),
-        links=links,
-        heading=_number(table, "heading", robot, default=0.0),
-        radius=_number(table, "radius", robot, default=0.0, minimum=0.0),
+        base=_vector(table, "base", robot, bound=MAX_LENGTH),
+        links=_vector(table, "links", robot, positive=True, bound=MAX_LENGTH),
+        heading=_heading(table, robot),
+        radius=_number(table, "radius", robot, default=0.0, minimum=0.0, bound=MAX_LENGTH),
         elbow=_elbow(table, robot),
         velocity_limit=_vector(table, "velocity_limit", robot, positive=True),
         acceleration_limit=_vector(table, "acceleration_limit", robot, positive=True),
@@ -204,20 +212,22 @@ def _robot(table: Mapping[str, Any], robot: str) -> JointPath:
 def _path(table: Mapping[str, Any], robot: str) -> CartesianPath:
     spec = _table(table, "path", robot)
     kind = spec.get("type")
-    if kind not in PATH_KEYS:
-        raise ScenarioError(f"{robot}: key 'path.type' must be one of {sorted(PATH_KEYS)}, got {kind!r}")
+    if not isinstance(kind, str) or kind not in PATH_KEYS:
+        raise ScenarioError(f"{robot}: key 'path.type' must be one of {sorted(PATH_KEYS)}, got {_shown(kind)}")
     _reject_unknown(f"{robot} path", "key", spec, PATH_KEYS[kind] | {"type"})
     where = f"{robot}: key 'path"
     try:
         if kind == "line":
-            start, end = (_vector(spec, key, robot, prefix="path.") for key in ("start", "end"))
+            start, end = (_vector(spec, key, robot, prefix="path.", bound=MAX_LENGTH) for key in ("start", "end"))
             if start == end:
                 raise ScenarioError(f"{where}' has zero length: start and end are both {list(start)}")
             return line_path(start, end)
         if kind == "arc":
-            return arc_path(*(_vector(spec, key, robot, prefix="path.") for key in ("start", "via", "end")))
+            return arc_path(
+                *(_vector(spec, key, robot, prefix="path.", bound=MAX_LENGTH) for key in ("start", "via", "end"))
+            )
         points = _points(spec, "points", robot, minimum=2, prefix="path.")
-        blend = _number(spec, "blend", robot, default=0.0, minimum=0.0, prefix="path.")
+        blend = _number(spec, "blend", robot, default=0.0, minimum=0.0, prefix="path.", bound=MAX_LENGTH)
         return polyline_path(points, blend)
     except ValueError as exc:
         if isinstance(exc, ScenarioError):
@@ -286,29 +296,32 @@ def _check_ends(scenario: Scenario) -> None:
 def _obstacle_list(data: Mapping[str, Any]) -> list[Mapping[str, Any]]:
     entries = data.get("obstacle", [])
     if not isinstance(entries, list) or not all(isinstance(e, Mapping) for e in entries):
-        raise ScenarioError(f"the scenario: key 'obstacle' must be a list of tables ([[obstacle]]), got {entries!r}")
+        raise ScenarioError(
+            f"the scenario: key 'obstacle' must be a list of tables ([[obstacle]]), got {_shown(entries)}"
+        )
     return entries
 
 
 def _obstacle(entry: Mapping[str, Any], number: int) -> Obstacle:
     where = f"obstacle {number}"
     kind = entry.get("type")
-    if kind not in OBSTACLE_KEYS:
-        raise ScenarioError(f"{where}: key 'type' must be one of {sorted(OBSTACLE_KEYS)}, got {kind!r}")
+    if not isinstance(kind, str) or kind not in OBSTACLE_KEYS:
+        raise ScenarioError(f"{where}: key 'type' must be one of {sorted(OBSTACLE_KEYS)}, got {_shown(kind)}")
     _reject_unknown(where, "key", entry, OBSTACLE_KEYS[kind] | {"type"})
     if kind == "point":
-        return point_obstacle(_vector(entry, "at", where))
+        return point_obstacle(_vector(entry, "at", where, bound=MAX_LENGTH))
     if kind == "segment":
-        return segment_obstacle(_vector(entry, "start", where), _vector(entry, "end", where))
+        return segment_obstacle(*(_vector(entry, key, where, bound=MAX_LENGTH) for key in ("start", "end")))
     if kind == "disc":
-        return disc_obstacle(_vector(entry, "centre", where), _number(entry, "radius", where, positive=True))
+        radius = _number(entry, "radius", where, positive=True, bound=MAX_LENGTH)
+        return disc_obstacle(_vector(entry, "centre", where, bound=MAX_LENGTH), radius)
     return polygon_obstacle(_points(entry, "points", where, minimum=3))
 
 
 def _reject_unknown(where: str, what: str, table: Mapping[str, Any], allowed: set[str]) -> None:
-    unknown = sorted(set(table) - allowed)
+    unknown = sorted(set(table) - allowed, key=str)
     if unknown:
-        raise ScenarioError(f"{where}: unknown {what} {unknown[0]!r} (allowed: {', '.join(sorted(allowed))})")
+        raise ScenarioError(f"{where}: unknown {what} {_shown(unknown[0])} (allowed: {', '.join(sorted(allowed))})")
 
 
 def _table(data: Mapping[str, Any], key: str, where: str, required: bool = True) -> Mapping[str, Any]:
@@ -318,12 +331,49 @@ def _table(data: Mapping[str, Any], key: str, where: str, required: bool = True)
         return {}
     value = data[key]
     if not isinstance(value, Mapping):
-        raise ScenarioError(f"{where}: key {key!r} must be a table, got {value!r}")
+        raise ScenarioError(f"{where}: key {key!r} must be a table, got {_shown(value)}")
     return value
 
 
 def _is_number(value: Any) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+    """Whether ``value`` is an int (of any size: :func:`_check_bound` refuses huge ones) or a finite float."""
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        return False
+    return isinstance(value, int) or math.isfinite(value)
+
+
+def _shown(value: Any) -> str:
+    """A file's value for a message, cut to :data:`SHOWN_CHARACTERS` (a file may hold huge values)."""
+    try:
+        text = _text(value)
+    except RecursionError:
+        return "a list nested too deep to show"
+    return text if len(text) <= SHOWN_CHARACTERS else f"{text[: SHOWN_CHARACTERS - 20]}... ({len(text)} characters)"
+
+
+def _text(value: Any) -> str:
+    """``repr``, but integers too long to read (inside lists too) are named by their number of digits."""
+    if isinstance(value, list):
+        return "[" + ", ".join(map(_text, value)) + "]"
+    if isinstance(value, int) and not isinstance(value, bool) and abs(value) > 10**SHOWN_CHARACTERS:
+        try:
+            return f"an integer of {len(str(abs(value)))} digits"
+        except ValueError:  # beyond Python's limit on converting integers to text
+            return "an integer of more than 4300 digits"
+    return repr(value)
+
+
+def _check_bound(value: Any, label: str, bound: float = sys.float_info.max) -> None:
+    """Refuse a number, or nested lists of them, beyond ``bound`` in magnitude (``label``: ``"robot1: key 'links'"``).
+
+    Compares exactly, so an int too large for a float is refused here rather
+    than overflowing later; the default bound is the largest float.
+    """
+    numbers = [value]
+    while any(isinstance(v, list) for v in numbers):
+        numbers = [w for v in numbers for w in (v if isinstance(v, list) else [v])]
+    if any(abs(v) > bound for v in numbers):
+        raise ScenarioError(f"{label} must not exceed {bound:g} in magnitude, got {_shown(value)}")
 
 
 def _number(
@@ -334,6 +384,7 @@ def _number(
     minimum: float | None = None,
     positive: bool = False,
     prefix: str = "",
+    bound: float = sys.float_info.max,
 ) -> float:
     if key not in table:
         if default is None:
@@ -341,24 +392,31 @@ def _number(
         return default
     value = table[key]
     if not _is_number(value):
-        raise ScenarioError(f"{where}: key '{prefix}{key}' must be a finite number, got {value!r}")
+        raise ScenarioError(f"{where}: key '{prefix}{key}' must be a finite number, got {_shown(value)}")
+    _check_bound(value, f"{where}: key '{prefix}{key}'", bound)
     if positive and value <= 0:
-        raise ScenarioError(f"{where}: key '{prefix}{key}' must be positive, got {value!r}")
+        raise ScenarioError(f"{where}: key '{prefix}{key}' must be positive, got {_shown(value)}")
     if minimum is not None and value < minimum:
-        raise ScenarioError(f"{where}: key '{prefix}{key}' must be >= {minimum}, got {value!r}")
+        raise ScenarioError(f"{where}: key '{prefix}{key}' must be >= {minimum}, got {_shown(value)}")
     return float(value)
 
 
 def _vector(
-    table: Mapping[str, Any], key: str, where: str, positive: bool = False, prefix: str = ""
+    table: Mapping[str, Any],
+    key: str,
+    where: str,
+    positive: bool = False,
+    prefix: str = "",
+    bound: float = sys.float_info.max,
 ) -> tuple[float, float]:
     if key not in table:
         raise ScenarioError(f"{where}: key '{prefix}{key}' is missing")
     value = table[key]
     if not (isinstance(value, list) and len(value) == 2 and all(_is_number(v) for v in value)):
-        raise ScenarioError(f"{where}: key '{prefix}{key}' must be two finite numbers, got {value!r}")
+        raise ScenarioError(f"{where}: key '{prefix}{key}' must be two finite numbers, got {_shown(value)}")
+    _check_bound(value, f"{where}: key '{prefix}{key}'", bound)
     if positive and min(value) <= 0:
-        raise ScenarioError(f"{where}: key '{prefix}{key}' must be positive, got {value!r}")
+        raise ScenarioError(f"{where}: key '{prefix}{key}' must be positive, got {_shown(value)}")
     return float(value[0]), float(value[1])
 
 
@@ -371,16 +429,29 @@ def _points(table: Mapping[str, Any], key: str, where: str, minimum: int, prefix
     ):
         raise ScenarioError(
             f"{where}: key '{prefix}{key}' must be a list of at least {minimum} [x, y] pairs of finite numbers, "
-            f"got {value!r}"
+            f"got {_shown(value)}"
         )
+    _check_bound(value, f"{where}: key '{prefix}{key}'", MAX_LENGTH)
     return np.asarray(value, dtype=float)
 
 
 def _elbow(table: Mapping[str, Any], robot: str) -> int:
     value = table.get("elbow", -1)
     if isinstance(value, bool) or value not in (-1, 1):
-        raise ScenarioError(f"{robot}: key 'elbow' must be -1 or +1, got {value!r}")
+        raise ScenarioError(f"{robot}: key 'elbow' must be -1 or +1, got {_shown(value)}")
     return int(value)
+
+
+def _heading(table: Mapping[str, Any], robot: str) -> float:
+    heading = _number(table, "heading", robot, default=0.0, bound=MAX_HEADING)
+    if abs(heading) > 2.0 * math.pi:
+        warnings.warn(
+            f"{robot}: key 'heading' is {heading:g} rad, more than a full turn: headings are in radians, "
+            "not degrees",
+            ScenarioWarning,
+            stacklevel=2,
+        )
+    return heading
 
 
 def _joint_limits(table: Mapping[str, Any], robot: str) -> tuple[tuple[float, float], tuple[float, float]] | None:
@@ -393,5 +464,8 @@ def _joint_limits(table: Mapping[str, Any], robot: str) -> tuple[tuple[float, fl
         and all(isinstance(p, list) and len(p) == 2 and all(_is_number(v) for v in p) and p[0] < p[1] for p in value)
     )
     if not ok:
-        raise ScenarioError(f"{robot}: key 'joint_limits' must be [[lo1, hi1], [lo2, hi2]] with lo < hi, got {value!r}")
+        raise ScenarioError(
+            f"{robot}: key 'joint_limits' must be [[lo1, hi1], [lo2, hi2]] with lo < hi, got {_shown(value)}"
+        )
+    _check_bound(value, f"{robot}: key 'joint_limits'")
     return (float(value[0][0]), float(value[0][1])), (float(value[1][0]), float(value[1][1]))
