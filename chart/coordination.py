@@ -352,7 +352,9 @@ def build_chart(scenario: Scenario, columns: int = 401, samples: int = 129) -> C
     Returns
     -------
     CoordinationChart
-        Interval ends accurate to :data:`END_TOLERANCE` in ``s2``.
+        Interval ends accurate to :data:`END_TOLERANCE` in ``s2``. Where the
+        gap stays zero to rounding (touching) the stretch is blocked whole, so
+        a free gap inside it narrower than :data:`TOUCH_CELL` may be lost.
     """
     s1 = np.linspace(0.0, 1.0, columns)
     s2 = np.linspace(0.0, 1.0, samples)
