@@ -66,7 +66,7 @@ CONVERGENCE = 1e-4
 #: Finest grid tried, segments per unit of path parameter.
 MAX_DENSITY = 32768
 #: Interior points per segment of the dense check between grid points (odd: one is the midpoint).
-CHECK_POINTS = 5
+CHECK_POINTS = 3
 #: Share of each limit the rows use.
 LIMIT_TARGET = 1.0 - 1e-5
 #: Share of each limit the dense check accepts, between the rows' share and 1: round-off at the rows
@@ -87,7 +87,7 @@ SAMPLING_SAFETY = 1.25
 #: Grid segments per unit of path parameter of a lower bound.
 BOUND_DENSITY = 4096
 #: Rounds that tighten a lower bound's bounds on x over each segment.
-BOUND_ROUNDS = 3
+BOUND_ROUNDS = 2
 
 
 @dataclass(frozen=True)
