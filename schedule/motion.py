@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 from scipy.interpolate import PchipInterpolator
 
 from chart.scenario import Scenario
-from schedule.reachability import CONVERGENCE, TimeBound, rest_to_rest_bound, rest_to_rest_law
+from schedule.reachability import CONVERGENCE, NO_JOINTS, TimeBound, rest_to_rest_bound, rest_to_rest_law
 from schedule.timelaw import TimeLaw
 
 FloatArray = NDArray[np.float64]
@@ -218,7 +218,7 @@ def time_curve(scenario: Scenario, curve: MonotoneCurve | QuadraticCurve) -> Cur
     at rest there, so the combined path has no kink and the other arm need not stop.
     """
     stops = [0.0, 1.0]
-    joints = [curve.sigma[1:-1]]
+    joints = [NO_JOINTS]
     for i, robot in enumerate(scenario.robots):
         crossing = curve.crossings(i, np.asarray(robot.corners))
         if crossing.size:
@@ -237,6 +237,7 @@ def time_curve(scenario: Scenario, curve: MonotoneCurve | QuadraticCurve) -> Cur
         limits[1],
         np.unique(np.concatenate(joints)),
         convergence=CURVE_CONVERGENCE,
+        knots=curve.sigma[1:-1],
     )
     return CurveMotion(curve, law)
 

@@ -40,7 +40,7 @@ from schedule.motion import Motion, QuadraticCurve
 FloatArray = NDArray[np.float64]
 
 #: Curve intervals K.
-KNOTS = 40
+KNOTS = 60
 #: Grid of the joint-derivative interpolants in s.
 DERIVATIVE_SAMPLES = 257
 #: Every this many chart columns feed the signed-distance interpolant.

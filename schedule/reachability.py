@@ -439,7 +439,9 @@ def feasible_law(
     raise PlanningError(f"the time law on [{grid[0]:.4g}, {grid[-1]:.4g}] did not settle within its limits")
 
 
-def piece_grid(a: float, b: float, segments: int, joints: FloatArray = NO_JOINTS) -> FloatArray:
+def piece_grid(
+    a: float, b: float, segments: int, joints: FloatArray = NO_JOINTS, knots: FloatArray = NO_JOINTS
+) -> FloatArray:
     """Grid of ``segments`` on ``[a, b]``, finer towards both ends and around every path joint.
 
     Both ends of a piece are rest points, where the time a law spends is
@@ -447,15 +449,18 @@ def piece_grid(a: float, b: float, segments: int, joints: FloatArray = NO_JOINTS
     of the mean. Curvature, hence ``d2q/ds2``, may jump where two path pieces
     meet: within :data:`JOINT_WINDOW` of a joint the grid is
     :data:`JOINT_REFINEMENT` times finer, and a close pair of points just
-    before and after it lets the rows see both sides of the jump.
+    before and after it lets the rows see both sides of the jump. ``knots``
+    (a coordination curve's, where its own second derivative jumps mildly)
+    get the pair only.
     """
     uniform = np.linspace(0.0, 1.0, segments + 1)
     grid = a + (b - a) * (uniform - (1.0 - END_GRADING) * np.sin(2.0 * np.pi * uniform) / (2.0 * np.pi))
     grid[[0, -1]] = a, b
-    inner = joints[(joints > a + 2 * JOINT_GAP) & (joints < b - 2 * JOINT_GAP)]
+    joints, knots = (points[(points > a + 2 * JOINT_GAP) & (points < b - 2 * JOINT_GAP)] for points in (joints, knots))
     local_step = (b - a) / (segments * JOINT_REFINEMENT)
-    windows = [np.arange(max(a, joint - JOINT_WINDOW), min(b, joint + JOINT_WINDOW), local_step) for joint in inner]
-    points = np.unique(np.concatenate([grid, *windows, inner - JOINT_GAP, inner + JOINT_GAP]))
+    windows = [np.arange(max(a, joint - JOINT_WINDOW), min(b, joint + JOINT_WINDOW), local_step) for joint in joints]
+    jumps = np.concatenate([joints, knots])
+    points = np.unique(np.concatenate([grid, *windows, jumps - JOINT_GAP, jumps + JOINT_GAP]))
     return _thinned(points, 0.5 * JOINT_GAP)
 
 
@@ -486,6 +491,7 @@ def time_optimal_law(
     joints: FloatArray = NO_JOINTS,
     start_time: float = 0.0,
     convergence: float = CONVERGENCE,
+    knots: FloatArray = NO_JOINTS,
 ) -> TimeLaw:
     """Time-optimal rest-to-rest law of a path parameter, every limit held everywhere on the path.
 
@@ -502,7 +508,9 @@ def time_optimal_law(
     velocity_limit, acceleration_limit : ndarray, shape (dof,)
         rad/s and rad/s^2, used in full.
     joints : ndarray
-        Path parameter values where ``d2q/dx2`` may jump.
+        Path parameter values where ``d2q/dx2`` may jump (the grid is refined around them).
+    knots : ndarray
+        Where it may jump mildly (a coordination curve's knots: only bracketed).
     start_time : float
         Time of the law's first knot, s.
     convergence : float
@@ -522,7 +530,7 @@ def time_optimal_law(
     vlim, alim = np.asarray(velocity_limit, dtype=float), np.asarray(acceleration_limit, dtype=float)
     previous, coarse = np.inf, None
     while True:
-        grid = piece_grid(a, b, segments, joints)
+        grid = piece_grid(a, b, segments, joints, knots)
         dq, ddq = _segment_samples(evaluate, grid, interior=1)
         guess = None if coarse is None else tuple(np.interp(grid, coarse[0], values) for values in coarse[1:])
         # The levels compare the rows' own laws; only the last is checked and tightened between samples
@@ -542,17 +550,24 @@ def rest_to_rest_law(
     acceleration_limit: FloatArray,
     joints: FloatArray = NO_JOINTS,
     convergence: float = CONVERGENCE,
+    knots: FloatArray = NO_JOINTS,
 ) -> TimeLaw:
     """Time-optimal law over ``[stops[0], stops[-1]]`` resting at every inner stop.
 
     Sharp corners and waiting points are stops: the joint path's first
     derivative may jump there, which only a motion at rest can follow.
     ``joints`` are parameter values where the second derivative may jump.
-    ``convergence`` is :func:`time_optimal_law`'s, per piece.
+    ``convergence`` and ``knots`` are :func:`time_optimal_law`'s, per piece.
     """
     laws = [
         time_optimal_law(
-            evaluate, (float(lo), float(hi)), velocity_limit, acceleration_limit, joints, convergence=convergence
+            evaluate,
+            (float(lo), float(hi)),
+            velocity_limit,
+            acceleration_limit,
+            joints,
+            convergence=convergence,
+            knots=knots,
         )
         for lo, hi in itertools.pairwise(stops)
         if hi > lo

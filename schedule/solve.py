@@ -28,8 +28,11 @@ from schedule.result import Candidate, Result
 from schedule.search import Route, find_routes
 from schedule.verify import verify_motion, verify_trajectory
 
-#: Chart-distance margins (units of s) tried by the NLP, in order, until its schedule verifies.
-NLP_MARGINS = (0.002, 0.006, 0.015)
+#: Chart-distance margins (units of s) the NLP keeps, shrinking while its schedules verify; each
+#: solve starts from the fastest verified schedule so far.
+NLP_MARGINS = (0.002, 0.001, 0.0005)
+#: Wider margins tried only when none of :data:`NLP_MARGINS` gave a verified schedule.
+NLP_WIDER_MARGINS = (0.006, 0.015)
 #: Chart columns used for planning: the search, the NLP and the screens work at this resolution or
 #: coarser, and every schedule is checked on the exact geometry, so ``chart.json``'s 401 are not needed.
 PLANNING_COLUMNS = 201
@@ -222,16 +225,21 @@ def _run_nlp(
         return solutions
     nlp = stages.timed("nlp", lambda: CoordinationNlp(scenario, chart))
     for label, motion in warm:
-        for margin in NLP_MARGINS:
-            solution = stages.timed("nlp", lambda mo=motion, m=margin: nlp.solve(mo, m))
+        start, verified = motion, False
+        for margin in NLP_MARGINS + NLP_WIDER_MARGINS:
+            if verified and margin in NLP_WIDER_MARGINS:
+                break
+            solution = stages.timed("nlp", lambda mo=start, m=margin: nlp.solve(mo, m))
             solutions.append(solution)
-            name = f"nlp from {label}"
+            name = f"nlp from {label} (margin {margin:g})"
             if solution.curve is None:
                 pool.consider(name, None, f"IPOPT diverged: {solution.status}")
-                break
+                continue
             timed = _attempt(stages, "time laws", lambda c=solution.curve: time_curve(scenario, c))
             if pool.consider(name, timed):
-                break
+                verified = True
+                # The next, smaller margin starts from the fastest schedule verified so far.
+                start = pool.best.motion
     return solutions
 
 
