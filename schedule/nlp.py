@@ -43,10 +43,10 @@ FloatArray = NDArray[np.float64]
 KNOTS = 60
 #: Grid of the joint-derivative interpolants in s.
 DERIVATIVE_SAMPLES = 257
-#: Every this many chart columns feed the signed-distance interpolant.
-SD_COLUMN_STEP = 2
+#: Chart columns at most in the signed-distance interpolant (every few columns of a finer chart).
+SD_COLUMNS = 201
 #: Rows of the signed-distance interpolant in s2.
-SD_ROWS = 101
+SD_ROWS = 151
 #: Weight of the curve-bending term relative to the duration.
 SMOOTHING = 1e-6
 #: IPOPT iteration cap; the last iterate is timed and verified like a converged one.
@@ -255,8 +255,9 @@ def _derivatives(robot) -> ca.Function:
 def _signed_distance(chart: CoordinationChart) -> ca.Function:
     """``(s1, s2) -> signed chart distance``, arguments clamped to the chart."""
     rows = np.linspace(0.0, 1.0, SD_ROWS)
-    s1, distance = chart.signed_distance(rows, column_step=SD_COLUMN_STEP)
-    spline = ca.interpolant("chart_sd", "bspline", [s1, rows], distance.ravel(order="F"))  # fitted: ~0.15 s
+    # The fit costs grow faster than the grid, so its size is fixed whatever the chart's resolution.
+    s1, distance = chart.signed_distance(rows, column_step=max(1, (chart.columns - 1) // (SD_COLUMNS - 1)))
+    spline = ca.interpolant("chart_sd", "bspline", [s1, rows], distance.ravel(order="F"))
     point = ca.MX.sym("p", 2, 1)
     return ca.Function("sd", [point], [spline(ca.fmin(ca.fmax(point, 0.0), 1.0))])
 
