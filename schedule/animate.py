@@ -2,43 +2,54 @@
 
 from __future__ import annotations
 
+import tempfile
 from pathlib import Path
+from typing import IO
 
 import numpy as np
 
+from schedule.export import Writer, commit_all
 from schedule.result import Result
 
 #: Frames per second of the GIF.
 FPS = 20
 
 
-def animate(result: Result, path: str | Path, frames: int = 48) -> Path:
-    """Write ``path`` (GIF): left the arms and their paths, right the chart, the curve and a cursor.
+def animation_writer(result: Result, frames: int = 48) -> Writer:
+    """A :data:`~schedule.export.Writer` of a GIF: left the arms and their paths, right the chart and a cursor.
 
     Parameters
     ----------
     result : Result
-    path : str or Path
-        Output file; written to a temporary name and renamed into place.
     frames : int
         Number of frames, evenly spaced in time over the schedule.
-
-    Returns
-    -------
-    Path
     """
-    import matplotlib
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    def write(handle: IO[bytes]) -> None:
+        with tempfile.TemporaryDirectory() as folder:
+            # Pillow's GIF writer wants a file name; the bytes then go through the caller's atomic commit.
+            target = Path(folder) / "animation.gif"
+            _render(result, target, frames)
+            handle.write(target.read_bytes())
+
+    return write
+
+
+def animate(result: Result, path: str | Path, frames: int = 48) -> Path:
+    """Write ``path`` (GIF) atomically; see :func:`animation_writer`."""
+    return commit_all([(Path(path), animation_writer(result, frames))])[0]
+
+
+def _render(result: Result, path: Path, frames: int) -> None:
     from matplotlib.animation import FuncAnimation, PillowWriter
+    from matplotlib.figure import Figure
 
     from chart.plot import draw_arms, draw_chart, draw_paths
 
-    path = Path(path)
     trajectory = result.trajectory
     picks = np.linspace(0, len(trajectory.t) - 1, frames).round().astype(int)
-    fig, (ax_arms, ax_chart) = plt.subplots(1, 2, figsize=(10, 4.6))
+    fig = Figure(figsize=(10, 4.6))
+    ax_arms, ax_chart = fig.subplots(1, 2)
     draw_chart(result.chart, ax_chart)
     ax_chart.plot(trajectory.s[:, 0], trajectory.s[:, 1], color="tab:red", lw=2)
     (cursor,) = ax_chart.plot([], [], "o", color="tab:red", ms=9)
@@ -56,13 +67,7 @@ def animate(result: Result, path: str | Path, frames: int = 48) -> Path:
         cursor.set_data([s1], [s2])
         return (cursor,)
 
-    animation = FuncAnimation(fig, frame, frames=frames, blit=False)
-    temporary = path.with_name(f".{path.stem}.tmp.gif")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    animation.save(temporary, writer=PillowWriter(fps=FPS))
-    plt.close(fig)
-    temporary.replace(path)
-    return path
+    FuncAnimation(fig, frame, frames=frames, blit=False).save(path, writer=PillowWriter(fps=FPS))
 
 
 def _workspace_limits(result: Result) -> tuple[tuple[float, float], tuple[float, float]]:

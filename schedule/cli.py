@@ -1,8 +1,9 @@
 """The ``coordchart`` command line: ``solve``, ``chart`` and ``check`` (see SCENARIO.md).
 
-Exit status: 0 success; 2 invalid scenario; 3 no monotone collision-free
-coordination exists; 1 planning failed otherwise, or the outputs cannot be written. Errors are one sentence on
-stderr, never a traceback, and no output file of a failed run is written.
+Exit status: 0 success; 2 invalid scenario (or option); 3 no monotone collision-free
+coordination exists; 1 planning failed otherwise, the outputs cannot be written, or an internal error;
+130 interrupted. Errors are one sentence on stderr, never a traceback, and no output file of a failed
+run is written: every output of a run goes through one atomic commit.
 """
 
 from __future__ import annotations
@@ -17,6 +18,9 @@ from chart.scenario import Scenario, default_scenario_path, load_scenario
 EXIT_INVALID = 2
 EXIT_NO_COORDINATION = 3
 EXIT_PLANNING = 1
+EXIT_INTERRUPTED = 130
+#: Figures ``solve`` may write; those a run does not draw are removed with its commit.
+FIGURES = ("chart.png", "joints.png", "animation.gif")
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -61,13 +65,17 @@ def main(argv: list[str] | None = None) -> int:
     except ScenarioError as exc:
         return _fail(EXIT_INVALID, f"invalid scenario: {exc}")
     except NoCoordinationError as exc:
-        return _fail(EXIT_NO_COORDINATION, str(exc))
+        where = "SCENARIO.toml" if args.scenario is None else str(args.scenario)
+        return _fail(EXIT_NO_COORDINATION, f"{exc}; `coordchart chart {where} --out DIR` draws the chart to see why")
     except CoordChartError as exc:
         return _fail(EXIT_PLANNING, f"planning failed: {exc}")
-    except ValueError as exc:
-        return _fail(EXIT_INVALID, str(exc))
     except OSError as exc:
         return _fail(EXIT_PLANNING, f"cannot write the outputs: {exc.strerror}: {exc.filename}")
+    except KeyboardInterrupt:
+        # Every output goes through one atomic commit, so nothing partial is left behind.
+        return _fail(EXIT_INTERRUPTED, "interrupted; no output of this run was written")
+    except Exception as exc:
+        return _fail(EXIT_PLANNING, f"internal error ({type(exc).__name__}): {exc}")
 
 
 def _fail(code: int, message: str) -> int:
@@ -85,30 +93,34 @@ def _load(path: Path | None) -> Scenario:
 def _chart(scenario: Scenario, args: argparse.Namespace) -> int:
     from chart.coordination import build_chart
     from chart.plot import draw_chart
-    from schedule.export import commit_all, json_writer
+    from schedule.export import commit_all, figure_writer, json_writer
 
     chart = build_chart(scenario)
     connectivity = chart.connectivity()
-    written = commit_all([(args.out / "chart.json", json_writer(chart.to_json()))])
+    files = [(args.out / "chart.json", json_writer(chart.to_json()))]
     if not args.no_figures:
-        written.append(_write_figure(args.out / "chart.png", lambda ax: draw_chart(chart, ax)))
+        files.append((args.out / "chart.png", figure_writer(lambda ax: draw_chart(chart, ax))))
+    written = commit_all(files, stale=[args.out / "chart.png"])
     print(connectivity.message)
     _report(written)
     return 0
 
 
 def _solve(scenario: Scenario, args: argparse.Namespace) -> int:
+    from schedule.export import commit_all, figure_writer
     from schedule.solve import solve
 
     result = solve(scenario, dt=args.dt)
-    written = result.write(args.out)
+    files = result.outputs(args.out)
     if not args.no_figures:
-        written.append(_write_figure(args.out / "chart.png", result.plot_chart))
-        written.append(_write_figure(args.out / "joints.png", result.plot_joints, shape=(2, 2), size=(11, 6.5)))
+        files.append((args.out / "chart.png", figure_writer(result.plot_chart)))
+        files.append((args.out / "joints.png", figure_writer(result.plot_joints, shape=(2, 2), size=(11, 6.5))))
     if args.animate:
-        from schedule.animate import animate
+        from schedule.animate import animation_writer
 
-        written.append(animate(result, args.out / "animation.gif"))
+        files.append((args.out / "animation.gif", animation_writer(result)))
+    # A figure this run does not draw must not stay beside its outputs from an earlier run.
+    written = commit_all(files, stale=[args.out / name for name in FIGURES])
     print(
         f"{scenario.name}: {result.duration:.4f} s by {result.method} "
         f"(max(T1*, T2*) {result.lower_bound:.4f} s, chart lower bound {result.chart_bound:.4f} s, "
@@ -125,23 +137,6 @@ def _best_baseline(result) -> str:
         return "none possible"
     duration, name = min(durations)
     return f"{duration:.4f} s by {name}"
-
-
-def _write_figure(path: Path, draw, shape: tuple[int, int] = (1, 1), size: tuple[float, float] = (6.5, 6)) -> Path:
-    """Draw on a new figure's Axes (one, or an array for ``shape``) and save it through a temporary file."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(*shape, figsize=size)
-    draw(axes)
-    fig.tight_layout()
-    temporary = path.with_name(f".{path.stem}.tmp.png")
-    fig.savefig(temporary, dpi=110)
-    plt.close(fig)
-    temporary.replace(path)
-    return path
 
 
 def _report(paths: list[Path]) -> None:

@@ -6,6 +6,8 @@ the new one is complete.
 
 from __future__ import annotations
 
+import errno
+import io
 import json
 import os
 import tempfile
@@ -23,24 +25,83 @@ CSV_COLUMNS = (
 )
 
 
-def commit_all(files: Iterable[tuple[Path, Callable[[IO[str]], None]]]) -> list[Path]:
-    """Write several files to temporaries, and rename them into place only once all succeeded."""
+#: A writer fills one output file through its (binary) handle.
+Writer = Callable[[IO[bytes]], None]
+
+
+def commit_all(files: Iterable[tuple[Path, Writer]], stale: Iterable[Path] = ()) -> list[Path]:
+    """Write several files to unique temporaries, and rename them into place only once all succeeded.
+
+    Parameters
+    ----------
+    files : iterable of (Path, Writer)
+    stale : iterable of Path
+        Earlier outputs this run replaces by nothing (a figure not drawn this time): removed
+        after the renames, so a folder never mixes two runs.
+
+    Returns
+    -------
+    list of Path
+        The files written.
+    """
     staged: list[tuple[str, Path]] = []
     try:
         for path, write in files:
             path.parent.mkdir(parents=True, exist_ok=True)
             fd, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
             staged.append((temporary, path))
-            with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as handle:
+            with os.fdopen(fd, "wb") as handle:
                 write(handle)
             os.chmod(temporary, 0o666 & ~_umask())
-        for temporary, path in staged:
-            os.replace(temporary, path)
+        _replace_all(staged)
+        written = {path for _, path in staged}
+        for path in stale:
+            if path not in written and path.is_file():
+                path.unlink()
     finally:
         for temporary, _ in staged:
             if os.path.exists(temporary):
                 os.unlink(temporary)
     return [path for _, path in staged]
+
+
+def _replace_all(staged: list[tuple[str, Path]]) -> None:
+    """Rename every temporary onto its target, or none: on a failure the earlier targets are restored."""
+    replaced: list[tuple[Path, str | None]] = []
+    try:
+        for temporary, path in staged:
+            backup = None
+            if path.is_dir():
+                raise IsADirectoryError(errno.EISDIR, os.strerror(errno.EISDIR), str(path))
+            if path.exists():
+                fd, backup = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".old", dir=path.parent)
+                os.close(fd)
+                os.replace(path, backup)
+            replaced.append((path, backup))
+            os.replace(temporary, path)
+    except BaseException:
+        for path, backup in reversed(replaced):
+            if backup is not None:
+                os.replace(backup, path)
+            elif path.exists():
+                path.unlink()
+        raise
+    finally:
+        for _, backup in replaced:
+            if backup is not None and os.path.exists(backup):
+                os.unlink(backup)
+
+
+def text_writer(write_text: Callable[[IO[str]], None]) -> Writer:
+    """A :data:`Writer` from a function that writes UTF-8 text (newlines as ``\\n``)."""
+
+    def write(handle: IO[bytes]) -> None:
+        text = io.TextIOWrapper(handle, encoding="utf-8", newline="\n")
+        write_text(text)
+        text.flush()
+        text.detach()  # the caller closes the file
+
+    return write
 
 
 def _umask() -> int:
@@ -50,7 +111,7 @@ def _umask() -> int:
     return mask
 
 
-def trajectory_writer(trajectory: Trajectory) -> Callable[[IO[str]], None]:
+def trajectory_writer(trajectory: Trajectory) -> Writer:
     """A writer of ``trajectory.csv``: the contract's columns, 17 significant digits (lossless doubles)."""
     # Adding 0.0 turns -0.0 into 0.0, so a controller reading "at rest" sees plain zeros.
     table = np.column_stack([trajectory.t, trajectory.s, trajectory.q, trajectory.qd, trajectory.qdd]) + 0.0
@@ -59,15 +120,30 @@ def trajectory_writer(trajectory: Trajectory) -> Callable[[IO[str]], None]:
         handle.write(CSV_COLUMNS + "\n")
         np.savetxt(handle, table, delimiter=",", fmt="%.17g")
 
-    return write
+    return text_writer(write)
 
 
-def json_writer(document: Any) -> Callable[[IO[str]], None]:
+def json_writer(document: Any) -> Writer:
     """A writer of a JSON document (NaN written as null)."""
 
     def write(handle: IO[str]) -> None:
         json.dump(_finite(document), handle, indent=2)
         handle.write("\n")
+
+    return text_writer(write)
+
+
+def figure_writer(draw: Callable[[Any], Any], shape: tuple[int, int] = (1, 1), size=(6.5, 6)) -> Writer:
+    """A :data:`Writer` of a PNG: ``draw`` fills a new figure's Axes (one, or an array for ``shape``)."""
+
+    def write(handle: IO[bytes]) -> None:
+        from matplotlib.figure import Figure  # no pyplot: no global backend or figure manager
+
+        fig = Figure(figsize=size)
+        axes = fig.subplots(*shape)
+        draw(axes)
+        fig.tight_layout()
+        fig.savefig(handle, format="png", dpi=110)
 
     return write
 

@@ -16,7 +16,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.interpolate import PchipInterpolator
 
 from chart.scenario import Scenario
 from schedule.reachability import CONVERGENCE, NO_JOINTS, TimeBound, rest_to_rest_bound, rest_to_rest_law
@@ -89,6 +88,8 @@ class MonotoneCurve:
         sigma /= sigma[-1]
         object.__setattr__(self, "points", pts)
         object.__setattr__(self, "sigma", sigma)
+        from scipy.interpolate import PchipInterpolator  # scipy costs start-up; only curves need it
+
         object.__setattr__(self, "_splines", tuple(PchipInterpolator(sigma, pts[:, i]) for i in range(2)))
 
     def evaluate(self, sigma: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:

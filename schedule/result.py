@@ -11,13 +11,18 @@ import numpy as np
 from chart.coordination import CoordinationChart
 from chart.scenario import Scenario
 from schedule.baselines import BASELINES
-from schedule.export import commit_all, json_writer, trajectory_writer
+from schedule.export import Writer, commit_all, json_writer, trajectory_writer
 from schedule.motion import Motion, Trajectory
-from schedule.nlp import NlpSolution
 from schedule.verify import Verification
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
+
+    from schedule.nlp import NlpSolution
+
+
+#: Version of the ``summary.json`` layout: 2 adds ``optimality_gap``, the versions and rounded durations.
+SCHEMA_VERSION = 2
 
 
 @dataclass(frozen=True)
@@ -137,6 +142,8 @@ class Result:
     def summary(self) -> dict[str, Any]:
         """The ``summary.json`` object; durations rounded to 1e-9 s."""
         return {
+            "coordchart_version": _version(),
+            "schema_version": SCHEMA_VERSION,
             "duration": _rounded(self.duration),
             "lower_bound": _rounded(self.lower_bound),
             "chart_lower_bound": _rounded(self.chart_bound),
@@ -164,15 +171,17 @@ class Result:
             "stage_seconds": self.stages,
         }
 
+    def outputs(self, folder: str | Path) -> list[tuple[Path, Writer]]:
+        """``trajectory.csv`` and ``summary.json`` in ``folder``, as writers for :func:`~schedule.export.commit_all`."""
+        folder = Path(folder)
+        return [
+            (folder / "trajectory.csv", trajectory_writer(self.trajectory)),
+            (folder / "summary.json", json_writer(self.summary())),
+        ]
+
     def write(self, folder: str | Path) -> list[Path]:
         """Write ``trajectory.csv`` and ``summary.json`` into ``folder`` atomically."""
-        folder = Path(folder)
-        return commit_all(
-            [
-                (folder / "trajectory.csv", trajectory_writer(self.trajectory)),
-                (folder / "summary.json", json_writer(self.summary())),
-            ]
-        )
+        return commit_all(self.outputs(folder))
 
     def to_csv(self, path: str | Path) -> Path:
         """Write the chosen trajectory as ``trajectory.csv`` (atomically)."""
@@ -239,6 +248,16 @@ class Result:
         for ax in axes[-1]:
             ax.set_xlabel("t (s)")
         return axes
+
+
+def _version() -> str:
+    """The installed coordchart's version."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("coordchart")
+    except PackageNotFoundError:  # pragma: no cover - run from a source tree without an install
+        return "unknown"
 
 
 def _rounded(duration: float | None) -> float | None:

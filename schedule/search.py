@@ -14,7 +14,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy import ndimage
 
 from chart.coordination import CoordinationChart
 from chart.scenario import Scenario
@@ -88,6 +87,8 @@ def largest_components(blocked: BoolArray, most: int, min_cells: int = 1) -> tup
 
     Regions smaller than ``min_cells`` are left out.
     """
+    from scipy import ndimage  # scipy costs start-up; only planning needs it
+
     labels, count = ndimage.label(blocked)
     sizes = ndimage.sum_labels(np.ones_like(labels), labels, index=np.arange(1, count + 1))
     return labels, [int(k) + 1 for k in np.argsort(-sizes)[:most] if sizes[k] >= min_cells]
@@ -200,6 +201,8 @@ def smooth_curve(scenario: Scenario, free: BoolArray, cells: NDArray[np.int_]) -
 
 def _eroded(free: BoolArray) -> BoolArray:
     """Free cells with free neighbours, so shortcuts keep away from obstacles."""
+    from scipy import ndimage
+
     eroded = ~ndimage.binary_dilation(~free, iterations=1)
     eroded[0, 0] = eroded[-1, -1] = True
     return eroded

@@ -14,6 +14,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -23,10 +24,12 @@ from chart.scenario import Scenario, load_scenario
 from schedule import baselines
 from schedule.bounds import chart_lower_bound
 from schedule.motion import Motion, sample, time_curve
-from schedule.nlp import CoordinationNlp, NlpSolution
 from schedule.result import Candidate, Result
 from schedule.search import Route, find_routes
 from schedule.verify import verify_motion, verify_trajectory
+
+if TYPE_CHECKING:
+    from schedule.nlp import NlpSolution
 
 #: Chart-distance margins (units of s) the NLP keeps, shrinking while its schedules verify; each
 #: solve starts from the fastest verified schedule so far.
@@ -223,6 +226,8 @@ def _run_nlp(
     solutions: list[NlpSolution] = []
     if not warm:
         return solutions
+    from schedule.nlp import CoordinationNlp  # CasADi costs start-up; most cells never need the NLP
+
     nlp = stages.timed("nlp", lambda: CoordinationNlp(scenario, chart))
     for label, motion in warm:
         start, verified = motion, False

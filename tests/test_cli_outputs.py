@@ -1,0 +1,81 @@
+"""The command line's outputs as one atomic commit, its exit statuses, and a light start-up."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from importlib.metadata import version
+
+import pytest
+
+import schedule.solve  # noqa: F401 - the module whose solve() is patched
+from chart import bundled_scenario_path
+from schedule import cli
+from schedule.cli import main
+
+
+def test_a_rerun_without_figures_removes_the_earlier_figures(tmp_path):
+    scenario = str(bundled_scenario_path("transit_b"))
+    assert main(["solve", scenario, "--out", str(tmp_path)]) == 0
+    assert (tmp_path / "chart.png").exists() and (tmp_path / "joints.png").exists()
+    assert main(["solve", scenario, "--out", str(tmp_path), "--no-figures"]) == 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["summary.json", "trajectory.csv"]
+
+
+def test_a_figure_that_cannot_be_written_leaves_the_earlier_outputs_untouched(tmp_path, capsys):
+    scenario = str(bundled_scenario_path("transit_b"))
+    assert main(["solve", scenario, "--out", str(tmp_path), "--no-figures"]) == 0
+    before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
+    (tmp_path / "joints.png").mkdir()  # renaming onto a directory fails
+    assert main(["solve", scenario, "--out", str(tmp_path), "--dt", "0.004"]) == 1
+    assert "cannot write the outputs" in capsys.readouterr().err
+    assert {p.name: p.read_bytes() for p in tmp_path.iterdir() if p.is_file()} == before
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
+
+
+def test_a_bug_is_exit_1_with_one_sentence_not_an_invalid_scenario(tmp_path, capsys, monkeypatch):
+    def broken(*args, **kwargs):
+        raise ValueError("an internal inconsistency")
+
+    monkeypatch.setattr(sys.modules["schedule.solve"], "solve", broken)
+    assert main(["solve", str(bundled_scenario_path("transit_b")), "--out", str(tmp_path)]) == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "internal error" in err and "invalid scenario" not in err
+    assert not list(tmp_path.iterdir())
+
+
+def test_ctrl_c_is_exit_130_and_writes_nothing(tmp_path, capsys, monkeypatch):
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(sys.modules["schedule.solve"], "solve", interrupted)
+    assert main(["solve", str(bundled_scenario_path("transit_b")), "--out", str(tmp_path)]) == cli.EXIT_INTERRUPTED
+    assert "interrupted" in capsys.readouterr().err
+    assert not list(tmp_path.iterdir())
+
+
+def test_no_coordination_says_how_to_see_why(tmp_path, capsys):
+    scenario = str(bundled_scenario_path("deadlock"))
+    assert main(["solve", scenario, "--out", str(tmp_path)]) == 3
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"coordchart chart {scenario}" in err
+
+
+def test_summary_names_the_tool_and_its_layout(tmp_path):
+    assert main(["solve", str(bundled_scenario_path("transit_b")), "--out", str(tmp_path), "--no-figures"]) == 0
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["schema_version"] == 2 and summary["coordchart_version"] == version("coordchart")
+
+
+@pytest.mark.parametrize("command", ["check", "--help"])
+def test_check_and_help_do_not_load_the_planner(command):
+    """Start-up: `check` and `--help` import neither scipy, CasADi, toppra nor matplotlib."""
+    code = (
+        "import sys; from schedule.cli import main\n"
+        f"try:\n    main([{command!r}, {str(bundled_scenario_path('transit_b'))!r}])\n"
+        "except SystemExit:\n    pass\n"
+        "print(sorted(m for m in ('scipy', 'casadi', 'toppra', 'matplotlib') if m in sys.modules))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip().splitlines()[-1] == "[]"
