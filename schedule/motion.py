@@ -65,8 +65,73 @@ def _exact_ends(s: FloatArray, sigma: FloatArray) -> FloatArray:
 
 
 @dataclass(frozen=True)
+class Pchip:
+    """Monotone piecewise-cubic Hermite interpolation (Fritsch and Carlson), with two derivatives.
+
+    The slopes at the knots are the weighted harmonic means of the
+    neighbouring secants (zero where they change sign), and the end slopes
+    the three-point estimate kept within the secant's sign and three times
+    its size: the interpolant is C1 and never overshoots monotone data.
+
+    Parameters
+    ----------
+    x : ndarray, shape (m,)
+        Strictly increasing knots, m >= 2.
+    y : ndarray, shape (m,)
+        Values at the knots.
+    """
+
+    x: FloatArray
+    y: FloatArray
+    slopes: FloatArray = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        h, secant = np.diff(self.x), np.diff(self.y) / np.diff(self.x)
+        slopes = np.zeros(len(self.x))
+        if len(h) == 1:
+            slopes[:] = secant[0]
+        else:
+            w1, w2 = 2.0 * h[1:] + h[:-1], h[1:] + 2.0 * h[:-1]
+            same = secant[:-1] * secant[1:] > 0.0
+            with np.errstate(divide="ignore", invalid="ignore"):
+                mean = (w1 + w2) / (w1 / secant[:-1] + w2 / secant[1:])
+            slopes[1:-1] = np.where(same, mean, 0.0)
+            slopes[0] = _end_slope(h[0], h[1], secant[0], secant[1])
+            slopes[-1] = _end_slope(h[-1], h[-2], secant[-1], secant[-2])
+        object.__setattr__(self, "slopes", slopes)
+
+    def __call__(self, at: FloatArray, order: int = 0) -> FloatArray:
+        """The interpolant (``order`` 0) or its first or second derivative at ``at`` (clipped to the knots)."""
+        at = np.clip(np.asarray(at, dtype=float), self.x[0], self.x[-1])
+        k = np.clip(np.searchsorted(self.x, at, side="right") - 1, 0, len(self.x) - 2)
+        h = self.x[k + 1] - self.x[k]
+        t = (at - self.x[k]) / h
+        y0, y1, d0, d1 = self.y[k], self.y[k + 1], self.slopes[k] * h, self.slopes[k + 1] * h
+        if order == 0:
+            return (
+                (2 * t**3 - 3 * t**2 + 1) * y0
+                + (t**3 - 2 * t**2 + t) * d0
+                + (-2 * t**3 + 3 * t**2) * y1
+                + (t**3 - t**2) * d1
+            )
+        if order == 1:
+            return ((6 * t**2 - 6 * t) * (y0 - y1) + (3 * t**2 - 4 * t + 1) * d0 + (3 * t**2 - 2 * t) * d1) / h
+        return ((12 * t - 6) * (y0 - y1) + (6 * t - 4) * d0 + (6 * t - 2) * d1) / h**2
+
+
+def _end_slope(h0: float, h1: float, secant0: float, secant1: float) -> float:
+    """The one-sided three-point slope at an end, kept monotone."""
+    slope = ((2.0 * h0 + h1) * secant0 - h0 * secant1) / (h0 + h1)
+    if np.sign(slope) != np.sign(secant0):
+        return 0.0
+    if np.sign(secant0) != np.sign(secant1) and abs(slope) > 3.0 * abs(secant0):
+        return 3.0 * secant0
+    return float(slope)
+
+
+@dataclass(frozen=True)
 class MonotoneCurve:
-    """A monotone coordination curve through chart points, C1 (PCHIP in chord length).
+    """A monotone coordination curve through chart points, C1 (:class:`Pchip` in chord length).
 
     Parameters
     ----------
@@ -88,9 +153,7 @@ class MonotoneCurve:
         sigma /= sigma[-1]
         object.__setattr__(self, "points", pts)
         object.__setattr__(self, "sigma", sigma)
-        from scipy.interpolate import PchipInterpolator  # scipy costs start-up; only curves need it
-
-        object.__setattr__(self, "_splines", tuple(PchipInterpolator(sigma, pts[:, i]) for i in range(2)))
+        object.__setattr__(self, "_splines", tuple(Pchip(sigma, pts[:, i]) for i in range(2)))
 
     def evaluate(self, sigma: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
         """``s(sigma)``, ``ds/dsigma`` and ``d2s/dsigma2``, each shape (n, 2)."""

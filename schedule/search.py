@@ -87,11 +87,41 @@ def largest_components(blocked: BoolArray, most: int, min_cells: int = 1) -> tup
 
     Regions smaller than ``min_cells`` are left out.
     """
-    from scipy import ndimage  # scipy costs start-up; only planning needs it
+    labels = label_regions(blocked)
+    sizes = np.bincount(labels.ravel())[1:]
+    return labels, [int(k) + 1 for k in np.argsort(-sizes, kind="stable")[:most] if sizes[k] >= min_cells]
 
-    labels, count = ndimage.label(blocked)
-    sizes = ndimage.sum_labels(np.ones_like(labels), labels, index=np.arange(1, count + 1))
-    return labels, [int(k) + 1 for k in np.argsort(-sizes)[:most] if sizes[k] >= min_cells]
+
+def label_regions(mask: BoolArray) -> NDArray[np.int_]:
+    """Label the 4-connected regions of a raster ``1, 2, ...`` in raster order; 0 outside ``mask``.
+
+    Every cell takes the least index among itself and its masked
+    neighbours, then jumps to its label's label, until nothing changes
+    (label propagation with pointer jumping: a few dozen array passes for a
+    200 x 200 raster).
+    """
+    outside = mask.size
+    index = np.arange(mask.size).reshape(mask.shape)
+    label = np.where(mask, index, outside)
+    while True:
+        least = label.copy()
+        for axis in (0, 1):
+            for shift in (1, -1):
+                neighbour = np.roll(label, shift, axis=axis)
+                edge = [slice(None)] * 2
+                edge[axis] = slice(0, 1) if shift == 1 else slice(-1, None)
+                neighbour[tuple(edge)] = outside  # no wrap-around
+                least = np.minimum(least, neighbour)
+        least = np.where(mask, least, outside)
+        flat = least.ravel()
+        inside = flat < outside
+        flat[inside] = flat[flat[inside]]
+        if np.array_equal(least, label):
+            break
+        label = least
+    _, numbered = np.unique(label.ravel(), return_inverse=True)
+    numbered = numbered.reshape(mask.shape) + 1
+    return np.where(mask, numbered, 0)
 
 
 def _route_barriers(labels: NDArray[np.int_], ids: list[int], passes: tuple[int, ...]) -> BoolArray:
@@ -201,9 +231,13 @@ def smooth_curve(scenario: Scenario, free: BoolArray, cells: NDArray[np.int_]) -
 
 def _eroded(free: BoolArray) -> BoolArray:
     """Free cells with free neighbours, so shortcuts keep away from obstacles."""
-    from scipy import ndimage
-
-    eroded = ~ndimage.binary_dilation(~free, iterations=1)
+    blocked = ~free
+    grown = blocked.copy()
+    grown[1:] |= blocked[:-1]
+    grown[:-1] |= blocked[1:]
+    grown[:, 1:] |= blocked[:, :-1]
+    grown[:, :-1] |= blocked[:, 1:]
+    eroded = ~grown
     eroded[0, 0] = eroded[-1, -1] = True
     return eroded
 
