@@ -26,10 +26,12 @@ demo: $(STAMP)
 
 test: $(TEST_STAMP)
 	$(BIN)/ruff check chart schedule tests examples
+	$(BIN)/mypy
 	MPLBACKEND=Agg $(BIN)/python -m pytest -q
 
 lint: $(TEST_STAMP)
 	$(BIN)/ruff check chart schedule tests examples
+	$(BIN)/mypy
 
 bench: $(STAMP)
 	$(BIN)/python -m schedule.bench

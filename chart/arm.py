@@ -14,18 +14,17 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import NDArray
 
-FloatArray = NDArray[np.float64]
+from chart.types import ArrayLike, FloatArray
 
 
-def unit(angle: FloatArray) -> FloatArray:
+def unit(angle: ArrayLike) -> FloatArray:
     """Unit vectors at clockwise-from-+y angles, shape ``angle.shape + (2,)``."""
     angle = np.asarray(angle, dtype=float)
     return np.stack([np.sin(angle), np.cos(angle)], axis=-1)
 
 
-def unit_derivative(angle: FloatArray) -> FloatArray:
+def unit_derivative(angle: ArrayLike) -> FloatArray:
     """Derivative of :func:`unit` with respect to the angle, same shape."""
     angle = np.asarray(angle, dtype=float)
     return np.stack([np.cos(angle), -np.sin(angle)], axis=-1)

@@ -25,10 +25,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from chart.scenario import Scenario
+from chart.types import BoolArray, FloatArray
 from chart.virtual import Obstacle, VirtualObstacle, links_obstacle
-
-FloatArray = NDArray[np.float64]
-BoolArray = NDArray[np.bool_]
 
 #: Interval ends are bisected to this width in s2.
 END_TOLERANCE = 1e-9
@@ -507,7 +505,8 @@ def _certify(
         a, b = np.concatenate([a, mid]), np.concatenate([mid, b])
         ma, mb = np.concatenate([ma, mm]), np.concatenate([mm, mb])
     brackets = tuple(np.concatenate(parts) for parts in zip(*found, strict=True))
-    return brackets, tuple(np.concatenate(parts) for parts in zip(*touching, strict=True))
+    touches = tuple(np.concatenate(parts) for parts in zip(*touching, strict=True))
+    return brackets, touches  # type: ignore[return-value]  # zip(*) loses the tuples' arity
 
 
 def _bisect(

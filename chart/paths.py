@@ -15,8 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from chart.arm import Arm, unit, wrap_angle
-
-FloatArray = NDArray[np.float64]
+from chart.types import ArrayLike, FloatArray
 
 #: Turning angles below this (rad) are no corner: the points are collinear.
 COLLINEAR_TURN = 1e-9
@@ -160,7 +159,7 @@ class CartesianPath:
         return float(ranges[:, 0].min()), float(ranges[:, 1].max())
 
 
-def line_path(start: FloatArray, end: FloatArray) -> CartesianPath:
+def line_path(start: ArrayLike, end: ArrayLike) -> CartesianPath:
     """Straight segment from ``start`` to ``end`` (distinct points)."""
     start, end = np.asarray(start, dtype=float), np.asarray(end, dtype=float)
     delta = end - start
@@ -170,7 +169,7 @@ def line_path(start: FloatArray, end: FloatArray) -> CartesianPath:
     return CartesianPath((Piece(_point(start), float(np.arctan2(delta[1], delta[0])), 0.0, length),), kind="line")
 
 
-def arc_path(start: FloatArray, via: FloatArray, end: FloatArray) -> CartesianPath:
+def arc_path(start: ArrayLike, via: ArrayLike, end: ArrayLike) -> CartesianPath:
     """The circular arc from ``start`` through ``via`` to ``end`` (not collinear)."""
     a, b, c = (np.asarray(v, dtype=float) for v in (start, via, end))
     turn = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
@@ -350,10 +349,10 @@ class JointPath:
         ddq = np.einsum("nij,nj->ni", inv, ddp - centripetal)
         return q, dq, ddq
 
-    def positions(self, s: FloatArray) -> FloatArray:
+    def positions(self, s: ArrayLike) -> FloatArray:
         """``q(s)``, shape (n, 2), rad (no derivatives: the chart's hot path)."""
-        s = np.clip(np.atleast_1d(np.asarray(s, dtype=float)), 0.0, 1.0)
-        return self._joints_at(s, self.path.points(s))
+        along = np.clip(np.atleast_1d(np.asarray(s, dtype=float)), 0.0, 1.0)
+        return self._joints_at(along, self.path.points(along))
 
     def _joints_at(self, s: FloatArray, tips: FloatArray) -> FloatArray:
         """Inverse kinematics of ``tips`` with ``theta1`` unwrapped to stay continuous along ``s``."""

@@ -9,16 +9,15 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from numpy.typing import NDArray
 
 from chart.coordination import CoordinationChart
 from chart.scenario import Scenario
+from chart.types import FloatArray
 from chart.virtual import Obstacle, VirtualObstacle, point_virtual_obstacle
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
 
-FloatArray = NDArray[np.float64]
 ROBOT_COLOURS = ("tab:blue", "tab:orange")
 
 

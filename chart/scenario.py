@@ -19,11 +19,11 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
 from chart.arm import Arm
 from chart.errors import ScenarioError, ScenarioWarning
 from chart.paths import CartesianPath, JointPath, arc_path, line_path, polyline_path
+from chart.types import ArrayLike, FloatArray
 from chart.virtual import (
     Obstacle,
     VirtualObstacle,
@@ -33,8 +33,6 @@ from chart.virtual import (
     polygon_obstacle,
     segment_obstacle,
 )
-
-FloatArray = NDArray[np.float64]
 
 ROBOTS = ("robot1", "robot2")
 ROBOT_KEYS = {
@@ -95,7 +93,7 @@ class Scenario:
         """Least allowed distance between link centre lines: both radii plus the clearance."""
         return self.arms[0].radius + self.arms[1].radius + self.clearance
 
-    def margin(self, s1: FloatArray, s2: FloatArray) -> FloatArray:
+    def margin(self, s1: ArrayLike, s2: ArrayLike) -> FloatArray:
         """Signed gap between link surfaces minus the clearance at ``(s1, s2)`` (broadcast), length unit.
 
         Negative where the arms collide, also with zero safe distance: where

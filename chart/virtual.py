@@ -17,8 +17,7 @@ from numpy.typing import NDArray
 
 from chart.arm import Arm, unit
 from chart.geometry import point_segment_distance, signed_segment_distance
-
-FloatArray = NDArray[np.float64]
+from chart.types import ArrayLike, FloatArray
 
 
 @dataclass(frozen=True)
@@ -111,24 +110,24 @@ def _inside_polygon(points: FloatArray, vertices: FloatArray) -> NDArray[np.bool
     return (np.count_nonzero(crosses & (x < x_at), axis=-1) % 2) == 1
 
 
-def point_obstacle(at: FloatArray) -> Obstacle:
+def point_obstacle(at: ArrayLike) -> Obstacle:
     """A point obstacle at ``at`` (shape (2,))."""
     p = np.asarray(at, dtype=float)
     return Obstacle("point", np.array([[p, p]]))
 
 
-def segment_obstacle(start: FloatArray, end: FloatArray) -> Obstacle:
+def segment_obstacle(start: ArrayLike, end: ArrayLike) -> Obstacle:
     """A straight-line obstacle from ``start`` to ``end``."""
     return Obstacle("segment", np.array([[start, end]], dtype=float))
 
 
-def disc_obstacle(centre: FloatArray, radius: float) -> Obstacle:
+def disc_obstacle(centre: ArrayLike, radius: float) -> Obstacle:
     """A disc obstacle."""
     c = np.asarray(centre, dtype=float)
     return Obstacle("disc", np.array([[c, c]]), grow=float(radius))
 
 
-def polygon_obstacle(points: FloatArray) -> Obstacle:
+def polygon_obstacle(points: ArrayLike) -> Obstacle:
     """A filled polygon obstacle with vertices ``points`` (shape (m, 2), m >= 3)."""
     pts = np.asarray(points, dtype=float)
     return Obstacle("polygon", np.stack([pts, np.roll(pts, -1, axis=0)], axis=1), filled=True)

@@ -13,15 +13,13 @@ from dataclasses import dataclass
 from functools import partial
 
 import numpy as np
-from numpy.typing import NDArray
 
 from chart.coordination import CoordinationChart
 from chart.scenario import Scenario
+from chart.types import FloatArray
 from schedule.motion import IndependentMotion, MonotoneCurve, Motion, arm_bound, arm_law, time_curve
 from schedule.reachability import TimeBound
 from schedule.timelaw import TimeLaw
-
-FloatArray = NDArray[np.float64]
 
 #: Least link gap (length unit) kept by planned schedules beyond the clearance, against sampling between checks.
 PLAN_MARGIN = 1e-3

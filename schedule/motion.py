@@ -15,13 +15,11 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from numpy.typing import NDArray
 
 from chart.scenario import Scenario
+from chart.types import FloatArray
 from schedule.reachability import CONVERGENCE, NO_JOINTS, TimeBound, rest_to_rest_bound, rest_to_rest_law
 from schedule.timelaw import TimeLaw
-
-FloatArray = NDArray[np.float64]
 
 #: Below this ``ds/dsigma`` an arm counts as at rest where it passes a sharp corner.
 CORNER_SLOPE = 1e-9
@@ -408,7 +406,7 @@ def sample(scenario: Scenario, motion: Motion, dt: float) -> tuple[Trajectory, M
     """
     steps = max(int(np.ceil(motion.duration / dt - 1e-9)), 1)
     motion = motion.scaled(steps * dt / motion.duration)
-    t = np.arange(steps + 1) * dt
+    t: FloatArray = np.arange(steps + 1, dtype=float) * dt
     t[-1] = motion.duration  # equal up to rounding; exact so the arms are exactly at rest in the last row
     s, sd, sdd = motion.progress(t)
     s[0], s[-1] = 0.0, 1.0

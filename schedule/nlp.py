@@ -28,16 +28,15 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from typing import Any
 
 import casadi as ca
 import numpy as np
-from numpy.typing import NDArray
 
 from chart.coordination import CoordinationChart
 from chart.scenario import Scenario
+from chart.types import FloatArray
 from schedule.motion import Motion, QuadraticCurve
-
-FloatArray = NDArray[np.float64]
 
 #: Curve intervals K.
 KNOTS = 60
@@ -152,11 +151,18 @@ class CoordinationNlp:
         duration = ca.sum2(2.0 * h / (c[:-1] + c[1:]))
         objective = duration + SMOOTHING * h * ca.sumsqr(bend)
         # The NLP only shapes the curve (TOPPRA times it), so a loose tolerance loses nothing exported.
-        options = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.max_iter": MAX_ITERATIONS,
-                   "ipopt.tol": 1e-4, "ipopt.acceptable_tol": 1e-3}
+        options: dict[str, Any] = {
+            "ipopt.print_level": 0,
+            "print_time": False,
+            "ipopt.sb": "yes",
+            "ipopt.max_iter": MAX_ITERATIONS,
+            "ipopt.tol": 1e-4,
+            "ipopt.acceptable_tol": 1e-3,
+        }
         options.update(extra)
         w = ca.vertcat(s1.T, d1.T, c.T)
-        solver = ca.nlpsol("coordination", "ipopt", {"x": w, "f": objective, "g": ca.vertcat(*g)}, options)
+        problem: dict[str, Any] = {"x": w, "f": objective, "g": ca.vertcat(*g)}
+        solver = ca.nlpsol("coordination", "ipopt", problem, options)
         self._duration = ca.Function("duration", [w], [duration])
         lbx, ubx = self._variable_bounds()
         return solver, (lbx, ubx, np.concatenate(lbg), np.concatenate(ubg))

@@ -41,12 +41,11 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import NDArray
 
 from chart.errors import PlanningError
+from chart.types import ArrayLike, FloatArray
 from schedule.timelaw import TimeLaw
 
-FloatArray = NDArray[np.float64]
 PathFunction = Callable[[FloatArray], tuple[FloatArray, FloatArray, FloatArray]]
 
 NO_JOINTS = np.empty(0)
@@ -400,8 +399,8 @@ def feasible_law(
     grid: FloatArray,
     dq: FloatArray,
     ddq: FloatArray,
-    velocity_limit: FloatArray,
-    acceleration_limit: FloatArray,
+    velocity_limit: ArrayLike,
+    acceleration_limit: ArrayLike,
     guess: tuple[FloatArray, FloatArray] | None = None,
 ) -> FloatArray:
     """The feasible rows' maximal law on ``grid``, tightened locally until it holds at every sample.
@@ -486,8 +485,8 @@ def _duration(grid: FloatArray, x: FloatArray) -> float:
 def time_optimal_law(
     evaluate: PathFunction,
     interval: tuple[float, float],
-    velocity_limit: FloatArray,
-    acceleration_limit: FloatArray,
+    velocity_limit: ArrayLike,
+    acceleration_limit: ArrayLike,
     joints: FloatArray = NO_JOINTS,
     start_time: float = 0.0,
     convergence: float = CONVERGENCE,
@@ -546,8 +545,8 @@ def time_optimal_law(
 def rest_to_rest_law(
     evaluate: PathFunction,
     stops: FloatArray,
-    velocity_limit: FloatArray,
-    acceleration_limit: FloatArray,
+    velocity_limit: ArrayLike,
+    acceleration_limit: ArrayLike,
     joints: FloatArray = NO_JOINTS,
     convergence: float = CONVERGENCE,
     knots: FloatArray = NO_JOINTS,
@@ -620,7 +619,7 @@ class TimeBound:
 
 def _outer_rows(
     grid: FloatArray, dq: FloatArray, ddq: FloatArray, vlim: FloatArray, alim: FloatArray, x_segment: FloatArray
-) -> tuple[_Rows, FloatArray]:
+) -> tuple[_Rows, tuple[FloatArray, FloatArray]]:
     """The relaxed rows every feasible law satisfies, given a bound on its ``x`` over each segment.
 
     Parameters
@@ -696,8 +695,8 @@ def _segment_time_bounds(
 def law_bound(
     evaluate: PathFunction,
     interval: tuple[float, float],
-    velocity_limit: FloatArray,
-    acceleration_limit: FloatArray,
+    velocity_limit: ArrayLike,
+    acceleration_limit: ArrayLike,
     joints: FloatArray = NO_JOINTS,
     segments: int | None = None,
 ) -> TimeBound:
@@ -756,8 +755,8 @@ def _monotone_rows(rows: _Rows) -> _Rows:
 def rest_to_rest_bound(
     evaluate: PathFunction,
     stops: FloatArray,
-    velocity_limit: FloatArray,
-    acceleration_limit: FloatArray,
+    velocity_limit: ArrayLike,
+    acceleration_limit: ArrayLike,
     joints: FloatArray = NO_JOINTS,
 ) -> TimeBound:
     """:func:`law_bound` over ``[stops[0], stops[-1]]`` for laws that rest at every inner stop."""

@@ -17,11 +17,9 @@ from numpy.typing import NDArray
 
 from chart.coordination import CoordinationChart
 from chart.scenario import Scenario
+from chart.types import BoolArray, FloatArray
 from schedule.baselines import PLAN_MARGIN
 from schedule.motion import MonotoneCurve
-
-FloatArray = NDArray[np.float64]
-BoolArray = NDArray[np.bool_]
 
 #: Raster cells per axis for the search.
 SEARCH_CELLS = 200

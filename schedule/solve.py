@@ -14,6 +14,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import partial
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -151,11 +152,11 @@ def solve(scenario: Scenario | str, dt: float = 1e-3, columns: int = PLANNING_CO
     chart_bound = stages.timed("search", lambda: chart_lower_bound(chart, profiles.bounds))
     pool = CandidatePool(scenario, dt, stages)
     for name, rule in baselines.BASELINES.items():
-        pool.consider(name, _attempt(stages, "baselines", lambda r=rule: r(scenario, chart, profiles)))
+        pool.consider(name, _attempt(stages, "baselines", partial(rule, scenario, chart, profiles)))
     routes = stages.timed("search", lambda: find_routes(scenario, chart, profiles.durations))
     route_motions = {}
     for route in routes:
-        motion = _attempt(stages, "time laws", lambda r=route: time_curve(scenario, r.curve))
+        motion = _attempt(stages, "time laws", partial(time_curve, scenario, route.curve))
         route_motions[route.label] = motion
         pool.consider(f"search {route.label}", motion, "no time law on the route's curve")
     fastest = pool.best.duration if pool.best else np.inf
@@ -240,11 +241,11 @@ def _run_nlp(
             if solution.curve is None:
                 pool.consider(name, None, f"IPOPT diverged: {solution.status}")
                 continue
-            timed = _attempt(stages, "time laws", lambda c=solution.curve: time_curve(scenario, c))
+            timed = _attempt(stages, "time laws", partial(time_curve, scenario, solution.curve))
             if pool.consider(name, timed):
                 verified = True
                 # The next, smaller margin starts from the fastest schedule verified so far.
-                start = pool.best.motion
+                start = pool.best.motion if pool.best else start
     return solutions
 
 

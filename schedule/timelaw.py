@@ -11,11 +11,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import NDArray
 
 from chart.errors import PlanningError
-
-FloatArray = NDArray[np.float64]
+from chart.types import FloatArray
 
 
 @dataclass(frozen=True)

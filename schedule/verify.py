@@ -23,12 +23,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from numpy.typing import NDArray
 
 from chart.scenario import Scenario
+from chart.types import FloatArray
 from schedule.motion import Motion, Trajectory, joint_motion
-
-FloatArray = NDArray[np.float64]
 
 #: Largest allowed distance between the forward-kinematics tip and the designated path, relative to its length.
 PATH_TOLERANCE = 1e-7
