@@ -35,8 +35,8 @@ accelerating stretches).
 
 from __future__ import annotations
 
+import functools
 import itertools
-import logging
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -558,23 +558,18 @@ def rest_to_rest_law(
     ``joints`` are parameter values where the second derivative may jump.
     ``convergence`` and ``knots`` are :func:`time_optimal_law`'s, per piece.
     """
-    laws = [
-        time_optimal_law(
-            evaluate,
-            (float(lo), float(hi)),
-            velocity_limit,
-            acceleration_limit,
-            joints,
-            convergence=convergence,
-            knots=knots,
-        )
-        for lo, hi in itertools.pairwise(stops)
-        if hi > lo
-    ]
-    law = laws[0]
-    for nxt in laws[1:]:
-        law = law.then(nxt)
-    return law
+    return _over_pieces(
+        stops,
+        lambda piece: time_optimal_law(
+            evaluate, piece, velocity_limit, acceleration_limit, joints, convergence=convergence, knots=knots
+        ),
+    )
+
+
+def _over_pieces(stops: FloatArray, solve_piece):
+    """``solve_piece((lo, hi))`` for every stretch between consecutive stops, joined end to end with ``then``."""
+    parts = [solve_piece((float(lo), float(hi))) for lo, hi in itertools.pairwise(stops) if hi > lo]
+    return functools.reduce(lambda joined, part: joined.then(part), parts)
 
 
 @dataclass(frozen=True)
@@ -760,15 +755,4 @@ def rest_to_rest_bound(
     joints: FloatArray = NO_JOINTS,
 ) -> TimeBound:
     """:func:`law_bound` over ``[stops[0], stops[-1]]`` for laws that rest at every inner stop."""
-    bounds = [
-        law_bound(evaluate, (float(lo), float(hi)), velocity_limit, acceleration_limit, joints)
-        for lo, hi in itertools.pairwise(stops)
-        if hi > lo
-    ]
-    bound = bounds[0]
-    for nxt in bounds[1:]:
-        bound = bound.then(nxt)
-    return bound
-
-
-logging.getLogger(__name__).addHandler(logging.NullHandler())
+    return _over_pieces(stops, lambda piece: law_bound(evaluate, piece, velocity_limit, acceleration_limit, joints))
