@@ -142,11 +142,18 @@ def draw_chart(chart: CoordinationChart, ax: Axes | None = None, colour: str = "
     width = 1.0 / max(chart.columns - 1, 1)
     for (s1, lo), (_, hi) in segments:
         ax.add_patch(_rectangle((s1 - width / 2, lo), width, hi - lo, colour))
+    from matplotlib.patches import Patch
+
+    # Outlines in the fill's own colour: smooth edges, and no seam where two outline chains meet inside.
     for outline in chart.outlines():
-        ax.plot(outline[:, 0], outline[:, 1], color="k", lw=0.6)
+        ax.plot(outline[:, 0], outline[:, 1], color=colour, lw=1.0)
     ax.plot([0, 1], [0, 1], ":", color="0.6", lw=0.8)
-    ax.plot(0, 0, "go")
-    ax.plot(1, 1, "rs")
+    # Markers drawn past the frame so they are not cut in half at the corners.
+    ax.plot(0, 0, "o", color="tab:green", ms=8, clip_on=False, zorder=5, label="start (0, 0)")
+    ax.plot(1, 1, "s", color="tab:red", ms=8, clip_on=False, zorder=5, label="goal (1, 1)")
+    ax.add_artist(
+        ax.legend(handles=[Patch(color=colour, label="collision")], loc="upper left", fontsize=8, framealpha=0.9)
+    )
     ax.set_xlim(0, 1)
     ax.set_ylim(0, 1)
     ax.set_xlabel("s1 (robot 1, normalized travelled distance)")

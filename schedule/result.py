@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -21,6 +22,8 @@ if TYPE_CHECKING:
     from schedule.nlp import NlpSolution
 
 
+#: Colours of the schedules not chosen (the chosen one alone is red).
+OTHER_COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:purple", "tab:brown", "tab:pink", "tab:olive", "tab:cyan")
 #: Version of the ``summary.json`` layout: 2 adds ``optimality_gap``, the versions and rounded durations.
 SCHEMA_VERSION = 2
 
@@ -216,14 +219,31 @@ class Result:
 
         ax = draw_chart(self.chart, ax)
         if baselines:
-            for candidate in self.candidates[1:]:
+            for candidate, colour in zip(self.candidates[1:], itertools.cycle(OTHER_COLOURS), strict=False):
                 s = candidate.trajectory.s
+                # Unclipped and dashed, so a schedule running along the frame (one arm waits) stays visible.
                 draw_curve(
-                    s[:, 0], s[:, 1], ax, label=f"{candidate.name} ({candidate.duration:.3f} s)", lw=1, alpha=0.7
+                    s[:, 0],
+                    s[:, 1],
+                    ax,
+                    label=f"{candidate.name} ({candidate.duration:.3f} s)",
+                    lw=1.2,
+                    color=colour,
+                    ls="--",
+                    clip_on=False,
                 )
         s = self.trajectory.s
-        draw_curve(s[:, 0], s[:, 1], ax, label=f"{self.method} ({self.duration:.3f} s)", lw=3, color="tab:red")
-        ax.legend(fontsize=7, loc="lower right")
+        draw_curve(
+            s[:, 0],
+            s[:, 1],
+            ax,
+            label=f"{self.method} ({self.duration:.3f} s), chosen",
+            lw=3,
+            color="tab:red",
+            clip_on=False,
+        )
+        # Beside the chart rather than on it: no curve hides under the legend.
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
         return ax
 
     def plot_joints(self, axes: np.ndarray | None = None) -> np.ndarray:
