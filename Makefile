@@ -6,7 +6,7 @@ STAMP := $(VENV)/.installed
 TEST_STAMP := $(VENV)/.installed-test
 OUT ?= out/demo
 
-.PHONY: demo test lint bench clean
+.PHONY: demo test lint bench pictures clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -32,6 +32,9 @@ test: $(TEST_STAMP)
 lint: $(TEST_STAMP)
 	$(BIN)/ruff check chart schedule tests examples
 	$(BIN)/mypy
+
+pictures: $(STAMP)
+	MPLBACKEND=Agg $(BIN)/python docs/make_pictures.py
 
 bench: $(STAMP)
 	$(BIN)/python -m schedule.bench
