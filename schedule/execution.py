@@ -660,3 +660,15 @@ def _finish(
     sampled = s[::2]
     margin = scenario.margin(sampled[..., 0], sampled[..., 1]).min(axis=0)
     return Replay(t, s, sd, margin + scenario.clearance, done, waits, stops)
+
+
+def interlock_handshakes(chart: CoordinationChart, motion: Motion, first: int) -> list[Handshake]:
+    """Today's practice as one handshake: the other arm waits at its zone's entry until ``first`` has left its own.
+
+    The zones are :func:`~schedule.baselines.shared_zones` (the projections of
+    every chart obstacle); empty on a free chart.
+    """
+    zones = shared_zones(chart)
+    if zones is None:
+        return []
+    return [_handshake(PlanTable.of(motion), 1 - first, zones[1 - first][0], zones[first][1])]

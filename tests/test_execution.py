@@ -1,0 +1,191 @@
+"""Timing margin, handshakes and fault replay (schedule.execution), checked on the exact geometry."""
+
+from __future__ import annotations
+
+import functools
+import json
+import zlib
+
+import numpy as np
+import pytest
+
+from schedule.execution import (
+    TABLE_STEP,
+    Faults,
+    PlanTable,
+    chart_timing_margin,
+    handshakes,
+    interlock_handshakes,
+    replay,
+    timing_margin,
+    write_handshakes,
+)
+from schedule.export import json_writer
+from schedule.motion import joint_motion
+from schedule.verify import link_surface_distance
+from tests.conftest import FEASIBLE, solved
+
+#: Random fault draws per bundled scenario (7 scenarios: over 1,000 in all).
+DRAWS = 143
+
+
+@functools.cache
+def margin_of(name: str) -> float:
+    result = solved(name)
+    return timing_margin(result.scenario, result.chart, result.best.motion)
+
+
+@functools.cache
+def conditions_of(name: str, pairs: int = 4):
+    result = solved(name)
+    return tuple(handshakes(result.chart, result.best.motion, pairs))
+
+
+def perturbed_gap(name: str, offsets, times) -> np.ndarray:
+    """Link-surface gap minus clearance when arm i runs at plan time ``t + offsets[i](t)`` (exact distances)."""
+    result = solved(name)
+    motion, scenario = result.best.motion, result.scenario
+    s = np.column_stack([motion.progress(times + offset(times))[0][:, i] for i, offset in enumerate(offsets)])
+    q = joint_motion(scenario, s, np.zeros_like(s), np.zeros_like(s))[0]
+    return link_surface_distance(scenario, q) - scenario.clearance
+
+
+def critical_times(name: str, lag: float) -> np.ndarray:
+    """Plan times around where robot 2 lagging by ``lag`` comes closest, every microsecond over 4 ms."""
+    result = solved(name)
+    coarse = np.linspace(-0.1, result.best.motion.duration + 0.1, 20001)
+    gap = perturbed_gap(name, (lambda t: 0.0 * t, lambda t: 0.0 * t - lag), coarse)
+    centre = coarse[int(np.argmin(gap))]
+    return np.linspace(centre - 2e-3, centre + 2e-3, 4001)
+
+
+@pytest.mark.parametrize("name", FEASIBLE)
+def test_timing_margin_agrees_with_the_chart_reading(name):
+    result = solved(name)
+    estimate = chart_timing_margin(result.chart, PlanTable.of(result.best.motion))
+    tau = margin_of(name)
+    # The chart sees only its columns' obstacle points, so it can only overestimate (to the table step).
+    assert 0.0 < tau <= estimate + 2.0 * TABLE_STEP
+
+
+@pytest.mark.parametrize("name", FEASIBLE)
+def test_shifts_within_the_margin_never_collide_and_beyond_it_some_do(name):
+    tau = margin_of(name)
+    everywhere = np.linspace(-0.1, solved(name).best.motion.duration + 0.1, 40001)
+    colliding = []
+    for sign in (1.0, -1.0):
+        # Arm 1 early and arm 2 late (or the reverse) by 0.9 tau each: the worst case inside the margin.
+        inside = (lambda t, d=sign * 0.9 * tau: 0.0 * t + d, lambda t, d=sign * 0.9 * tau: 0.0 * t - d)
+        times = np.concatenate([everywhere, critical_times(name, 2.0 * sign * tau)])
+        assert perturbed_gap(name, inside, times).min() >= 0.0
+        beyond = (lambda t, d=sign * 1.1 * tau: 0.0 * t + d, lambda t, d=sign * 1.1 * tau: 0.0 * t - d)
+        colliding.append(perturbed_gap(name, beyond, critical_times(name, 2.2 * sign * tau)).min() < 0.0)
+    assert any(colliding)
+
+
+@pytest.mark.parametrize("name", FEASIBLE[:3])
+def test_time_varying_errors_within_the_margin_never_collide(name):
+    tau = margin_of(name)
+    rng = np.random.default_rng(7)
+    times = np.linspace(-0.1, solved(name).best.motion.duration + 0.1, 40001)
+    for _ in range(5):
+        phases, rates = rng.uniform(0, 2 * np.pi, 2), rng.uniform(5.0, 200.0, 2)
+        offsets = tuple(lambda t, p=p, r=r: 0.9 * tau * np.sin(r * t + p) for p, r in zip(phases, rates, strict=True))
+        assert perturbed_gap(name, offsets, times).min() >= 0.0
+
+
+def forbidden(conditions, s1, s2) -> np.ndarray:
+    """Whether chart points fall in a quadrant some handshake forbids."""
+    inside = np.zeros(s1.shape, dtype=bool)
+    for c in conditions:
+        waiting, other = (s2, s1) if c.waiting == 2 else (s1, s2)
+        inside |= (waiting > c.wait_s) & (other < c.passed_s)
+    return inside
+
+
+@pytest.mark.parametrize("name", FEASIBLE)
+def test_staircases_enclose_every_obstacle_point_of_the_exact_geometry(name):
+    result = solved(name)
+    grid = np.linspace(0.0, 1.0, 301)
+    s1, s2 = np.meshgrid(grid, grid, indexing="ij")
+    blocked = result.scenario.margin(s1, s2) < 0.0
+    assert blocked.any()
+    for pairs in (1, 4, 8):
+        assert np.all(forbidden(conditions_of(name, pairs), s1, s2)[blocked])
+
+
+@pytest.mark.parametrize("name", FEASIBLE)
+def test_more_pairs_forbid_less_of_the_chart(name):
+    grid = np.linspace(0.0, 1.0, 301)
+    s1, s2 = np.meshgrid(grid, grid, indexing="ij")
+    coarse, fine = forbidden(conditions_of(name, 1), s1, s2), forbidden(conditions_of(name, 8), s1, s2)
+    assert np.all(coarse[fine])
+    assert len(conditions_of(name, 8)) > len(conditions_of(name, 1))
+
+
+def test_handshakes_json_has_the_contract_shape(tmp_path):
+    result = solved("transit_a")
+    document = write_handshakes(result.scenario, margin_of("transit_a"), list(conditions_of("transit_a")))
+    path = tmp_path / "handshakes.json"
+    with path.open("w") as handle:
+        json_writer(document)(handle)
+    read = json.loads(path.read_text())
+    assert set(read) == {"timing_margin", "handshakes"} and read["handshakes"]
+    for entry in read["handshakes"]:
+        assert set(entry) == {"waiting", "wait_at", "until", "passed"}
+        assert {entry["waiting"], entry["until"]} == {1, 2}
+        for key, robot in (("wait_at", entry["waiting"]), ("passed", entry["until"])):
+            point = entry[key]
+            assert set(point) == {"s", "q", "t"}
+            q = result.scenario.robots[robot - 1].positions(np.array([point["s"]]))[0]
+            np.testing.assert_allclose(point["q"], q, atol=1e-12)
+            planned = PlanTable.of(result.best.motion).s[:, robot - 1]
+            times = PlanTable.of(result.best.motion).t
+            assert np.interp(point["t"], times, planned) == pytest.approx(point["s"], abs=1e-3)
+
+
+@pytest.mark.parametrize("name", FEASIBLE)
+def test_with_handshakes_no_random_fault_collides_and_every_run_finishes(name):
+    result = solved(name)
+    motion = result.best.motion
+    faults = Faults.random(np.random.default_rng(zlib.crc32(name.encode())), DRAWS, motion.duration)
+    runs = replay(result.scenario, motion, faults, list(conditions_of(name)))
+    assert runs.min_clearance.min() >= result.scenario.clearance
+    assert np.all(np.isfinite(runs.cycle_time))
+    # Every run is at least as long as its plan slowed by its faults could be.
+    assert np.all(runs.cycle_time >= motion.duration - 1e-3)
+
+
+@pytest.mark.parametrize("name", FEASIBLE)
+def test_timed_replay_collides_once_a_late_start_exceeds_the_margin(name):
+    result = solved(name)
+    motion, scenario = result.best.motion, result.scenario
+    on_time = replay(scenario, motion, Faults.none())
+    assert on_time.min_clearance[0] >= scenario.clearance
+    assert on_time.cycle_time[0] == pytest.approx(motion.duration, abs=1.5e-3)
+    late = [replay(scenario, motion, Faults.late(arm, [0.1])) for arm in (0, 1)]
+    assert 0.1 > 2.0 * margin_of(name)
+    assert min(r.min_clearance[0] for r in late) < scenario.clearance
+    guarded = [replay(scenario, motion, Faults.late(arm, [0.1]), list(conditions_of(name))) for arm in (0, 1)]
+    assert min(r.min_clearance[0] for r in guarded) >= scenario.clearance
+
+
+def test_replayed_clearance_matches_the_independent_distance():
+    result = solved("swap_b")
+    runs = replay(result.scenario, result.best.motion, Faults.late(1, [0.15]), list(conditions_of("swap_b")))
+    trajectory = runs.trajectory(result.scenario)
+    exact = link_surface_distance(result.scenario, trajectory.q[::2]).min()
+    assert exact == pytest.approx(runs.min_clearance[0], abs=1e-6)
+    assert trajectory.t[-1] == pytest.approx(runs.cycle_time[0])
+    assert trajectory.s[-1] == pytest.approx([1.0, 1.0], abs=1e-9)
+
+
+def test_interlock_practice_as_a_handshake_is_safe_under_a_late_leader():
+    result = solved("transit_a")
+    candidate = next(c for c in result.candidates if c.name.startswith("interlock"))
+    first = 0 if "robot1_first" in candidate.name else 1
+    practice = interlock_handshakes(result.chart, candidate.motion, first)
+    assert len(practice) == 1 and practice[0].waiting == 2 - first
+    runs = replay(result.scenario, candidate.motion, Faults.late(first, [0.0, 0.1, 0.3]), practice)
+    assert runs.min_clearance.min() >= result.scenario.clearance
+    assert np.all(np.diff(runs.cycle_time) > 0.0)
