@@ -1,4 +1,4 @@
-"""The ``coordchart`` command line: ``solve``, ``chart`` and ``check`` (see SCENARIO.md).
+"""The ``coordchart`` command line: ``solve``, ``chart``, ``check`` and ``replay`` (see SCENARIO.md).
 
 Exit status: 0 success; 2 invalid scenario; 3 no monotone collision-free
 coordination exists; 1 planning failed otherwise, or the outputs cannot be written. Errors are one sentence on
@@ -37,7 +37,36 @@ def _parser() -> argparse.ArgumentParser:
         if name == "solve":
             command.add_argument("--dt", type=float, default=1e-3, help="sample step of trajectory.csv, s")
             command.add_argument("--animate", action="store_true", help="also write animation.gif")
+            command.add_argument("--handshakes", action="store_true", help="also write handshakes.json")
+    _add_replay(commands)
     return parser
+
+
+def _delay(text: str) -> tuple[int, float]:
+    from schedule.execution import parse_delay
+
+    try:
+        return parse_delay(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def _add_replay(commands) -> None:
+    """``replay``: solve, then run the schedule under late starts (timed, or with handshakes)."""
+    text = "replay the solved schedule under timing faults and write the replayed trajectory.csv"
+    command = commands.add_parser("replay", help=text, description=text)
+    command.add_argument(
+        "scenario", nargs="?", type=Path, help="scenario TOML file (default: the built-in default scenario)"
+    )
+    command.add_argument("--out", type=Path, required=True, help="output folder")
+    command.add_argument(
+        "--delay",
+        action="append",
+        default=[],
+        type=_delay,
+        help="late start, ARM:SECONDS (robot2:0.2); repeatable",
+    )
+    command.add_argument("--handshakes", action="store_true", help="stop at the handshakes' wait points when needed")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -57,6 +86,8 @@ def main(argv: list[str] | None = None) -> int:
             return 0
         if args.command == "chart":
             return _chart(scenario, args)
+        if args.command == "replay":
+            return _replay(scenario, args)
         return _solve(scenario, args)
     except ScenarioError as exc:
         return _fail(EXIT_INVALID, f"invalid scenario: {exc}")
@@ -101,7 +132,7 @@ def _solve(scenario: Scenario, args: argparse.Namespace) -> int:
     from schedule.solve import solve
 
     result = solve(scenario, dt=args.dt)
-    written = result.write(args.out)
+    written = result.write(args.out, handshakes=args.handshakes)
     if not args.no_figures:
         written.append(_write_figure(args.out / "chart.png", result.plot_chart))
         written.append(_write_figure(args.out / "joints.png", result.plot_joints, shape=(2, 2), size=(11, 6.5)))
@@ -113,8 +144,17 @@ def _solve(scenario: Scenario, args: argparse.Namespace) -> int:
         f"{scenario.name}: {result.duration:.4f} s by {result.method} "
         f"(max(T1*, T2*) {result.lower_bound:.4f} s, chart lower bound {result.chart_bound:.4f} s, "
         f"gap {100 * result.optimality_gap:.2f} %, best baseline {_best_baseline(result)}), "
-        f"min clearance {result.verification.min_clearance:.4g}"
+        f"min clearance {result.verification.min_clearance:.4g}, timing margin {1000 * result.timing_margin:.4g} ms"
     )
+    _report(written)
+    return 0
+
+
+def _replay(scenario: Scenario, args: argparse.Namespace) -> int:
+    from schedule.execution import replay_command
+
+    message, written = replay_command(scenario, args.out, args.delay, args.handshakes)
+    print(message)
     _report(written)
     return 0
 

@@ -15,15 +15,20 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 from scipy import ndimage
 
 from chart.coordination import CoordinationChart
-from chart.scenario import Scenario
+from chart.scenario import Scenario, load_scenario
 from schedule.baselines import shared_zones
 from schedule.motion import Motion, Trajectory, joint_motion
+
+if TYPE_CHECKING:
+    from schedule.result import Result
 
 FloatArray = NDArray[np.float64]
 
@@ -40,6 +45,8 @@ LAG_TOLERANCE = 1e-7
 HANDSHAKE_CELLS = 400
 #: Extra cells between a staircase corner and the obstacle it encloses (the raster reads the chart between columns).
 HANDSHAKE_PAD = 1
+#: Handshake pairs per chart obstacle written by the command line.
+PAIRS = 4
 #: Simulation step of :func:`replay`, s.
 REPLAY_STEP = 1e-3
 
@@ -241,7 +248,7 @@ class Handshake:
 
 
 def handshakes(
-    chart: CoordinationChart, motion: Motion, pairs: int = 4, cells: int = HANDSHAKE_CELLS
+    chart: CoordinationChart, motion: Motion, pairs: int = PAIRS, cells: int = HANDSHAKE_CELLS
 ) -> list[Handshake]:
     """Wait conditions, ``pairs`` per chart obstacle, that keep any monotone execution off every obstacle.
 
@@ -331,6 +338,12 @@ def _handshake(table: PlanTable, waiting: int, wait_s: float, passed_s: float) -
 def write_handshakes(scenario: Scenario, margin: float, found: list[Handshake]) -> dict:
     """The ``handshakes.json`` document (SCENARIO.md): the timing margin, s, and every condition."""
     return {"timing_margin": margin, "handshakes": [h.as_dict(scenario) for h in found]}
+
+
+def handshakes_document(result: Result, pairs: int = PAIRS) -> dict:
+    """``handshakes.json`` of a solve result's chosen schedule."""
+    found = handshakes(result.chart, result.best.motion, pairs)
+    return write_handshakes(result.scenario, result.timing_margin, found)
 
 
 @dataclass(frozen=True)
@@ -439,6 +452,7 @@ class Replay:
             else len(self.t)
         )
         t, s, sd = self.t[:end], self.s[:end, run], self.sd[:end, run]
+        s = np.where(s >= 1.0 - DONE, 1.0, s)  # arrived: exactly at the goal, as trajectory.csv promises
         sdd = np.gradient(sd, t, axis=0) if len(t) > 1 else np.zeros_like(sd)
         return Trajectory(t, s, *joint_motion(scenario, s, sd, sdd))
 
@@ -672,3 +686,54 @@ def interlock_handshakes(chart: CoordinationChart, motion: Motion, first: int) -
     if zones is None:
         return []
     return [_handshake(PlanTable.of(motion), 1 - first, zones[1 - first][0], zones[first][1])]
+
+
+def parse_delay(text: str) -> tuple[int, float]:
+    """``"robot2:0.2"`` -> ``(1, 0.2)``: the arm (0 or 1) and its late start, s.
+
+    Raises
+    ------
+    ValueError
+        Not ``robot1:SECONDS`` or ``robot2:SECONDS`` with finite seconds >= 0.
+    """
+    robot, _, seconds = text.partition(":")
+    try:
+        delay = float(seconds)
+    except ValueError:
+        delay = np.nan
+    if robot not in ("robot1", "robot2") or not (np.isfinite(delay) and delay >= 0.0):
+        raise ValueError(f"--delay must look like robot2:0.2 (robot1 or robot2, seconds >= 0), got {text!r}")
+    return int(robot[-1]) - 1, delay
+
+
+def replay_command(
+    scenario: Scenario | str | Path, out: Path, delays: list[tuple[int, float]], with_handshakes: bool
+) -> tuple[str, list[Path]]:
+    """``coordchart replay``: solve, replay under late starts, write the replayed ``trajectory.csv``.
+
+    Returns
+    -------
+    message, written
+        One line with the clearance and the cycle time, and the files written.
+    """
+    from schedule.export import commit_all, trajectory_writer
+    from schedule.solve import solve
+
+    if not isinstance(scenario, Scenario):
+        scenario = load_scenario(scenario)
+    result = solve(scenario)
+    faults = Faults.none()
+    for arm, delay in delays:
+        faults.delay[0, arm] = delay
+    conditions = handshakes(result.chart, result.best.motion) if with_handshakes else None
+    run = replay(scenario, result.best.motion, faults, conditions)
+    written = commit_all([(out / "trajectory.csv", trajectory_writer(run.trajectory(scenario)))])
+    late = ", ".join(f"robot{arm + 1} {delay:g} s late" for arm, delay in delays) or "on time"
+    mode = f"with {len(conditions)} handshakes" if conditions is not None else "timed"
+    safe = "clear" if run.min_clearance[0] >= scenario.clearance else "COLLIDES"
+    message = (
+        f"{scenario.name}: {result.method} replayed {mode}, {late}: cycle time {run.cycle_time[0]:.4f} s "
+        f"(plan {result.duration:.4f} s), min clearance {run.min_clearance[0]:.4g} "
+        f"(required {scenario.clearance:g}, {safe}), waits {run.waits[0, 0]:.3f} s / {run.waits[0, 1]:.3f} s"
+    )
+    return message, written

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -134,6 +135,14 @@ class Result:
         ]
         return min(durations) if durations else None
 
+    @cached_property
+    def timing_margin(self) -> float:
+        """How late or early each arm may run, independently, without losing the clearance, s
+        (:func:`schedule.execution.timing_margin`; ``inf`` on a free chart)."""
+        from schedule.execution import timing_margin
+
+        return timing_margin(self.scenario, self.chart, self.best.motion)
+
     def summary(self) -> dict[str, Any]:
         """The ``summary.json`` object; durations rounded to 1e-9 s."""
         return {
@@ -162,17 +171,21 @@ class Result:
                 for s in self.nlp
             ],
             "stage_seconds": self.stages,
+            "timing_margin": self.timing_margin,
         }
 
-    def write(self, folder: str | Path) -> list[Path]:
-        """Write ``trajectory.csv`` and ``summary.json`` into ``folder`` atomically."""
+    def write(self, folder: str | Path, handshakes: bool = False) -> list[Path]:
+        """Write ``trajectory.csv`` and ``summary.json`` (and ``handshakes.json``) into ``folder`` atomically."""
         folder = Path(folder)
-        return commit_all(
-            [
-                (folder / "trajectory.csv", trajectory_writer(self.trajectory)),
-                (folder / "summary.json", json_writer(self.summary())),
-            ]
-        )
+        files = [
+            (folder / "trajectory.csv", trajectory_writer(self.trajectory)),
+            (folder / "summary.json", json_writer(self.summary())),
+        ]
+        if handshakes:
+            from schedule.execution import handshakes_document
+
+            files.append((folder / "handshakes.json", json_writer(handshakes_document(self))))
+        return commit_all(files)
 
     def to_csv(self, path: str | Path) -> Path:
         """Write the chosen trajectory as ``trajectory.csv`` (atomically)."""
