@@ -189,3 +189,40 @@ def test_interlock_practice_as_a_handshake_is_safe_under_a_late_leader():
     runs = replay(result.scenario, candidate.motion, Faults.late(first, [0.0, 0.1, 0.3]), practice)
     assert runs.min_clearance.min() >= result.scenario.clearance
     assert np.all(np.diff(runs.cycle_time) > 0.0)
+
+
+def test_cli_solve_writes_handshakes_and_the_margin(tmp_path, capsys):
+    from chart import bundled_scenario_path
+    from schedule.cli import main
+
+    assert (
+        main(["solve", str(bundled_scenario_path("transit_a")), "--out", str(tmp_path), "--no-figures", "--handshakes"])
+        == 0
+    )
+    line = capsys.readouterr().out
+    assert "timing margin" in line
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    document = json.loads((tmp_path / "handshakes.json").read_text())
+    assert summary["timing_margin"] == pytest.approx(margin_of("transit_a"), rel=1e-6)
+    assert document["timing_margin"] == summary["timing_margin"]
+    assert len(document["handshakes"]) == len(conditions_of("transit_a"))
+
+
+def test_cli_replay_writes_the_replayed_trajectory(tmp_path, capsys):
+    from chart import bundled_scenario_path
+    from schedule.cli import main
+    from schedule.export import CSV_COLUMNS, read_trajectory
+
+    path = str(bundled_scenario_path("transit_a"))
+    assert main(["replay", path, "--out", str(tmp_path), "--delay", "robot1:0.2", "--handshakes"]) == 0
+    line = capsys.readouterr().out
+    assert "clear" in line and "COLLIDES" not in line
+    assert (tmp_path / "trajectory.csv").read_text().splitlines()[0] == CSV_COLUMNS
+    trajectory = read_trajectory(tmp_path / "trajectory.csv")
+    assert trajectory.s[0] == pytest.approx([0.0, 0.0]) and trajectory.s[-1] == pytest.approx([1.0, 1.0])
+    assert link_surface_distance(solved("transit_a").scenario, trajectory.q).min() >= 0.5
+    assert main(["replay", path, "--out", str(tmp_path), "--delay", "robot1:0.2"]) == 0
+    assert "COLLIDES" in capsys.readouterr().out
+    with pytest.raises(SystemExit) as exit_info:
+        main(["replay", path, "--out", str(tmp_path), "--delay", "robot3:0.2"])
+    assert exit_info.value.code == 2
