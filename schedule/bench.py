@@ -53,6 +53,26 @@ def main(argv: list[str] | None = None) -> None:
         "gap %: duration / chart bound - 1, at most what any schedule could gain; vs best: the duration minus "
         "the best known verified schedule (BEST_KNOWN.md), in ms; stage columns: wall seconds per stage"
     )
+    _execution_table()
+
+
+def _execution_table() -> None:
+    """Cycle times replayed with handshakes against the interlock baseline: on time and with one arm 100 ms late."""
+    from schedule.execution import execution_row
+
+    print()
+    print("cycle times in s replayed at 1 ms: the chosen schedule with handshakes, and the interlock baseline")
+    print(
+        "| scenario | plan | timing margin ms | handshakes | on time | robot1 +0.1 s | robot2 +0.1 s "
+        "| interlock on time | interlock robot1 +0.1 s | interlock robot2 +0.1 s |"
+    )
+    print("|---" * 10 + "|")
+    for name in bundled_scenarios():
+        if name != "deadlock":
+            print(execution_row(solve(load_scenario(bundled_scenario_path(name)))), flush=True)
+    print(
+        "handshakes: 4 pairs per chart obstacle; interlock: its waiting arm stops at its zone until the other has left"
+    )
 
 
 if __name__ == "__main__":

@@ -737,3 +737,28 @@ def replay_command(
         f"(required {scenario.clearance:g}, {safe}), waits {run.waits[0, 0]:.3f} s / {run.waits[0, 1]:.3f} s"
     )
     return message, written
+
+
+def execution_row(result: Result) -> str:
+    """One ``make bench`` row: the plan, its margin, and its cycle times replayed with handshakes and as interlock.
+
+    Each schedule runs on time and with either arm 100 ms late; the interlock
+    baseline runs with its single zone handshake (:func:`interlock_handshakes`).
+    """
+    faults = Faults(np.array([[0.0, 0.0], [0.1, 0.0], [0.0, 0.1]]), np.ones((3, 2)), np.zeros((3, 2, 0, 2)))
+    motion = result.best.motion
+    conditions = handshakes(result.chart, motion)
+    guarded = replay(result.scenario, motion, faults, conditions).cycle_time
+    interlocks = [c for c in result.candidates if c.name.startswith("interlock")]
+    if interlocks:
+        practice = interlocks[0]
+        first = 0 if practice.name.endswith("robot1_first") else 1
+        rule = interlock_handshakes(result.chart, practice.motion, first)
+        baseline = " | ".join(f"{v:.4f}" for v in replay(result.scenario, practice.motion, faults, rule).cycle_time)
+    else:
+        baseline = " | ".join(["none"] * 3)
+    cells = " | ".join(f"{v:.4f}" for v in guarded)
+    return (
+        f"| {result.scenario.name} | {motion.duration:.4f} | {1000 * result.timing_margin:.4f} | {len(conditions)} "
+        f"| {cells} | {baseline} |"
+    )
