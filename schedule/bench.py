@@ -71,7 +71,7 @@ def _execution_table() -> None:
         if name != "deadlock":
             print(execution_row(solve(load_scenario(bundled_scenario_path(name)))), flush=True)
     print(
-        "handshakes: 4 pairs per chart obstacle; interlock: its waiting arm stops at its zone until the other has left"
+        "handshakes: 8 pairs per chart obstacle; interlock: its waiting arm stops at its zone until the other has left"
     )
 
 

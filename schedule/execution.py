@@ -46,7 +46,7 @@ HANDSHAKE_CELLS = 400
 #: Extra cells between a staircase corner and the obstacle it encloses (the raster reads the chart between columns).
 HANDSHAKE_PAD = 1
 #: Handshake pairs per chart obstacle written by the command line.
-PAIRS = 4
+PAIRS = 8
 #: Simulation step of :func:`replay`, s.
 REPLAY_STEP = 1e-3
 
@@ -312,19 +312,44 @@ def _passes_first(mine: NDArray[np.bool_], table: PlanTable) -> int:
 
 
 def _staircase(raster: NDArray[np.bool_], pairs: int) -> list[tuple[float, float]]:
-    """Corners ``(b, a)`` of quadrants ``{x < a, y > b}`` covering the raster's blocked cells, ``pairs`` pieces.
+    """Corners ``(b, a)`` of ``pairs`` quadrants ``{x < a, y > b}`` covering the raster's blocked cells.
 
-    Piece ``k`` of the obstacle's columns gives ``a`` at its right edge and
-    ``b`` at the lower edge of its lowest blocked cell.
+    A quadrant covers one run of columns: ``a`` at the run's right edge and
+    ``b`` at the lower edge of its lowest blocked cell. Starting from one run,
+    the run and column whose split shrinks the union of the quadrants most is
+    split, until there are ``pairs`` runs; a split only shrinks a quadrant
+    (``a`` no larger, ``b`` no lower), so more pairs never forbid more.
     """
     n1, n2 = raster.shape
-    columns = np.flatnonzero(raster.any(axis=1))
-    corners = []
-    for piece in np.array_split(np.arange(columns[0], columns[-1] + 1), min(pairs, len(columns))):
-        rows = raster[piece].any(axis=0)
-        if rows.any():
-            corners.append((float(np.argmax(rows) / n2), float(min((piece[-1] + 1) / n1, 1.0))))
-    return corners
+    present = raster.any(axis=1)
+    columns = np.flatnonzero(present)
+    low = np.where(present, np.argmax(raster, axis=1), n2)
+    runs = [(int(columns[0]), int(columns[-1]))]
+    while len(runs) < pairs:
+        best = (
+            min(
+                (_forbidden_area(low, [*runs[:k], (i0, m - 1), (m, i1), *runs[k + 1 :]]), k, m)
+                for k, (i0, i1) in enumerate(runs)
+                for m in range(i0 + 1, i1 + 1)
+                if low[i0:m].min() < n2 and low[m : i1 + 1].min() < n2
+            )
+            if any(i1 > i0 for i0, i1 in runs)
+            else None
+        )
+        if best is None:
+            break
+        _, k, m = best
+        i0, i1 = runs[k]
+        runs[k : k + 1] = [(i0, m - 1), (m, i1)]
+    return [(float(low[i0 : i1 + 1].min() / n2), float(min((i1 + 1) / n1, 1.0))) for i0, i1 in runs]
+
+
+def _forbidden_area(low: NDArray[np.int_], runs: list[tuple[int, int]]) -> int:
+    """Raster cells the quadrants of consecutive column runs forbid (a column is forbidden above the
+    lowest ``b`` of the runs ending at or right of it)."""
+    floors = np.minimum.accumulate(np.array([low[i0 : i1 + 1].min() for i0, i1 in runs])[::-1])[::-1]
+    widths = np.array([i1 + 1 for _, i1 in runs]) - np.array([0] + [i1 + 1 for _, i1 in runs[:-1]])
+    return int((widths * (len(low) - floors)).sum())
 
 
 def _handshake(table: PlanTable, waiting: int, wait_s: float, passed_s: float) -> Handshake:
@@ -513,16 +538,23 @@ class Brakes:
         taken at the larger rate of each step (it falls as the rate grows),
         so the curve errs on the slow side. Zero at and beyond ``stop``.
         """
+        # A plain loop over Python floats: the integration is sequential, and numpy per step would dominate.
+        steep, bend = self.steep[arm].tolist(), self.bend[arm].tolist()
+        limit = self.limit[arm].tolist()
+
+        def decel(g: int, rate: float) -> float:
+            room = min((limit[j] - bend[g][j] * rate * rate) / steep[g][j] for j in (0, 1))
+            return max(room, BRAKE_FLOOR * min(limit[j] / steep[g][j] for j in (0, 1)))
+
         curve = np.zeros(len(self.grid))
         last = int(np.floor(stop * (len(self.grid) - 1) + 1e-9))
-        ds = self.grid[1] - self.grid[0]
-        offset = max(stop - self.grid[last], 0.0)
-        for g in range(last, -1, -1):
-            if g == last:
-                curve[g] = np.sqrt(2.0 * float(self.deceleration(arm, self.grid[g], 0.0)) * offset)
-                continue
-            guess = np.sqrt(curve[g + 1] ** 2 + 2.0 * float(self.deceleration(arm, self.grid[g], curve[g + 1])) * ds)
-            curve[g] = np.sqrt(curve[g + 1] ** 2 + 2.0 * float(self.deceleration(arm, self.grid[g], guess)) * ds)
+        ds = float(self.grid[1] - self.grid[0])
+        rate = float(np.sqrt(2.0 * decel(last, 0.0) * max(stop - float(self.grid[last]), 0.0)))
+        curve[last] = rate
+        for g in range(last - 1, -1, -1):
+            guess = (rate * rate + 2.0 * decel(g, rate) * ds) ** 0.5
+            rate = (rate * rate + 2.0 * decel(g, guess) * ds) ** 0.5
+            curve[g] = rate
         return curve
 
 
@@ -567,7 +599,8 @@ def replay(
         theta, s, sd, clock, braking = _step(table, brakes, theta, s, sd, clock, rate, limit, ceiling, step)
         stops += braking & moving & ~was_braking
         was_braking = braking & moving
-        waits += step * ((sd == 0.0) & np.isfinite(limit) & (s >= limit - 1e-9) & (rate > 0.0))
+        # Standing off its clock with a wait point ahead and no fault holding it: waiting for a handshake.
+        waits += step * ((sd == 0.0) & ~clock & np.isfinite(limit) & (rate > 0.0))
         states_s.append(s.copy())
         states_sd.append(sd.copy())
         if np.all(s >= 1.0 - DONE):

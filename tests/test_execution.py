@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from schedule.execution import (
+    PAIRS,
     TABLE_STEP,
     Faults,
     PlanTable,
@@ -36,7 +37,7 @@ def margin_of(name: str) -> float:
 
 
 @functools.cache
-def conditions_of(name: str, pairs: int = 4):
+def conditions_of(name: str, pairs: int = PAIRS):
     result = solved(name)
     return tuple(handshakes(result.chart, result.best.motion, pairs))
 
