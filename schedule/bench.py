@@ -61,7 +61,7 @@ def _execution_table() -> None:
     from schedule.execution import execution_row
 
     print()
-    print("cycle times in s replayed at 1 ms: the chosen schedule with handshakes, and the interlock baseline")
+    print("cycle times in s replayed at 1 ms: the chosen schedule with handshakes, and practice (interlock)")
     print(
         "| scenario | plan | timing margin ms | handshakes | on time | robot1 +0.1 s | robot2 +0.1 s "
         "| interlock on time | interlock robot1 +0.1 s | interlock robot2 +0.1 s |"
@@ -71,7 +71,8 @@ def _execution_table() -> None:
         if name != "deadlock":
             print(execution_row(solve(load_scenario(bundled_scenario_path(name)))), flush=True)
     print(
-        "handshakes: 8 pairs per chart obstacle; interlock: its waiting arm stops at its zone until the other has left"
+        "handshakes: 8 pairs per chart obstacle; interlock: each arm on its own optimal law, the waiting arm stops at "
+        "its zone until the other has left (the faster order)"
     )
 
 

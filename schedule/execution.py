@@ -24,8 +24,8 @@ from scipy import ndimage
 
 from chart.coordination import CoordinationChart
 from chart.scenario import Scenario, load_scenario
-from schedule.baselines import shared_zones
-from schedule.motion import Motion, Trajectory, joint_motion
+from schedule.baselines import arm_profiles, shared_zones
+from schedule.motion import IndependentMotion, Motion, Trajectory, joint_motion
 
 if TYPE_CHECKING:
     from schedule.result import Result
@@ -693,8 +693,9 @@ def _on_plan(table: PlanTable, theta: FloatArray, rate: FloatArray) -> tuple[Flo
 
 
 def _plan_time(table: PlanTable, s: FloatArray) -> FloatArray:
-    """First plan time each arm is at ``s`` (n, 2), s."""
-    return np.column_stack([np.maximum(table.first(i, s[:, i]), 0.0) for i in range(2)])
+    """Last plan time each arm is at ``s`` (n, 2), s: an arm rejoining its clock skips a planned rest there,
+    which the handshake it stopped for has replaced (a planned start delay would otherwise be waited twice)."""
+    return np.column_stack([np.clip(table.last(i, s[:, i]), 0.0, table.t[-1]) for i in range(2)])
 
 
 def _finish(
@@ -713,12 +714,26 @@ def interlock_handshakes(chart: CoordinationChart, motion: Motion, first: int) -
     """Today's practice as one handshake: the other arm waits at its zone's entry until ``first`` has left its own.
 
     The zones are :func:`~schedule.baselines.shared_zones` (the projections of
-    every chart obstacle); empty on a free chart.
+    every chart obstacle), so the one quadrant this forbids encloses every
+    obstacle; empty on a free chart.
     """
     zones = shared_zones(chart)
     if zones is None:
         return []
     return [_handshake(PlanTable.of(motion), 1 - first, zones[1 - first][0], zones[first][1])]
+
+
+def practice(scenario: Scenario, chart: CoordinationChart) -> tuple[Motion, list[Handshake]]:
+    """Today's practice: each arm on its own time-optimal law, one interlock handshake, the faster leader on time.
+
+    Unlike the interlock baseline's plan, the waiting arm has no timed rest:
+    it stops at its zone's entry only while the other arm has not left its own.
+    """
+    laws = arm_profiles(scenario).laws
+    motion = IndependentMotion(laws)
+    options = [interlock_handshakes(chart, motion, first) for first in (0, 1)]
+    times = [replay(scenario, motion, Faults.none(), rule).cycle_time[0] for rule in options]
+    return motion, options[int(np.argmin(times))]
 
 
 def parse_delay(text: str) -> tuple[int, float]:
@@ -773,25 +788,16 @@ def replay_command(
 
 
 def execution_row(result: Result) -> str:
-    """One ``make bench`` row: the plan, its margin, and its cycle times replayed with handshakes and as interlock.
+    """One ``make bench`` row: the plan, its margin, and its cycle times replayed with handshakes and as practice.
 
-    Each schedule runs on time and with either arm 100 ms late; the interlock
-    baseline runs with its single zone handshake (:func:`interlock_handshakes`).
+    Each runs on time and with either arm 100 ms late; practice is :func:`practice`.
     """
     faults = Faults(np.array([[0.0, 0.0], [0.1, 0.0], [0.0, 0.1]]), np.ones((3, 2)), np.zeros((3, 2, 0, 2)))
     motion = result.best.motion
     conditions = handshakes(result.chart, motion)
     guarded = replay(result.scenario, motion, faults, conditions).cycle_time
-    interlocks = [c for c in result.candidates if c.name.startswith("interlock")]
-    if interlocks:
-        practice = interlocks[0]
-        first = 0 if practice.name.endswith("robot1_first") else 1
-        rule = interlock_handshakes(result.chart, practice.motion, first)
-        baseline = " | ".join(f"{v:.4f}" for v in replay(result.scenario, practice.motion, faults, rule).cycle_time)
-    else:
-        baseline = " | ".join(["none"] * 3)
-    cells = " | ".join(f"{v:.4f}" for v in guarded)
-    return (
-        f"| {result.scenario.name} | {motion.duration:.4f} | {1000 * result.timing_margin:.4f} | {len(conditions)} "
-        f"| {cells} | {baseline} |"
-    )
+    own, rule = practice(result.scenario, result.chart)
+    baseline = replay(result.scenario, own, faults, rule).cycle_time
+    cells = " | ".join(f"{v:.4f}" for v in (*guarded, *baseline))
+    margin = 1000 * result.timing_margin
+    return f"| {result.scenario.name} | {motion.duration:.4f} | {margin:.4f} | {len(conditions)} | {cells} |"

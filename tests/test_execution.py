@@ -16,7 +16,7 @@ from schedule.execution import (
     PlanTable,
     chart_timing_margin,
     handshakes,
-    interlock_handshakes,
+    practice,
     replay,
     timing_margin,
     write_handshakes,
@@ -181,15 +181,17 @@ def test_replayed_clearance_matches_the_independent_distance():
     assert trajectory.s[-1] == pytest.approx([1.0, 1.0], abs=1e-9)
 
 
-def test_interlock_practice_as_a_handshake_is_safe_under_a_late_leader():
+def test_practice_is_one_interlock_handshake_and_stays_safe_under_a_late_leader():
     result = solved("transit_a")
-    candidate = next(c for c in result.candidates if c.name.startswith("interlock"))
-    first = 0 if "robot1_first" in candidate.name else 1
-    practice = interlock_handshakes(result.chart, candidate.motion, first)
-    assert len(practice) == 1 and practice[0].waiting == 2 - first
-    runs = replay(result.scenario, candidate.motion, Faults.late(first, [0.0, 0.1, 0.3]), practice)
+    own, rule = practice(result.scenario, result.chart)
+    assert len(rule) == 1
+    leader = rule[0].until - 1
+    runs = replay(result.scenario, own, Faults.late(leader, [0.0, 0.1, 0.3]), rule)
     assert runs.min_clearance.min() >= result.scenario.clearance
-    assert np.all(np.diff(runs.cycle_time) > 0.0)
+    # The follower waits for the leader to leave: a later leader can only lengthen the cycle.
+    assert np.all(np.diff(runs.cycle_time) >= 0.0) and runs.cycle_time[-1] > runs.cycle_time[0]
+    # Without the handshake the same arms collide (the interlock is what keeps them apart).
+    assert replay(result.scenario, own, Faults.none()).min_clearance[0] < result.scenario.clearance
 
 
 def test_cli_solve_writes_handshakes_and_the_margin(tmp_path, capsys):
