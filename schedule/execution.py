@@ -9,6 +9,13 @@ A timed schedule is safe only while both arms run on time. Three tools:
   monotone execution respecting them collision-free, whatever the timing;
 - :func:`replay`: a simulator of both arms under injected faults (late start,
   pauses, an arm slowed to a share of its speed), timed or with handshakes.
+
+A handshake is free on time only where the plan lets the other arm pass
+sooner than the waiting arm needs to stop: the waiting arm must start braking
+before the condition can hold. A minimum-time plan passes every chart
+obstacle as closely as its planning margin allows (its timing margin is a
+few microseconds), so on time its handshakes cost the braking at each
+critical passage; :func:`replay` measures it.
 """
 
 from __future__ import annotations
@@ -221,7 +228,9 @@ class Handshake:
         Planned times at which the arms reach those positions, s.
     slack : float
         Planned time between the ``until`` arm passing and the ``waiting`` arm
-        leaving ``wait_s``, s (>= 0: the plan never stands at this handshake).
+        leaving ``wait_s``, s. Negative: the plan itself enters the forbidden
+        quadrant, so on time the waiting arm stops here; below the arm's
+        stopping time it still slows here.
     """
 
     waiting: int
