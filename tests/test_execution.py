@@ -84,6 +84,27 @@ def test_shifts_within_the_margin_never_collide_and_beyond_it_some_do(name):
     assert any(colliding)
 
 
+@pytest.mark.parametrize("name", FEASIBLE)
+def test_one_arm_alone_may_shift_by_twice_the_margin(name):
+    # Both arms may each be tau off, so one arm alone may be up to 2 tau late or early, each arm, each sign.
+    tau = margin_of(name)
+    everywhere = np.linspace(-0.1, solved(name).best.motion.duration + 0.1, 40001)
+    still = lambda t: 0.0 * t  # noqa: E731
+    colliding = []
+    for arm in (0, 1):
+        for sign in (1.0, -1.0):
+            # Robot 2 at t + d lags robot 1 by -d; robot 1 at t + d, by +d.
+            lag = -sign if arm == 1 else sign
+            shift = lambda t, d=sign * 1.8 * tau: 0.0 * t + d  # noqa: E731
+            offsets = (still, shift) if arm == 1 else (shift, still)
+            times = np.concatenate([everywhere, critical_times(name, lag * 1.8 * tau)])
+            assert perturbed_gap(name, offsets, times).min() >= 0.0
+            beyond = lambda t, d=sign * 2.2 * tau: 0.0 * t + d  # noqa: E731
+            offsets = (still, beyond) if arm == 1 else (beyond, still)
+            colliding.append(perturbed_gap(name, offsets, critical_times(name, lag * 2.2 * tau)).min() < 0.0)
+    assert any(colliding)
+
+
 @pytest.mark.parametrize("name", FEASIBLE[:3])
 def test_time_varying_errors_within_the_margin_never_collide(name):
     tau = margin_of(name)
