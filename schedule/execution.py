@@ -584,7 +584,11 @@ def replay(
     at ``D(s, sd)`` instead (within its joint limits) and stops at or before
     the wait point (clamped there against rounding). Once the condition holds
     it accelerates at ``D`` back up to its planned rate at that ``s`` and
-    rejoins its clock there.
+    rejoins its clock there. Braking and catching up keep the joints within
+    their acceleration limits, but the path acceleration jumps where an arm
+    rejoins its clock: the replayed accelerations (finite differences of the
+    rates) exceed the limits there by up to about 45 % for single 1 ms
+    samples on the bundled cells. Faults themselves (a pause) stop an arm at once.
 
     Returns
     -------
