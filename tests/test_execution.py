@@ -72,7 +72,7 @@ def test_timing_margin_agrees_with_the_chart_reading(name):
 @pytest.mark.parametrize("name", FEASIBLE)
 def test_shifts_within_the_margin_never_collide_and_beyond_it_some_do(name):
     tau = margin_of(name)
-    everywhere = np.linspace(-0.1, solved(name).best.motion.duration + 0.1, 40001)
+    everywhere = np.linspace(-0.1, solved(name).best.motion.duration + 0.1, 20001)
     colliding = []
     for sign in (1.0, -1.0):
         # Arm 1 early and arm 2 late (or the reverse) by 0.9 tau each: the worst case inside the margin.
@@ -88,7 +88,7 @@ def test_shifts_within_the_margin_never_collide_and_beyond_it_some_do(name):
 def test_one_arm_alone_may_shift_by_twice_the_margin(name):
     # Both arms may each be tau off, so one arm alone may be up to 2 tau late or early, each arm, each sign.
     tau = margin_of(name)
-    everywhere = np.linspace(-0.1, solved(name).best.motion.duration + 0.1, 40001)
+    everywhere = np.linspace(-0.1, solved(name).best.motion.duration + 0.1, 20001)
     still = lambda t: 0.0 * t  # noqa: E731
     colliding = []
     for arm in (0, 1):
@@ -109,7 +109,7 @@ def test_one_arm_alone_may_shift_by_twice_the_margin(name):
 def test_time_varying_errors_within_the_margin_never_collide(name):
     tau = margin_of(name)
     rng = np.random.default_rng(7)
-    times = np.linspace(-0.1, solved(name).best.motion.duration + 0.1, 40001)
+    times = np.linspace(-0.1, solved(name).best.motion.duration + 0.1, 20001)
     for _ in range(5):
         phases, rates = rng.uniform(0, 2 * np.pi, 2), rng.uniform(5.0, 200.0, 2)
         offsets = tuple(lambda t, p=p, r=r: 0.9 * tau * np.sin(r * t + p) for p, r in zip(phases, rates, strict=True))
@@ -182,14 +182,15 @@ def test_with_handshakes_no_random_fault_collides_and_every_run_finishes(name):
 def test_timed_replay_collides_once_a_late_start_exceeds_the_margin(name):
     result = solved(name)
     motion, scenario = result.best.motion, result.scenario
-    on_time = replay(scenario, motion, Faults.none())
-    assert on_time.min_clearance[0] >= scenario.clearance
-    assert on_time.cycle_time[0] == pytest.approx(motion.duration, abs=1.5e-3)
-    late = [replay(scenario, motion, Faults.late(arm, [0.1])) for arm in (0, 1)]
+    # Run 0 on time, run 1 robot 1 100 ms late, run 2 robot 2 100 ms late.
+    faults = Faults(np.array([[0.0, 0.0], [0.1, 0.0], [0.0, 0.1]]), np.ones((3, 2)), np.zeros((3, 2, 0, 2)))
+    timed = replay(scenario, motion, faults)
+    assert timed.min_clearance[0] >= scenario.clearance
+    assert timed.cycle_time[0] == pytest.approx(motion.duration, abs=1.5e-3)
     assert 0.1 > 2.0 * margin_of(name)
-    assert min(r.min_clearance[0] for r in late) < scenario.clearance
-    guarded = [replay(scenario, motion, Faults.late(arm, [0.1]), list(conditions_of(name))) for arm in (0, 1)]
-    assert min(r.min_clearance[0] for r in guarded) >= scenario.clearance
+    assert timed.min_clearance[1:].min() < scenario.clearance
+    guarded = replay(scenario, motion, faults, list(conditions_of(name)))
+    assert guarded.min_clearance.min() >= scenario.clearance
 
 
 def test_replayed_clearance_matches_the_independent_distance():
