@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import itertools
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -142,6 +143,14 @@ class Result:
         ]
         return min(durations) if durations else None
 
+    @cached_property
+    def timing_margin(self) -> float:
+        """How late or early each arm may run, independently, without losing the clearance, s
+        (:func:`schedule.execution.timing_margin`; ``inf`` on a free chart)."""
+        from schedule.execution import timing_margin
+
+        return timing_margin(self.scenario, self.chart, self.best.motion)
+
     def summary(self) -> dict[str, Any]:
         """The ``summary.json`` object; durations rounded to 1e-9 s."""
         return {
@@ -172,19 +181,26 @@ class Result:
                 for s in self.nlp
             ],
             "stage_seconds": self.stages,
+            "timing_margin": self.timing_margin,
         }
 
-    def outputs(self, folder: str | Path) -> list[tuple[Path, Writer]]:
-        """``trajectory.csv`` and ``summary.json`` in ``folder``, as writers for :func:`~schedule.export.commit_all`."""
+    def outputs(self, folder: str | Path, handshakes: bool = False) -> list[tuple[Path, Writer]]:
+        """``trajectory.csv``, ``summary.json`` (and ``handshakes.json``) in ``folder``, as writers for
+        :func:`~schedule.export.commit_all`."""
         folder = Path(folder)
-        return [
+        files = [
             (folder / "trajectory.csv", trajectory_writer(self.trajectory)),
             (folder / "summary.json", json_writer(self.summary())),
         ]
+        if handshakes:
+            from schedule.execution import handshakes_document
 
-    def write(self, folder: str | Path) -> list[Path]:
-        """Write ``trajectory.csv`` and ``summary.json`` into ``folder`` atomically."""
-        return commit_all(self.outputs(folder))
+            files.append((folder / "handshakes.json", json_writer(handshakes_document(self))))
+        return files
+
+    def write(self, folder: str | Path, handshakes: bool = False) -> list[Path]:
+        """Write ``trajectory.csv`` and ``summary.json`` (and ``handshakes.json``) into ``folder`` atomically."""
+        return commit_all(self.outputs(folder, handshakes))
 
     def to_csv(self, path: str | Path) -> Path:
         """Write the chosen trajectory as ``trajectory.csv`` (atomically)."""

@@ -45,6 +45,9 @@ PLANNING_COLUMNS = 201
 NLP_WORTHWHILE = 0.02
 #: Routes whose estimated cost is within this factor of the cheapest get an NLP solve.
 PROMISING = 1.25
+#: Least link gap beyond the clearance a returned schedule keeps (half the planning margin: the
+#: baselines plan with the full margin at sampled times), length unit.
+KEPT_MARGIN = 0.5 * baselines.PLAN_MARGIN
 #: Sample steps of the exported trajectory allowed, s.
 DT_RANGE = (1e-4, 0.05)
 #: Most rows an exported trajectory may have.
@@ -99,6 +102,11 @@ class CandidatePool:
         candidate = self.stages.timed("verification", lambda: realize(self.scenario, name, motion, self.dt))
         if isinstance(candidate, str):
             self.rejected[name] = candidate
+            return False
+        slack = candidate.verification.min_clearance - self.scenario.clearance
+        if slack < KEPT_MARGIN:
+            # Verified, but touching: the slightest timing error or rounding downstream would collide.
+            self.rejected[name] = f"keeps only {slack:.3g} beyond the clearance, less than {KEPT_MARGIN:g}"
             return False
         self.accepted.append(candidate)
         return True
