@@ -37,12 +37,27 @@ def _parser() -> argparse.ArgumentParser:
         if name == "solve":
             command.add_argument("--dt", type=float, default=1e-3, help="sample step of trajectory.csv, s")
             command.add_argument("--animate", action="store_true", help="also write animation.gif")
+    _add_study_parser(commands)
     return parser
+
+
+def _add_study_parser(commands) -> None:
+    text = "solve every case of a study (a scenario with keys varied); resumable"
+    command = commands.add_parser("study", help=text, description=text)
+    command.add_argument("study", type=Path, help="study TOML file")
+    command.add_argument("--out", type=Path, required=True, help="output folder (cases/, results.parquet, ...)")
+    command.add_argument("--workers", type=int, default=None, help="local worker processes (default: CPU count)")
+    command.add_argument("--scheduler", default=None, help="Dask scheduler address, tcp://HOST:PORT")
+    command.add_argument("--no-figures", action="store_true", help="write no PNG figures")
 
 
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; returns the exit status."""
     args = _parser().parse_args(argv)
+    if args.command == "study":
+        from schedule.study_cli import run
+
+        return run(args)
     if args.command == "solve":
         from schedule.solve import check_dt
 
