@@ -21,6 +21,7 @@ from schedule.study import Progress, StudyError, load_study, run_study
 EXIT_INVALID = 2
 EXIT_FAILED = 1
 EXIT_INTERRUPTED = 130
+RERUN = "rerun the same command to solve only the missing cases"
 
 
 def run(args: argparse.Namespace) -> int:
@@ -40,9 +41,9 @@ def run(args: argparse.Namespace) -> int:
                 figures=not args.no_figures,
             )
     except KeyboardInterrupt:
-        return _fail(EXIT_INTERRUPTED, f"interrupted: {_stored(args.out)} of {total} cases stored; rerun to finish")
+        return _fail(EXIT_INTERRUPTED, f"interrupted: {_stored(args.out)} of {total} cases stored; {RERUN}")
     except BrokenProcessPool:
-        return _fail(EXIT_FAILED, f"a worker process died: {_stored(args.out)} of {total} cases stored; rerun to finish")
+        return _fail(EXIT_FAILED, f"a worker process died: {_stored(args.out)} of {total} cases stored; {RERUN}")
     except (ImportError, OSError) as exc:
         return _fail(EXIT_FAILED, str(exc))
     counts = ", ".join(f"{n} {status}" for status, n in sorted(result.counts().items()))
