@@ -301,7 +301,8 @@ def _check_key(key: str, base: Mapping[str, Any]) -> None:
         raise StudyError(f"vary key {key!r}: [{parts[0]}] has no key {parts[1]!r}")
     if len(parts) > 2:
         try:
-            _parent(base, parts)
+            parent = _parent(base, parts)
+            parent[int(parts[-1]) if isinstance(parent, list) else parts[-1]]
         except (KeyError, IndexError, TypeError, ValueError):
             raise StudyError(f"vary key {key!r} does not exist in the scenario file") from None
 
