@@ -28,7 +28,9 @@ import itertools
 import json
 import math
 import os
+import signal
 import sys
+import tempfile
 import time
 import tomllib
 import zlib
@@ -517,11 +519,15 @@ def run_study(
 def _solve_all(
     cases: list[Case], options: Mapping[str, Any], executor: Executor | None, workers: int | None
 ) -> Iterable[tuple[Case, dict[str, Any]]]:
-    """Yield ``(case, row)`` as each case finishes, on the executor (or a new process pool)."""
+    """Yield ``(case, row)`` as each case finishes, on the executor (or a new process pool).
+
+    On an interruption the waiting cases are cancelled and the call returns at
+    once; the default pool's workers ignore Ctrl-C, finish their case and exit.
+    """
     if not cases:
         return
     own = executor is None
-    pool = ProcessPoolExecutor(max_workers=workers or os.cpu_count() or 1) if own else executor
+    pool = ProcessPoolExecutor(workers or os.cpu_count() or 1, initializer=_ignore_interrupts) if own else executor
     futures: dict[Future, Case] = {pool.submit(solve_case, c.data, dict(options)): c for c in cases}
     try:
         for future in as_completed(futures):
@@ -530,7 +536,12 @@ def _solve_all(
         for future in futures:
             future.cancel()
         if own:
-            pool.shutdown(wait=True, cancel_futures=True)
+            pool.shutdown(wait=False, cancel_futures=True)
+
+
+def _ignore_interrupts() -> None:
+    """Worker initializer: Ctrl-C reaches the whole process group, and only the parent should handle it."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def _table_row(study: Study, case: Case, row: Mapping[str, Any]) -> dict[str, Any]:
@@ -578,14 +589,21 @@ def write_tables(result: StudyResult, out: Path) -> list[Path]:
     """Write ``results.parquet`` and ``results.csv`` (the same rows) atomically into ``out``."""
     table = to_arrow(result)
     parquet = out / "results.parquet"
-    temporary = out / ".results.parquet.tmp"
     import pyarrow.parquet as pq
 
     out.mkdir(parents=True, exist_ok=True)
+    temporary = temporary_beside(parquet)
     pq.write_table(table, temporary)
     written = commit_all([(out / "results.csv", _csv_writer(result))])
     temporary.replace(parquet)
     return [parquet, *written]
+
+
+def temporary_beside(path: Path) -> Path:
+    """A new unique temporary file beside ``path``, renamed over it once complete (runs never share one)."""
+    fd, name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    return Path(name)
 
 
 def to_arrow(result: StudyResult):

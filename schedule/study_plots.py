@@ -170,7 +170,10 @@ def _save(path: Path, draw) -> Path:
     FigureCanvasAgg(fig)
     draw(fig.add_subplot())
     fig.tight_layout()
-    temporary = path.with_name(f".{path.stem}.tmp.png")
-    fig.savefig(temporary, dpi=110)
+    from schedule.study import temporary_beside
+
+    temporary = temporary_beside(path)
+    fig.savefig(temporary, dpi=110, format="png")
     temporary.replace(path)
     return path
+

@@ -199,21 +199,28 @@ def test_any_executor_and_no_output_folder(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["study.toml", "swap_a.toml"]
 
 
-def test_a_killed_run_resumes_with_only_the_missing_cases(tmp_path):
+@pytest.mark.parametrize("how", ["kill", "ctrl-c"])
+def test_a_stopped_run_resumes_with_only_the_missing_cases(tmp_path, how):
     study = write_study(tmp_path, SOLVABLE)
     out = tmp_path / "out"
     command = [sys.executable, "-m", "schedule.cli", "study", str(study), "--out", str(out), "--workers", "1"]
     env = {**os.environ, "MPLBACKEND": "Agg", "PYTHONPATH": str(ROOT)}
-    run = subprocess.Popen(command, cwd=ROOT, env=env, start_new_session=True, stderr=subprocess.DEVNULL)
+    run = subprocess.Popen(command, cwd=ROOT, env=env, start_new_session=True, stderr=subprocess.PIPE, text=True)
     try:
         deadline = time.monotonic() + 120
         while len(list((out / "cases").glob("*.json"))) < 2 and run.poll() is None and time.monotonic() < deadline:
             time.sleep(0.05)
+        # SIGKILL: the command and its worker die as on a lost machine; SIGINT: Ctrl-C in a terminal (the group).
+        os.killpg(run.pid, signal.SIGKILL if how == "kill" else signal.SIGINT)
+        _, stderr = run.communicate(timeout=60)
     finally:
-        os.killpg(run.pid, signal.SIGKILL)  # the command and its worker, as a lost machine would
-        run.wait()
+        if run.poll() is None:
+            os.killpg(run.pid, signal.SIGKILL)
+            run.wait()
+    if how == "ctrl-c":
+        assert run.returncode == 130 and "interrupted" in stderr and "rerun" in stderr
     before = {p.name: p.read_bytes() for p in (out / "cases").glob("*.json")}
-    assert 2 <= len(before) < 6, "the run should be killed part-way"
+    assert 2 <= len(before) < 6, "the run should be stopped part-way"
     assert not (out / "results.csv").exists()
     done = subprocess.run(command, cwd=ROOT, env=env, capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr[-2000:]
