@@ -36,3 +36,7 @@ bench: $(STAMP)
 
 clean:
 	rm -rf $(VENV) out
+
+.PHONY: bench-study
+bench-study: $(STAMP)
+	$(BIN)/python -m schedule.study_bench

@@ -275,3 +275,10 @@ def test_two_scalar_keys_are_a_heat_map_and_three_are_no_figure(tmp_path):
     assert [p.name for p in write_figures(result, tmp_path)] == ["heatmap.png"]
     three = two + '"robot2.radius" = [1.0, 2.0]\n'
     assert write_figures(fabricated(tmp_path, three, [1.5] * 8), tmp_path) == []
+
+
+def test_deep_keys_and_list_items_are_set_in_place(tmp_path):
+    text = 'scenario = "swap_a.toml"\n[vary]\n"robot1.path.blend" = [2.0]\n"robot1.path.points.1" = [[26.0, 37.0]]\n'
+    (case,) = load_study(write_study(tmp_path, text)).cases()
+    path = case.data["robot1"]["path"]
+    assert path["blend"] == 2.0 and path["points"][1] == [26.0, 37.0] and path["points"][0] == [-14.14, 29.99]
