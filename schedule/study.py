@@ -290,9 +290,16 @@ def _seeds(spec: Any) -> tuple[int, ...]:
 
 
 def _solve_options(spec: Any) -> dict[str, Any]:
+    from schedule.solve import DT_RANGE
+
     if not isinstance(spec, Mapping) or set(spec) - set(SOLVE_OPTIONS):
         raise StudyError(f"[solve] may hold only {', '.join(SOLVE_OPTIONS)}, got {_shown(spec)}")
-    return {**SOLVE_OPTIONS, **spec}
+    options = {**SOLVE_OPTIONS, **spec}
+    if not _is_number(options["dt"]) or not DT_RANGE[0] <= options["dt"] <= DT_RANGE[1]:
+        raise StudyError(f"[solve] dt must be from {DT_RANGE[0]:g} to {DT_RANGE[1]:g} s, got {_shown(options['dt'])}")
+    if options["nlp"] not in ("auto", "always", "never"):
+        raise StudyError(f"[solve] nlp must be \"auto\", \"always\" or \"never\", got {_shown(options['nlp'])}")
+    return options
 
 
 def _check_key(key: str, base: Mapping[str, Any]) -> None:

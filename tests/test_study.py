@@ -121,6 +121,13 @@ def test_invalid_study_files_are_refused_with_a_reason(vary, words):
         parse_study({"scenario": "swap_a.toml", "vary": {}} | _vary(vary), SWAP_A.parent)
 
 
+@pytest.mark.parametrize(("options", "words"), [({"dt": 1.0}, "dt must be"), ({"nlp": "sometimes"}, "nlp must be"),
+                                                ({"columns": 3}, "may hold only")])
+def test_invalid_solve_options_are_refused(options, words):
+    with pytest.raises(StudyError, match=words):
+        parse_study({"scenario": "swap_a.toml", "vary": {"schedule.clearance": [0.0]}, "solve": options}, SWAP_A.parent)
+
+
 def _vary(line: str) -> dict:
     import tomllib
 
