@@ -23,7 +23,6 @@ from __future__ import annotations
 import copy
 import csv
 import hashlib
-import io
 import itertools
 import json
 import math
@@ -666,7 +665,7 @@ def _csv_cell(value: Any) -> str:
 def read_csv(path: str | Path) -> list[dict[str, str]]:
     """The rows of a ``results.csv`` as text (for comparing runs)."""
     with open(path, newline="", encoding="utf-8") as handle:
-        return list(csv.DictReader(io.StringIO(handle.read())))
+        return list(csv.DictReader(handle))
 
 
 # -------------------------------------------------------------------------------------------------- progress
