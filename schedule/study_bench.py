@@ -47,12 +47,13 @@ def bare_seconds(study: Study) -> tuple[float, dict[str, int]]:
     return time.perf_counter() - started, counts
 
 
-def study_seconds(study: Study, workers: int) -> float:
-    """Wall time of :func:`run_study` on ``workers`` local processes into a fresh folder, s."""
+def study_seconds(study: Study, workers: int) -> tuple[float, float]:
+    """Wall time of :func:`run_study` on ``workers`` local processes into a fresh folder, s; and the
+    total of its cases' ``solve_seconds`` (the time inside ``solve()`` on the workers), s."""
     with tempfile.TemporaryDirectory() as out:
         started = time.perf_counter()
-        run_study(study, out=out, workers=workers, figures=False)
-        return time.perf_counter() - started
+        result = run_study(study, out=out, workers=workers, figures=False)
+        return time.perf_counter() - started, sum(result.column("solve_seconds"))
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -66,24 +67,26 @@ def main(argv: list[str] | None = None) -> None:
     bare, counts = bare_seconds(study)
     print(f"{n}-case study (transit_a, robot2.base grid) on {os.cpu_count()} CPUs; statuses {counts}")
     print(f"bare solve() loop: {bare:.1f} s, {n / bare:.2f} cases/s, {bare / n:.3f} s per case")
-    walls = {}
+    walls, inside = {}, {}
     for workers in WORKERS:
-        walls[workers] = study_seconds(study, workers)
+        walls[workers], inside[workers] = study_seconds(study, workers)
         print(f"run_study, {workers} local worker(s): {walls[workers]:.1f} s, {n / walls[workers]:.2f} cases/s, "
               f"speed-up {walls[1] / walls[workers]:.2f} over 1 worker", flush=True)
     overhead = (walls[1] - bare) / n
-    print(f"overhead per case (1 worker against the bare loop): {1000 * overhead:+.1f} ms "
-          "(pool start-up, pickling, one case file, the table, spread over the cases)")
-    _projection(bare / n, overhead, walls[1] / walls[2])
+    within = (walls[1] - inside[1]) / n
+    print(f"overhead per case, 1 worker: {1000 * overhead:+.1f} ms against the bare loop; {1000 * within:+.1f} ms "
+          "against the solve time inside the same run (pool start-up, pickling, one case file and the table, "
+          "spread over the cases; the second is immune to load that changes between the runs)")
+    _projection(bare / n, max(within, 0.0), walls[1] / walls[2])
 
 
 def _projection(per_case: float, overhead: float, speedup2: float) -> None:
     efficiency = min(1.0, speedup2 / 2)
-    per_task = per_case + max(overhead, 0.0)
+    per_task = per_case + overhead
     seconds = CLUSTER_CASES * per_task / (CLUSTER_CORES * efficiency)
     print(
         f"projected {CLUSTER_CASES} cases on a {CLUSTER_CORES}-core Dask cluster: {CLUSTER_CASES} x "
-        f"({per_case:.3f} s solve + {max(overhead, 0.0):.3f} s overhead) / ({CLUSTER_CORES} cores x "
+        f"({per_case:.3f} s solve + {overhead:.3f} s overhead) / ({CLUSTER_CORES} cores x "
         f"{efficiency:.2f} efficiency measured as the 2-worker speed-up / 2) = {seconds:.0f} s "
         f"= {seconds / 60:.1f} min, assuming cores as fast as these and Dask's ~1 ms per task on top"
     )
