@@ -21,6 +21,8 @@ from schedule.study import Progress, StudyError, load_study, run_study
 EXIT_INVALID = 2
 EXIT_FAILED = 1
 EXIT_INTERRUPTED = 130
+#: How long to wait for a Dask scheduler to answer.
+SCHEDULER_TIMEOUT = "20s"
 RERUN = "rerun the same command to solve only the missing cases"
 
 
@@ -60,7 +62,7 @@ def _dask_executor(address: str, stack: ExitStack) -> Executor:
     except ImportError:
         raise ImportError("--scheduler needs Dask: pip install 'coordchart[dask]'") from None
     try:
-        client = stack.enter_context(Client(address, timeout="20s"))
+        client = stack.enter_context(Client(address, timeout=SCHEDULER_TIMEOUT))
     except (OSError, TimeoutError) as exc:
         raise OSError(f"cannot reach the Dask scheduler at {address}: {exc}") from None
     return client.get_executor()

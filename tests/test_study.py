@@ -289,3 +289,29 @@ def test_deep_keys_and_list_items_are_set_in_place(tmp_path):
     (case,) = load_study(write_study(tmp_path, text)).cases()
     path = case.data["robot1"]["path"]
     assert path["blend"] == 2.0 and path["points"][1] == [26.0, 37.0] and path["points"][0] == [-14.14, 29.99]
+
+
+def test_the_command_runs_on_a_dask_scheduler_address(tmp_path, capsys):
+    distributed = pytest.importorskip("distributed")
+    from schedule.cli import main
+
+    study = write_study(tmp_path, GRID.replace("[62.0, 65.0, 68.0]", "[62.0]"))
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=False, protocol="tcp", dashboard_address=None
+    ) as cluster:
+        assert cluster.scheduler_address.startswith("tcp://")
+        code = main(["study", str(study), "--out", str(tmp_path / "out"), "--scheduler", cluster.scheduler_address])
+    assert code == 0
+    assert "2 cases (2 invalid); solved 2" in capsys.readouterr().out
+    assert [r["status"] for r in read_csv(tmp_path / "out" / "results.csv")] == ["invalid", "invalid"]
+
+
+def test_an_unreachable_scheduler_is_one_sentence_and_exit_1(tmp_path, capsys, monkeypatch):
+    pytest.importorskip("distributed")
+    from schedule import study_cli
+    from schedule.cli import main
+
+    monkeypatch.setattr(study_cli, "SCHEDULER_TIMEOUT", "1s")
+    study = write_study(tmp_path, GRID.replace("[62.0, 65.0, 68.0]", "[62.0]"))
+    code = main(["study", str(study), "--out", str(tmp_path / "out"), "--scheduler", "tcp://127.0.0.1:9"])
+    assert code == 1 and "cannot reach the Dask scheduler" in capsys.readouterr().err
