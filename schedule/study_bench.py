@@ -81,15 +81,17 @@ def main(argv: list[str] | None = None) -> None:
 
 
 def _projection(per_case: float, overhead: float, speedup2: float) -> None:
-    efficiency = min(1.0, speedup2 / 2)
+    """Print the 10,000-case, 64-core projection: with no loss to parallelism, and with the loss measured here."""
     per_task = per_case + overhead
-    seconds = CLUSTER_CASES * per_task / (CLUSTER_CORES * efficiency)
-    print(
-        f"projected {CLUSTER_CASES} cases on a {CLUSTER_CORES}-core Dask cluster: {CLUSTER_CASES} x "
-        f"({per_case:.3f} s solve + {overhead:.3f} s overhead) / ({CLUSTER_CORES} cores x "
-        f"{efficiency:.2f} efficiency measured as the 2-worker speed-up / 2) = {seconds:.0f} s "
-        f"= {seconds / 60:.1f} min, assuming cores as fast as these and Dask's ~1 ms per task on top"
-    )
+    for efficiency, why in ((1.0, "independent single-process solves, one per core"),
+                            (min(1.0, speedup2 / 2), "the 2-worker speed-up here / 2")):
+        seconds = CLUSTER_CASES * per_task / (CLUSTER_CORES * efficiency)
+        print(
+            f"projected {CLUSTER_CASES} cases on a {CLUSTER_CORES}-core Dask cluster: {CLUSTER_CASES} x "
+            f"({per_case:.3f} s solve + {overhead:.3f} s overhead) / ({CLUSTER_CORES} cores x {efficiency:.2f} "
+            f"efficiency: {why}) = {seconds:.0f} s = {seconds / 60:.1f} min"
+        )
+    print("assuming cores as fast as these; Dask adds about 1 ms of scheduling per task, inside the overhead's noise")
 
 
 if __name__ == "__main__":
