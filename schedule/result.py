@@ -276,7 +276,7 @@ class Result:
                 ax = axes[row, i]
                 for j in range(2):
                     line = ax.plot(trajectory.t, values[:, 2 * i + j], label=f"joint {j + 1}")[0]
-                    ax.axhline(limits[j], color=line.get_color(), ls=":", lw=0.8)
+                    ax.axhline(limits[j], color=line.get_color(), ls=":", lw=0.8, label=f"joint {j + 1} limit")
                     ax.axhline(-limits[j], color=line.get_color(), ls=":", lw=0.8)
                 ax.set_title(f"robot {i + 1} {'velocity' if row == 0 else 'acceleration'}")
                 ax.set_ylabel(unit)
