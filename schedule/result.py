@@ -154,7 +154,7 @@ class Result:
     def summary(self) -> dict[str, Any]:
         """The ``summary.json`` object; durations rounded to 1e-9 s."""
         return {
-            "coordchart_version": _version(),
+            "coordchart_version": coordchart_version(),
             "schema_version": SCHEMA_VERSION,
             "duration": _rounded(self.duration),
             "lower_bound": _rounded(self.lower_bound),
@@ -286,8 +286,8 @@ class Result:
         return axes
 
 
-def _version() -> str:
-    """The installed coordchart's version."""
+def coordchart_version() -> str:
+    """The installed coordchart's version (summary.json, and the key of a study's stored cases)."""
     from importlib.metadata import PackageNotFoundError, version
 
     try:

@@ -367,17 +367,10 @@ def draw(spec: Mapping[str, Any], key: str, seed: int | None) -> float | list[fl
 
 def case_key(data: Mapping[str, Any], options: Mapping[str, Any]) -> str:
     """SHA-256 hex digest of a scenario mapping and the solve options (canonical JSON)."""
-    document = {"format": CASE_FORMAT, "version": _version(), "scenario": data, "solve": dict(options)}
+    from schedule.result import coordchart_version
+
+    document = {"format": CASE_FORMAT, "version": coordchart_version(), "scenario": data, "solve": dict(options)}
     return hashlib.sha256(json.dumps(document, sort_keys=True, separators=(",", ":")).encode()).hexdigest()
-
-
-def _version() -> str:
-    from importlib.metadata import PackageNotFoundError, version
-
-    try:
-        return version("coordchart")
-    except PackageNotFoundError:  # pragma: no cover - run from a source tree that is not installed
-        return "unknown"
 
 
 def solve_case(data: Mapping[str, Any], options: Mapping[str, Any]) -> dict[str, Any]:
