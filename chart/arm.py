@@ -57,6 +57,9 @@ class Arm:
         Per joint, rad/s and rad/s^2.
     joint_limits : tuple of (lo, hi) pairs or None
         Optional position limits per joint, rad.
+    joint_names : tuple of str
+        The joints' names in exported ROS messages; empty (the default) means
+        ``NAME_joint1``, ``NAME_joint2``.
     """
 
     name: str
@@ -68,6 +71,12 @@ class Arm:
     velocity_limit: tuple[float, float] = (1.0, 1.0)
     acceleration_limit: tuple[float, float] = (1.0, 1.0)
     joint_limits: tuple[tuple[float, float], tuple[float, float]] | None = None
+    joint_names: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        if not self.joint_names:
+            # A frozen dataclass sets its own derived default through object.__setattr__.
+            object.__setattr__(self, "joint_names", (f"{self.name}_joint1", f"{self.name}_joint2"))
 
     @property
     def base_array(self) -> FloatArray:

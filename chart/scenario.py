@@ -44,6 +44,7 @@ ROBOT_KEYS = {
     "velocity_limit",
     "acceleration_limit",
     "joint_limits",
+    "joint_names",
     "path",
 }
 PATH_KEYS = {"line": {"start", "end"}, "arc": {"start", "via", "end"}, "polyline": {"points", "blend"}}
@@ -199,6 +200,7 @@ def _robot(table: Mapping[str, Any], robot: str) -> JointPath:
         velocity_limit=_vector(table, "velocity_limit", robot, positive=True),
         acceleration_limit=_vector(table, "acceleration_limit", robot, positive=True),
         joint_limits=_joint_limits(table, robot),
+        joint_names=_joint_names(table, robot),
     )
     path = _path(table, robot)
     _check_reach(arm, path)
@@ -467,3 +469,22 @@ def _joint_limits(table: Mapping[str, Any], robot: str) -> tuple[tuple[float, fl
         )
     _check_bound(value, f"{robot}: key 'joint_limits'")
     return (float(value[0][0]), float(value[0][1])), (float(value[1][0]), float(value[1][1]))
+
+
+def _joint_names(table: Mapping[str, Any], robot: str) -> tuple[str, ...]:
+    """The optional ``joint_names`` (two distinct names with a visible character), or ``()`` for the default."""
+    if "joint_names" not in table:
+        return ()
+    value = table["joint_names"]
+    ok = (
+        isinstance(value, list)
+        and len(value) == 2
+        and all(isinstance(name, str) and name.strip() and name.isprintable() for name in value)
+        and value[0] != value[1]
+    )
+    if not ok:
+        raise ScenarioError(
+            f"{robot}: key 'joint_names' must be two distinct non-empty names of printable characters, "
+            f"got {_shown(value)}"
+        )
+    return value[0], value[1]
