@@ -10,8 +10,10 @@ import errno
 import io
 import json
 import os
+import shutil
 import tempfile
 from collections.abc import Callable, Iterable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Any
 
@@ -29,67 +31,134 @@ CSV_COLUMNS = (
 Writer = Callable[[IO[bytes]], None]
 
 
-def commit_all(files: Iterable[tuple[Path, Writer]], stale: Iterable[Path] = ()) -> list[Path]:
-    """Write several files to unique temporaries, and rename them into place only once all succeeded.
+@dataclass(frozen=True)
+class FolderWriter:
+    """Fills one output folder: ``write(path)`` creates the folder ``path`` (absent until then) and its files.
+
+    The folder is built under a temporary parent, so the name ``path.name`` it sees is its final one
+    (rosbags names a bag's storage file after its folder).
+    """
+
+    write: Callable[[Path], None]
+
+
+#: What :func:`commit_all` writes: a file through a :data:`Writer`, or a folder through a :class:`FolderWriter`.
+Output = tuple[Path, Writer | FolderWriter]
+
+
+def commit_all(files: Iterable[Output], stale: Iterable[Path] = ()) -> list[Path]:
+    """Write several files and folders to unique temporaries, and rename them into place only once all succeeded.
 
     Parameters
     ----------
-    files : iterable of (Path, Writer)
+    files : iterable of (Path, Writer or FolderWriter)
     stale : iterable of Path
-        Earlier outputs this run replaces by nothing (a figure not drawn this time): removed
+        Earlier output files this run replaces by nothing (a figure not drawn this time): removed
         after the renames, so a folder never mixes two runs.
 
     Returns
     -------
     list of Path
-        The files written.
+        The files and folders written.
     """
     staged: list[tuple[str, Path]] = []
+    roots: list[str] = []  # every temporary file and folder made, removed whatever happens
     try:
         for path, write in files:
             path.parent.mkdir(parents=True, exist_ok=True)
-            fd, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+            root, temporary = _reserve(path, isinstance(write, FolderWriter))
+            roots.append(root)
+            _fill(temporary, write)
             staged.append((temporary, path))
-            with os.fdopen(fd, "wb") as handle:
-                write(handle)
-            os.chmod(temporary, 0o666 & ~_umask())
         _replace_all(staged)
         written = {path for _, path in staged}
         for path in stale:
             if path not in written and path.is_file():
                 path.unlink()
     finally:
-        for temporary, _ in staged:
-            if os.path.exists(temporary):
-                os.unlink(temporary)
+        for root in roots:
+            _remove(root)
     return [path for _, path in staged]
 
 
+def _reserve(path: Path, folder: bool) -> tuple[str, str]:
+    """A unique temporary name beside ``path``: ``(what to remove at the end, where to write)``.
+
+    A folder is staged as ``.NAME.XXXX.tmp/NAME``, inside the target's own parent, so that the
+    final rename stays on one file system even when that parent is a mount point.
+    """
+    if folder:
+        root = tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+        return root, os.path.join(root, path.name)
+    fd, root = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    return root, root
+
+
+def _fill(temporary: str, write: Writer | FolderWriter) -> None:
+    """Write one output at its temporary name (a folder's writer creates it; mkstemp made a file private)."""
+    if isinstance(write, FolderWriter):
+        write.write(Path(temporary))
+        return
+    with open(temporary, "wb") as handle:
+        write(handle)
+    os.chmod(temporary, 0o666 & ~_umask())
+
+
 def _replace_all(staged: list[tuple[str, Path]]) -> None:
-    """Rename every temporary onto its target, or none: on a failure the earlier targets are restored."""
+    """Rename every temporary onto its target, or none: on a failure the earlier targets are restored.
+
+    A file never replaces a folder, nor a folder a file (neither is an earlier output). An earlier
+    folder is moved aside whole before its new one takes its name, so no folder mixes two runs.
+    """
     replaced: list[tuple[Path, str | None]] = []
     try:
         for temporary, path in staged:
             backup = None
-            if path.is_dir():
-                raise IsADirectoryError(errno.EISDIR, os.strerror(errno.EISDIR), str(path))
+            _check_kind(Path(temporary).is_dir(), path)
             if path.exists():
-                fd, backup = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".old", dir=path.parent)
-                os.close(fd)
-                os.replace(path, backup)
+                backup = _aside(path, ".old")
             replaced.append((path, backup))
             os.replace(temporary, path)
     except BaseException:
         for path, backup in reversed(replaced):
+            if path.exists() or path.is_symlink():
+                _remove(_aside(path, ".new"))
             if backup is not None:
                 os.replace(backup, path)
-            elif path.exists():
-                path.unlink()
         raise
     finally:
         for _, backup in replaced:
-            if backup is not None and os.path.exists(backup):
-                os.unlink(backup)
+            if backup is not None:
+                _remove(backup)
+
+
+def _check_kind(folder: bool, path: Path) -> None:
+    """Refuse to replace a folder by a file or a file by a folder."""
+    if path.is_dir() and not folder:
+        raise IsADirectoryError(errno.EISDIR, os.strerror(errno.EISDIR), str(path))
+    if path.exists() and not path.is_dir() and folder:
+        raise NotADirectoryError(errno.ENOTDIR, os.strerror(errno.ENOTDIR), str(path))
+
+
+def _aside(path: Path, suffix: str) -> str:
+    """Move ``path`` (a file or a folder) to a fresh hidden name beside it; returns that name."""
+    if path.is_dir():
+        # rename(2) may replace an empty folder: the fresh one reserves the name.
+        aside = tempfile.mkdtemp(prefix=f".{path.name}.", suffix=suffix, dir=path.parent)
+    else:
+        fd, aside = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix, dir=path.parent)
+        os.close(fd)
+    os.replace(path, aside)
+    return aside
+
+
+def _remove(path: str) -> None:
+    """Remove a temporary file or folder (its whole tree) if it is still there."""
+    if os.path.isdir(path) and not os.path.islink(path):
+        shutil.rmtree(path)
+    elif os.path.lexists(path):
+        os.unlink(path)
 
 
 def text_writer(write_text: Callable[[IO[str]], None]) -> Writer:
