@@ -42,6 +42,13 @@ def _parser() -> argparse.ArgumentParser:
             command.add_argument("--dt", type=float, default=1e-3, help="sample step of trajectory.csv, s")
             command.add_argument("--animate", action="store_true", help="also write animation.gif")
             command.add_argument("--handshakes", action="store_true", help="also write handshakes.json")
+            command.add_argument(
+                "--ros",
+                type=Path,
+                metavar="DIR",
+                help="also write DIR/robot1.yaml, DIR/robot2.yaml (trajectory_msgs/JointTrajectory) and the "
+                "rosbag2 DIR/bag (needs the ros extra)",
+            )
     _add_replay(commands)
     _add_study_parser(commands)
     return parser
@@ -98,6 +105,13 @@ def main(argv: list[str] | None = None) -> int:
             check_dt(args.dt)
         except ScenarioError as exc:
             return _fail(EXIT_INVALID, str(exc))
+        if args.ros is not None:
+            from schedule.ros import require_rosbags
+
+            try:
+                require_rosbags()
+            except ImportError as exc:
+                return _fail(EXIT_INVALID, str(exc))
     try:
         scenario = _load(args.scenario)
         if args.command == "check":
@@ -157,7 +171,7 @@ def _solve(scenario: Scenario, args: argparse.Namespace) -> int:
     from schedule.solve import solve
 
     result = solve(scenario, dt=args.dt)
-    files = result.outputs(args.out, handshakes=args.handshakes)
+    files = result.outputs(args.out, handshakes=args.handshakes, ros=args.ros)
     if not args.no_figures:
         files.append((args.out / "chart.png", figure_writer(result.plot_chart, size=(9.5, 6))))
         files.append((args.out / "joints.png", figure_writer(result.plot_joints, shape=(2, 2), size=(11, 6.5))))

@@ -13,7 +13,7 @@ import numpy as np
 from chart.coordination import CoordinationChart
 from chart.scenario import Scenario
 from schedule.baselines import BASELINES
-from schedule.export import Writer, commit_all, json_writer, trajectory_writer
+from schedule.export import Output, commit_all, json_writer, trajectory_writer
 from schedule.motion import Motion, Trajectory
 from schedule.verify import Verification
 
@@ -184,11 +184,14 @@ class Result:
             "timing_margin": self.timing_margin,
         }
 
-    def outputs(self, folder: str | Path, handshakes: bool = False) -> list[tuple[Path, Writer]]:
-        """``trajectory.csv``, ``summary.json`` (and ``handshakes.json``) in ``folder``, as writers for
+    def outputs(
+        self, folder: str | Path, handshakes: bool = False, ros: str | Path | None = None
+    ) -> list[Output]:
+        """``trajectory.csv``, ``summary.json`` (and ``handshakes.json``) in ``folder``, and with ``ros`` the
+        ROS 2 export in that folder (:func:`schedule.ros.ros_outputs`), as outputs for
         :func:`~schedule.export.commit_all`."""
         folder = Path(folder)
-        files = [
+        files: list[Output] = [
             (folder / "trajectory.csv", trajectory_writer(self.trajectory)),
             (folder / "summary.json", json_writer(self.summary())),
         ]
@@ -196,11 +199,15 @@ class Result:
             from schedule.execution import handshakes_document
 
             files.append((folder / "handshakes.json", json_writer(handshakes_document(self))))
+        if ros is not None:
+            from schedule.ros import ros_outputs
+
+            files.extend(ros_outputs(self.scenario, self.trajectory, ros))
         return files
 
-    def write(self, folder: str | Path, handshakes: bool = False) -> list[Path]:
-        """Write ``trajectory.csv`` and ``summary.json`` (and ``handshakes.json``) into ``folder`` atomically."""
-        return commit_all(self.outputs(folder, handshakes))
+    def write(self, folder: str | Path, handshakes: bool = False, ros: str | Path | None = None) -> list[Path]:
+        """Write :meth:`outputs` atomically: all of them or none."""
+        return commit_all(self.outputs(folder, handshakes, ros))
 
     def to_csv(self, path: str | Path) -> Path:
         """Write the chosen trajectory as ``trajectory.csv`` (atomically)."""
