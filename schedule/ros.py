@@ -11,8 +11,9 @@ here, so the base install never needs it. Its storage is MCAP, because rosbags w
 file with a plain exclusive ``open``, whereas its sqlite3 writer opens the database through an
 SQLite URI (``file:PATH``): a folder name holding ``#`` or ``?`` silently puts the database
 outside the bag, which is then left without one (rosbags 0.11.9). MCAP is also rosbag2's default
-storage since ROS 2 Iron. The metadata is version 8, the oldest rosbags writes: readers accept
-older versions, not newer ones. The messages carry the Jazzy type definitions.
+storage since ROS 2 Iron. The metadata is version 8, the oldest rosbags writes: version 9 lists
+QoS profiles in a form older rosbag2 readers (Humble's) fail to parse. The messages carry the
+Jazzy type definitions.
 """
 
 from __future__ import annotations

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import copy
 import functools
+import json
 import os
 import tomllib
 
@@ -52,6 +53,27 @@ def variant(name: str, **changes) -> object:
         section, key = dotted.split("__")
         data[section][key] = value
     return parse_scenario(data, name=f"{name}_variant")
+
+
+def toml_text(data: dict) -> str:
+    """A TOML text for plain nested tables of numbers, strings, booleans and lists."""
+
+    def value(v) -> str:
+        if isinstance(v, bool):
+            return "true" if v else "false"
+        if isinstance(v, float):
+            return {float("inf"): "inf", float("-inf"): "-inf"}.get(v, "nan" if v != v else repr(v))
+        if isinstance(v, str):
+            return json.dumps(v)  # a JSON string is a TOML basic string, escapes included
+        if isinstance(v, dict):
+            return "{ " + ", ".join(f"{k} = {value(x)}" for k, x in v.items()) + " }"
+        if isinstance(v, list):
+            return "[" + ", ".join(value(x) for x in v) + "]"
+        return str(v)
+
+    return "\n".join(
+        f"[{name}]\n" + "\n".join(f"{k} = {value(v)}" for k, v in table.items()) for name, table in data.items()
+    )
 
 
 @pytest.fixture

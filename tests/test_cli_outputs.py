@@ -70,12 +70,12 @@ def test_summary_names_the_tool_and_its_layout(tmp_path):
 
 @pytest.mark.parametrize("command", ["check", "--help"])
 def test_check_and_help_do_not_load_the_planner(command):
-    """Start-up: `check` and `--help` import neither scipy, CasADi, toppra nor matplotlib."""
+    """Start-up: `check` and `--help` import neither scipy, CasADi, toppra, matplotlib nor rosbags."""
     code = (
         "import sys; from schedule.cli import main\n"
         f"try:\n    main([{command!r}, {str(bundled_scenario_path('transit_b'))!r}])\n"
         "except SystemExit:\n    pass\n"
-        "print(sorted(m for m in ('scipy', 'casadi', 'toppra', 'matplotlib') if m in sys.modules))"
+        "print(sorted(m for m in ('scipy', 'casadi', 'toppra', 'matplotlib', 'rosbags') if m in sys.modules))"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip().splitlines()[-1] == "[]"
