@@ -179,12 +179,13 @@ def _message(store: Any, message: JointTrajectory) -> Any:
     stamp = types["builtin_interfaces/msg/Time"](sec=0, nanosec=0)
     seconds, nanos = np.divmod(message.time_from_start, NANOSECONDS)
     point, duration = types["trajectory_msgs/msg/JointTrajectoryPoint"], types["builtin_interfaces/msg/Duration"]
+    no_effort = np.empty(0)  # one array for every point: a bag of two million points is held in memory
     points = [
         point(
             positions=message.positions[k],
             velocities=message.velocities[k],
             accelerations=message.accelerations[k],
-            effort=np.empty(0),
+            effort=no_effort,
             time_from_start=duration(sec=int(seconds[k]), nanosec=int(nanos[k])),
         )
         for k in range(len(message.time_from_start))
