@@ -72,6 +72,11 @@ class JointTrajectory:
         """The bag topic of this arm."""
         return f"/{self.robot}/joint_trajectory"
 
+    def sec_nanosec(self) -> tuple[list[int], list[int]]:
+        """``time_from_start`` as the message's ``sec`` and ``nanosec`` (``0 <= nanosec < 1e9``), each of length n."""
+        seconds, nanos = np.divmod(self.time_from_start, NANOSECONDS)
+        return seconds.tolist(), nanos.tolist()
+
 
 def nanoseconds(t: FloatArray) -> NDArray[np.int64]:
     """Times in s to whole nanoseconds: ``t * 1e9`` in double precision, rounded half to even.
@@ -137,9 +142,8 @@ def yaml_writer(message: JointTrajectory) -> Writer:
             "- positions: [%s, %s]\n  velocities: [%s, %s]\n  accelerations: [%s, %s]\n  effort: []\n"
             "  time_from_start: {sec: %d, nanosec: %d}\n"
         )
-        seconds, nanos = np.divmod(message.time_from_start, NANOSECONDS)
         rows = _yaml_rows(np.column_stack([message.positions, message.velocities, message.accelerations]))
-        for row, sec, nanosec in zip(rows, seconds.tolist(), nanos.tolist(), strict=True):
+        for row, sec, nanosec in zip(rows, *message.sec_nanosec(), strict=True):
             handle.write(point % (*row, sec, nanosec))
 
     return text_writer(write)
@@ -177,7 +181,6 @@ def _message(store: Any, message: JointTrajectory) -> Any:
     """The rosbags message object; a zero header stamp tells a controller to start on receipt."""
     types = store.types
     stamp = types["builtin_interfaces/msg/Time"](sec=0, nanosec=0)
-    seconds, nanos = np.divmod(message.time_from_start, NANOSECONDS)
     point, duration = types["trajectory_msgs/msg/JointTrajectoryPoint"], types["builtin_interfaces/msg/Duration"]
     no_effort = np.empty(0)  # one array for every point: a bag of two million points is held in memory
     points = [
@@ -186,9 +189,9 @@ def _message(store: Any, message: JointTrajectory) -> Any:
             velocities=message.velocities[k],
             accelerations=message.accelerations[k],
             effort=no_effort,
-            time_from_start=duration(sec=int(seconds[k]), nanosec=int(nanos[k])),
+            time_from_start=duration(sec=sec, nanosec=nanosec),
         )
-        for k in range(len(message.time_from_start))
+        for k, (sec, nanosec) in enumerate(zip(*message.sec_nanosec(), strict=True))
     ]
     header = types["std_msgs/msg/Header"](stamp=stamp, frame_id="")
     return types[MESSAGE_TYPE](header=header, joint_names=list(message.joint_names), points=points)

@@ -145,6 +145,15 @@ def test_a_rerun_replaces_the_bag_whole(tmp_path):
     assert not [p for p in tmp_path.rglob(".*")]
 
 
+def test_a_folder_name_with_uri_characters_keeps_the_bag_inside(tmp_path):
+    """The reason for MCAP: rosbags' sqlite3 writer would put the database at ``tmp_path/run`` here."""
+    folder = tmp_path / "run#1?x=%20"
+    solved("transit_b").write(tmp_path / "out", ros=folder)
+    assert sorted(p.name for p in (folder / "bag").iterdir()) == ["bag.mcap", "metadata.yaml"]
+    assert {topic: len(found) for topic, found in _bag_messages(folder / "bag").items()} == dict.fromkeys(TOPICS, 1)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out", folder.name]
+
+
 def test_a_folder_commit_that_fails_later_restores_the_earlier_folder(tmp_path):
     (tmp_path / "kept").mkdir()
     (tmp_path / "kept" / "old.txt").write_text("old")
