@@ -11,6 +11,7 @@ import time
 
 from chart.scenario import bundled_scenario_path, bundled_scenarios, load_scenario
 from schedule.best_known import BEST_KNOWN
+from schedule.result import Result
 from schedule.solve import solve
 
 STAGES = ("chart", "time laws", "baselines", "search", "nlp", "verification")
@@ -53,7 +54,43 @@ def main(argv: list[str] | None = None) -> None:
         "gap %: duration / chart bound - 1, at most what any schedule could gain; vs best: the duration minus "
         "the best known verified schedule (BEST_KNOWN.md), in ms; stage columns: wall seconds per stage"
     )
+    _nlp_table()
     _execution_table()
+
+
+def _nlp_table() -> None:
+    """Both NLP formulations side by side, run on every scenario (``nlp="always"``), against minimum delay."""
+    print()
+    print("the two NLPs with nlp=\"always\": best verified duration (s), IPOPT iterations and seconds (all solves)")
+    print(
+        "| scenario | min delay | path-rate | iterations | s | time-domain | iterations | s | bound "
+        "| gap closed % |"
+    )
+    print("|---" * 10 + "|")
+    for name in bundled_scenarios():
+        if name != "deadlock":
+            print(_nlp_row(solve(load_scenario(bundled_scenario_path(name)), nlp="always")), flush=True)
+    print(
+        "gap closed: the share of the gap between minimum delay and the chart bound that the fastest schedule "
+        "closes (0 where minimum delay stays fastest; - where it collides)"
+    )
+
+
+def _nlp_row(result: Result) -> str:
+    def fastest(prefix: str) -> float | None:
+        return min((c.duration for c in result.candidates if c.name.startswith(prefix)), default=None)
+
+    def shown(value: float | None) -> str:
+        return "-" if value is None else f"{value:.4f}"
+
+    cells = [result.scenario.name, shown(fastest("min_delay"))]
+    for prefix, formulation in (("nlp from", "path-rate"), ("time-domain nlp", "time-domain")):
+        solves = [s for s in result.nlp if s.formulation == formulation]
+        seconds = sum(s.seconds for s in solves)
+        cells += [shown(fastest(prefix)), str(sum(s.iterations for s in solves)), f"{seconds:.2f}"]
+    delay = fastest("min_delay")
+    closed = "-" if delay is None else f"{100 * max(delay - result.duration, 0.0) / (delay - result.chart_bound):.0f}"
+    return "| " + " | ".join([*cells, f"{result.chart_bound:.4f}", closed]) + " |"
 
 
 def _execution_table() -> None:

@@ -215,6 +215,10 @@ class QuadraticCurve:
             k = int(np.searchsorted(s, level, side="left")) - 1
             if not 0 <= k < len(s) - 1:
                 continue
+            if s[k + 1] == level:
+                # Reached exactly at a knot (an arm pinned at its corner): no root-finding error there.
+                found.append(self.sigma[k + 1])
+                continue
             h = self.sigma[k + 1] - self.sigma[k]
             a, b, c = 0.5 * (ds[k + 1] - ds[k]) / h, ds[k], s[k] - level
             roots = np.roots([a, b, c]) if abs(a) > 1e-14 else np.array([-c / b]) if b > 0 else np.array([0.0])

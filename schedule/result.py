@@ -20,7 +20,7 @@ from schedule.verify import Verification
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
 
-    from schedule.nlp import NlpSolution
+    from schedule.nlp import ArmTimeLaws, NlpSolution
 
 
 #: Colours of the schedules not chosen (the chosen one alone is red).
@@ -89,7 +89,7 @@ class Result:
     chart_bound: float
     candidates: tuple[Candidate, ...]
     rejected: dict[str, str]
-    nlp: tuple[NlpSolution, ...]
+    nlp: tuple[NlpSolution | ArmTimeLaws, ...]
     stages: dict[str, float]
     dt: float
     success: bool = True
@@ -172,6 +172,7 @@ class Result:
             "rejected": self.rejected,
             "nlp": [
                 {
+                    "formulation": s.formulation,
                     "success": s.success,
                     "status": s.status,
                     "iterations": s.iterations,

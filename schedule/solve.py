@@ -24,17 +24,23 @@ from chart.errors import NoCoordinationError, PlanningError, ScenarioError
 from chart.scenario import Scenario, load_scenario
 from schedule import baselines
 from schedule.bounds import chart_lower_bound
-from schedule.motion import Motion, sample, time_curve
+from schedule.motion import Motion, QuadraticCurve, sample, time_curve
 from schedule.result import Candidate, Result
 from schedule.search import Route, find_routes
 from schedule.verify import verify_motion, verify_trajectory
 
 if TYPE_CHECKING:
-    from schedule.nlp import NlpSolution
+    import casadi as ca
+
+    from schedule.nlp import ArmTimeLaws, NlpSolution
 
 #: Chart-distance margins (units of s) the NLP keeps, shrinking while its schedules verify; each
 #: solve starts from the fastest verified schedule so far.
 NLP_MARGINS = (0.002, 0.001, 0.0005)
+#: Chart-distance margins (units of s) of the time-domain NLP, solved in turn, each from the last.
+TIME_DOMAIN_MARGINS = (0.002, 0.001, 0.0005)
+#: Bisection steps between the last verified and the first unverified time-domain curve.
+BLEND_STEPS = 5
 #: Wider margins tried only when none of :data:`NLP_MARGINS` gave a verified schedule.
 NLP_WIDER_MARGINS = (0.006, 0.015)
 #: Chart columns used for planning: the search, the NLP and the screens work at this resolution or
@@ -169,7 +175,14 @@ def solve(scenario: Scenario | str, dt: float = 1e-3, columns: int = PLANNING_CO
         pool.consider(f"search {route.label}", motion, "no time law on the route's curve")
     fastest = pool.best.duration if pool.best else np.inf
     worthwhile = nlp == "always" or (nlp == "auto" and fastest > (1.0 + NLP_WORTHWHILE) * chart_bound)
-    solutions = _run_nlp(scenario, chart, stages, pool, routes, route_motions) if worthwhile else []
+    solutions: list[NlpSolution | ArmTimeLaws] = []
+    if worthwhile and (routes or pool.best is not None):
+        from schedule.nlp import chart_distance  # CasADi costs start-up; most cells never need the NLP
+
+        distance = stages.timed("nlp", lambda: chart_distance(chart))
+        solutions.extend(_run_nlp(scenario, chart, stages, pool, routes, route_motions, distance))
+        if pool.best is not None:
+            solutions.extend(_run_time_domain_nlp(scenario, chart, stages, pool, distance))
     best = pool.best
     if best is None:
         raise PlanningError(
@@ -215,6 +228,7 @@ def _run_nlp(
     pool: CandidatePool,
     routes: list[Route],
     route_motions: dict[str, Motion | None],
+    distance: ca.Function,
 ) -> list[NlpSolution]:
     """One NLP solve per promising route, widening the chart margin until its schedule verifies.
 
@@ -235,9 +249,9 @@ def _run_nlp(
     solutions: list[NlpSolution] = []
     if not warm:
         return solutions
-    from schedule.nlp import CoordinationNlp  # CasADi costs start-up; most cells never need the NLP
+    from schedule.nlp import CoordinationNlp
 
-    nlp = stages.timed("nlp", lambda: CoordinationNlp(scenario, chart))
+    nlp = stages.timed("nlp", lambda: CoordinationNlp(scenario, chart, distance=distance))
     for label, motion in warm:
         start, verified = motion, False
         for margin in NLP_MARGINS + NLP_WIDER_MARGINS:
@@ -255,6 +269,70 @@ def _run_nlp(
                 # The next, smaller margin starts from the fastest schedule verified so far.
                 start = pool.best.motion if pool.best else start
     return solutions
+
+
+def _run_time_domain_nlp(
+    scenario: Scenario, chart: CoordinationChart, stages: _Stages, pool: CandidatePool, distance: ca.Function
+) -> list[ArmTimeLaws]:
+    """The time-domain NLP from the fastest verified schedule, its chart margin shrinking while it verifies.
+
+    Each solution's coordination curve is retimed exactly. Once a smaller
+    margin no longer verifies, the curve is bisected between the last one that
+    did and the one that did not (:func:`~schedule.nlp.blended`), which brings
+    the schedule as close to the obstacle as the exact geometry allows.
+    """
+    from schedule.nlp import TimeDomainNlp
+
+    best = pool.best
+    assert best is not None
+    nlp = stages.timed("nlp", lambda: TimeDomainNlp(scenario, chart, distance=distance))
+    solutions = stages.timed("nlp", lambda: nlp.solve(best.motion, TIME_DOMAIN_MARGINS))
+    label = f"time-domain nlp from {best.name}"
+    verified: tuple[QuadraticCurve, float] | None = None
+    for margin, solution in zip(TIME_DOMAIN_MARGINS, solutions, strict=False):
+        name = f"{label} (margin {margin:g})"
+        curve = solution.curve
+        if curve is None:
+            pool.consider(name, None, f"IPOPT diverged: {solution.status}")
+            break
+        motion = _attempt(stages, "time laws", partial(time_curve, scenario, curve))
+        if pool.consider(name, motion, "no time law on the NLP's curve"):
+            verified = (curve, pool.accepted[-1].duration)
+            continue
+        if verified is not None:
+            _bisect_blends(scenario, stages, pool, name, verified, curve)
+        break
+    return solutions
+
+
+def _bisect_blends(
+    scenario: Scenario,
+    stages: _Stages,
+    pool: CandidatePool,
+    name: str,
+    verified: tuple[QuadraticCurve, float],
+    bolder: QuadraticCurve,
+) -> None:
+    """Bisect the share of ``bolder`` in a blend with the verified curve; keep the fastest blend that verifies."""
+    from schedule.nlp import blended
+
+    safe, unsafe = 0.0, 1.0
+    kept: tuple[float, Motion] | None = None
+    for _ in range(BLEND_STEPS):
+        share = 0.5 * (safe + unsafe)
+        motion = _attempt(stages, "time laws", partial(time_curve, scenario, blended(verified[0], bolder, share)))
+        if motion is not None and _clear_enough(scenario, stages, motion):
+            safe, kept = share, (share, motion)
+        else:
+            unsafe = share
+    if kept is not None and kept[1].duration < verified[1]:
+        pool.consider(f"{name} blended {kept[0]:g}", kept[1])
+
+
+def _clear_enough(scenario: Scenario, stages: _Stages, motion: Motion) -> bool:
+    """Whether a planned motion verifies and keeps :data:`KEPT_MARGIN` beyond the clearance."""
+    check = stages.timed("verification", lambda: verify_motion(scenario, motion))
+    return check.passed and check.min_clearance - scenario.clearance >= KEPT_MARGIN
 
 
 def realize(scenario: Scenario, name: str, motion: Motion, dt: float) -> Candidate | str:

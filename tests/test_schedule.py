@@ -14,6 +14,7 @@ from hypothesis import strategies as st
 
 from chart import NoCoordinationError, build_chart, bundled_scenario_path
 from schedule import solve, verify_trajectory
+from schedule.best_known import BEST_KNOWN
 from schedule.cli import main
 from schedule.export import CSV_COLUMNS, read_trajectory
 from schedule.motion import time_curve
@@ -54,7 +55,7 @@ def test_result_is_never_slower_than_a_verified_baseline(name):
 def test_corridor_needs_real_coordination():
     result = solved("corridor")
     assert result.baselines["min_delay_robot1_first"] is None and result.baselines["min_delay_robot2_first"] is None
-    assert result.method.startswith(("nlp", "search"))
+    assert result.method.startswith(("nlp", "search", "time-domain nlp"))
 
 
 def test_nlp_improves_on_the_searched_route_in_the_corridor():
@@ -75,6 +76,50 @@ def test_nlp_curve_stays_off_the_exhaustively_sampled_chart():
     assert np.all(np.diff(s, axis=0) >= -1e-12)
 
 
+def test_time_domain_nlp_refines_its_warm_start_in_the_corridor():
+    """A time law per arm beats the path-rate NLP it starts from (1.252 s) and the best known 1.2474 s
+    (BEST_KNOWN.md, itself a time-domain NLP), up to one step: 1.247 s measured, clearance 0.5015 of 0.5."""
+    result = solved("corridor")
+    refined = [c for c in result.candidates if c.name.startswith("time-domain nlp")]
+    assert refined, f"no time-domain schedule verified: {result.rejected}"
+    start = next(c for c in result.candidates if refined[0].name.startswith(f"time-domain nlp from {c.name} "))
+    assert min(c.duration for c in refined) < start.duration
+    assert result.duration <= BEST_KNOWN["corridor"][0] + result.dt
+    assert result.duration >= result.chart_bound
+    assert [s.formulation for s in result.nlp].count("time-domain") >= 2
+
+
+def test_a_time_law_per_arm_lets_the_other_arm_move_through_a_sharp_corner():
+    """transit_a with a sharp corner on robot 1's path (at s1 = 0.4987), both NLPs started from minimum delay.
+
+    The path-rate NLP's curve passes the corner while robot 2 moves, so its one time law stops both arms
+    there: 1.418 s. The time-domain NLP pins robot 1 at rest at the corner on a knot of its own while
+    robot 2 keeps moving: 1.249 s (12 % faster; measured). Minimum delay, 1.238 s, stays fastest here:
+    the NLPs' discretization costs them about 1 %.
+    """
+    cornered = variant(
+        "transit_a", robot1__path={"type": "polyline", "points": [[41.14, 20.66], [10.0, 40.0], [-24.36, 26.69]]}
+    )
+    result = solve(cornered, nlp="always")
+    (corner,) = cornered.robots[0].corners
+    per_arm = min((c for c in result.candidates if c.name.startswith("time-domain nlp")), key=lambda c: c.duration)
+    shared = min((c for c in result.candidates if c.name.startswith("nlp from")), key=lambda c: c.duration)
+    assert per_arm.duration < 0.95 * shared.duration
+    times = np.linspace(0.0, per_arm.motion.duration, 20001)
+    s, sd, _ = per_arm.motion.progress(times)
+    at_corner = np.argmin(np.abs(s[:, 0] - corner))
+    assert sd[at_corner, 0] < 1e-3 and sd[at_corner, 1] > 0.1, (sd[at_corner], s[at_corner])
+
+
+def test_time_domain_curve_stays_off_the_exhaustively_sampled_chart():
+    """The time-domain NLP's timed curve against brute-force geometry on 20,001 of its own points."""
+    result = solved("corridor")
+    refined = next(c for c in result.candidates if c.name.startswith("time-domain nlp"))
+    s = refined.motion.curve.evaluate(np.linspace(0.0, 1.0, 20001))[0]
+    assert result.scenario.margin(s[:, 0], s[:, 1]).min() > 0.0
+    assert np.all(np.diff(s, axis=0) >= 0.0)
+
+
 @pytest.mark.parametrize("name", ["transit_a", "swap_b", "corridor"])
 def test_nlp_beats_the_exhaustive_grid_search_on_a_finer_chart(name):
     """Exhaustive DP over a 400 x 400 raster of an independently built 401-column chart, timed by the same
@@ -87,7 +132,7 @@ def test_nlp_beats_the_exhaustive_grid_search_on_a_finer_chart(name):
     curve = smooth_curve(scenario(name), free, staircase[0])
     assert curve is not None
     exhaustive = time_curve(scenario(name), curve).duration
-    nlp = [c.duration for c in result.candidates if c.name.startswith("nlp")]
+    nlp = [c.duration for c in result.candidates if "nlp from" in c.name]
     assert nlp, f"the NLP produced no verified schedule: {result.rejected}"
     assert min(nlp) <= exhaustive
 
