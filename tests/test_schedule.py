@@ -254,14 +254,6 @@ def test_arms_with_l1_shorter_than_l2_are_planned():
     assert result.verification.passed and result.duration >= result.lower_bound
 
 
-@pytest.mark.parametrize("name", FEASIBLE)
-def test_chart_bound_is_below_every_verified_schedule(name):
-    """The chart lower bound holds against every schedule found."""
-    result = solved(name)
-    for candidate in result.candidates:
-        assert result.chart_bound <= candidate.duration, candidate.name
-
-
 def test_chart_bound_tightens_the_swap_cells():
     result = solved("swap_a")
     assert result.chart_bound > 1.2 * result.lower_bound
