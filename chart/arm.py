@@ -55,6 +55,8 @@ class Arm:
         -1 (``theta2 in [-pi, 0]``) or +1 (``theta2 in [0, pi]``).
     velocity_limit, acceleration_limit : tuple of float
         Per joint, rad/s and rad/s^2.
+    jerk_limit : tuple of float or None
+        Optional per joint, rad/s^3: when given, the exported motion is jerk-limited (:mod:`schedule.jerk`).
     joint_limits : tuple of (lo, hi) pairs or None
         Optional position limits per joint, rad.
     """
@@ -67,6 +69,7 @@ class Arm:
     elbow: int = -1
     velocity_limit: tuple[float, float] = (1.0, 1.0)
     acceleration_limit: tuple[float, float] = (1.0, 1.0)
+    jerk_limit: tuple[float, float] | None = None
     joint_limits: tuple[tuple[float, float], tuple[float, float]] | None = None
 
     @property

@@ -43,6 +43,7 @@ ROBOT_KEYS = {
     "elbow",
     "velocity_limit",
     "acceleration_limit",
+    "jerk_limit",
     "joint_limits",
     "path",
 }
@@ -198,6 +199,7 @@ def _robot(table: Mapping[str, Any], robot: str) -> JointPath:
         elbow=_elbow(table, robot),
         velocity_limit=_vector(table, "velocity_limit", robot, positive=True),
         acceleration_limit=_vector(table, "acceleration_limit", robot, positive=True),
+        jerk_limit=_vector(table, "jerk_limit", robot, positive=True) if "jerk_limit" in table else None,
         joint_limits=_joint_limits(table, robot),
     )
     path = _path(table, robot)

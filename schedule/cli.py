@@ -20,7 +20,7 @@ EXIT_NO_COORDINATION = 3
 EXIT_PLANNING = 1
 EXIT_INTERRUPTED = 130
 #: Outputs ``solve`` writes only when asked; those a run does not write are removed with its commit.
-OPTIONAL_OUTPUTS = ("chart.png", "joints.png", "animation.gif", "handshakes.json")
+OPTIONAL_OUTPUTS = ("chart.png", "joints.png", "animation.gif", "handshakes.json", "trajectory_smooth.csv")
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -42,6 +42,12 @@ def _parser() -> argparse.ArgumentParser:
             command.add_argument("--dt", type=float, default=1e-3, help="sample step of trajectory.csv, s")
             command.add_argument("--animate", action="store_true", help="also write animation.gif")
             command.add_argument("--handshakes", action="store_true", help="also write handshakes.json")
+            command.add_argument(
+                "--smooth",
+                action="store_true",
+                help="also write trajectory_smooth.csv, jerk-limited (the scenario's jerk_limit, or each joint's "
+                "acceleration limit over 50 ms)",
+            )
     _add_replay(commands)
     _add_study_parser(commands)
     return parser
@@ -156,8 +162,8 @@ def _solve(scenario: Scenario, args: argparse.Namespace) -> int:
     from schedule.export import commit_all, figure_writer
     from schedule.solve import solve
 
-    result = solve(scenario, dt=args.dt)
-    files = result.outputs(args.out, handshakes=args.handshakes)
+    result = solve(scenario, dt=args.dt, smooth=args.smooth)
+    files = result.outputs(args.out, handshakes=args.handshakes, smooth=args.smooth)
     if not args.no_figures:
         files.append((args.out / "chart.png", figure_writer(result.plot_chart, size=(9.5, 6))))
         files.append((args.out / "joints.png", figure_writer(result.plot_joints, shape=(2, 2), size=(11, 6.5))))
@@ -173,6 +179,12 @@ def _solve(scenario: Scenario, args: argparse.Namespace) -> int:
         f"gap {100 * result.optimality_gap:.2f} %, best baseline {_best_baseline(result)}), "
         f"min clearance {result.verification.min_clearance:.4g}, timing margin {1000 * result.timing_margin:.4g} ms"
     )
+    if result.jerk is not None:
+        jerk = result.jerk
+        print(
+            f"jerk-limited ({jerk.source}): {jerk.candidate.duration:.4f} s, {1000 * jerk.extra_time:+.1f} ms against "
+            f"{jerk.unlimited.duration:.4f} s without a jerk limit"
+        )
     _report(written)
     return 0
 

@@ -13,6 +13,7 @@ its path: ``s_i(t)`` with its first two time derivatives. Two kinds exist:
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Union
 
 import numpy as np
 
@@ -20,6 +21,9 @@ from chart.scenario import Scenario
 from chart.types import FloatArray
 from schedule.reachability import CONVERGENCE, NO_JOINTS, TimeBound, rest_to_rest_bound, rest_to_rest_law
 from schedule.timelaw import TimeLaw
+
+if TYPE_CHECKING:
+    from schedule.jerk import RetimedMotion
 
 #: Below this ``ds/dsigma`` an arm counts as at rest where it passes a sharp corner.
 CORNER_SLOPE = 1e-9
@@ -253,7 +257,8 @@ class CurveMotion:
         return CurveMotion(self.curve, self.law.scaled(factor))
 
 
-Motion = IndependentMotion | CurveMotion
+#: Any coordination: its ``duration``, ``progress(times)`` and ``scaled(factor)`` are all the pipeline uses.
+Motion = Union[IndependentMotion, CurveMotion, "RetimedMotion"]  # a forward reference: no `|` with a string
 
 
 def combined_path(scenario: Scenario, curve: MonotoneCurve | QuadraticCurve):

@@ -20,6 +20,7 @@ from schedule.verify import Verification
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
 
+    from schedule.jerk import JerkPlan
     from schedule.nlp import NlpSolution
 
 
@@ -64,7 +65,7 @@ class Result:
     scenario : Scenario
     chart : CoordinationChart
     best : Candidate
-        The returned schedule.
+        The returned schedule (jerk-limited when the scenario has a ``jerk_limit``).
     robot_durations : tuple of float
         ``(T1*, T2*)``, each arm's own time-optimal duration, s (within 0.01 % of the continuous optimum).
     chart_bound : float
@@ -80,6 +81,8 @@ class Result:
         Wall time per stage (chart, toppra, baselines, search, nlp, verification), s.
     dt : float
         Sample step, s.
+    jerk : JerkPlan or None
+        The jerk-limited schedule and its cost, when the scenario has a ``jerk_limit`` or it was asked for.
     """
 
     scenario: Scenario
@@ -92,6 +95,7 @@ class Result:
     nlp: tuple[NlpSolution, ...]
     stages: dict[str, float]
     dt: float
+    jerk: JerkPlan | None = None
     success: bool = True
     status: int = 0
     message: str = "a verified collision-free coordination was found"
@@ -152,8 +156,8 @@ class Result:
         return timing_margin(self.scenario, self.chart, self.best.motion)
 
     def summary(self) -> dict[str, Any]:
-        """The ``summary.json`` object; durations rounded to 1e-9 s."""
-        return {
+        """The ``summary.json`` object; durations rounded to 1e-9 s (a ``jerk`` block only with a jerk plan)."""
+        summary = {
             "coordchart_version": coordchart_version(),
             "schema_version": SCHEMA_VERSION,
             "duration": _rounded(self.duration),
@@ -183,15 +187,22 @@ class Result:
             "stage_seconds": self.stages,
             "timing_margin": self.timing_margin,
         }
+        if self.jerk is not None:
+            summary["jerk"] = self.jerk.as_dict()
+        return summary
 
-    def outputs(self, folder: str | Path, handshakes: bool = False) -> list[tuple[Path, Writer]]:
-        """``trajectory.csv``, ``summary.json`` (and ``handshakes.json``) in ``folder``, as writers for
-        :func:`~schedule.export.commit_all`."""
+    def outputs(self, folder: str | Path, handshakes: bool = False, smooth: bool = False) -> list[tuple[Path, Writer]]:
+        """``trajectory.csv``, ``summary.json`` (and ``handshakes.json``, and with ``smooth`` the jerk-limited
+        ``trajectory_smooth.csv``) in ``folder``, as writers for :func:`~schedule.export.commit_all`."""
         folder = Path(folder)
         files = [
             (folder / "trajectory.csv", trajectory_writer(self.trajectory)),
             (folder / "summary.json", json_writer(self.summary())),
         ]
+        if smooth:
+            if self.jerk is None:
+                raise ValueError("no jerk-limited schedule to write: solve with smooth=True")
+            files.append((folder / "trajectory_smooth.csv", trajectory_writer(self.jerk.candidate.trajectory)))
         if handshakes:
             from schedule.execution import handshakes_document
 

@@ -30,6 +30,7 @@ from schedule.search import Route, find_routes
 from schedule.verify import verify_motion, verify_trajectory
 
 if TYPE_CHECKING:
+    from schedule.jerk import JerkPlan
     from schedule.nlp import NlpSolution
 
 #: Chart-distance margins (units of s) the NLP keeps, shrinking while its schedules verify; each
@@ -117,7 +118,13 @@ class CandidatePool:
         return min(self.accepted, key=lambda c: c.duration, default=None)
 
 
-def solve(scenario: Scenario | str, dt: float = 1e-3, columns: int = PLANNING_COLUMNS, nlp: str = "auto") -> Result:
+def solve(
+    scenario: Scenario | str,
+    dt: float = 1e-3,
+    columns: int = PLANNING_COLUMNS,
+    nlp: str = "auto",
+    smooth: bool = False,
+) -> Result:
     """Plan the minimum-time collision-free coordination of a scenario.
 
     Parameters
@@ -132,6 +139,9 @@ def solve(scenario: Scenario | str, dt: float = 1e-3, columns: int = PLANNING_CO
         Whether to run the NLP. ``"auto"`` skips it when a verified schedule is
         already within :data:`NLP_WORTHWHILE` of the chart lower bound, since no
         schedule can gain more than that.
+    smooth : bool
+        Also make the jerk-limited schedule (:mod:`schedule.jerk`) when the
+        scenario has no ``jerk_limit`` (with one it is always made, and returned).
 
     Returns
     -------
@@ -175,18 +185,32 @@ def solve(scenario: Scenario | str, dt: float = 1e-3, columns: int = PLANNING_CO
         raise PlanningError(
             "no candidate schedule passed verification: " + "; ".join(f"{k}: {v}" for k, v in pool.rejected.items())
         )
+    accepted = tuple(sorted(pool.accepted, key=lambda c: c.duration))
+    jerk = _jerk_limited(scenario, accepted, dt, stages) if smooth or has_jerk_limit(scenario) else None
     return Result(
         scenario=scenario,
         chart=chart,
-        best=best,
+        best=jerk.candidate if jerk is not None and has_jerk_limit(scenario) else best,
         robot_durations=profiles.durations,
         chart_bound=chart_bound,
-        candidates=tuple(sorted(pool.accepted, key=lambda c: c.duration)),
+        candidates=accepted,
         rejected=pool.rejected,
         nlp=tuple(solutions),
         stages=dict(stages.seconds),
         dt=dt,
+        jerk=jerk,
     )
+
+
+def has_jerk_limit(scenario: Scenario) -> bool:
+    """Whether an arm of the scenario has a ``jerk_limit`` (then the returned schedule is jerk-limited)."""
+    return any(arm.jerk_limit is not None for arm in scenario.arms)
+
+
+def _jerk_limited(scenario: Scenario, accepted: tuple[Candidate, ...], dt: float, stages: _Stages) -> JerkPlan:
+    from schedule.jerk import jerk_limited  # CasADi costs start-up; only jerk-limited runs need it here
+
+    return stages.timed("jerk", lambda: jerk_limited(scenario, accepted, dt))
 
 
 def check_dt(dt: float) -> None:

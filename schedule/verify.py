@@ -289,3 +289,17 @@ def _corner_failures(scenario: Scenario, s: FloatArray, qd: FloatArray, alim: Fl
             if np.any(speed > 2.0 * alim[2 * i : 2 * i + 2] * dt):
                 failures.append(f"robot{i + 1} does not rest at its sharp corner s = {corner:.4f}")
     return failures
+
+
+def jerk_ratio(trajectory: Trajectory, limits: FloatArray) -> float:
+    """Largest third divided difference of the exported positions over the jerk limit (shape (4,), rad/s^3).
+
+    ``Delta^3 q / dt^3`` is the mean of ``q'''`` under the quadratic B-spline
+    kernel over three steps (Peano), so for a motion whose jerk stays within
+    its limit it does too, at any ``dt``: no allowance for the difference
+    itself. Only the floating-point error of the positions is allowed for,
+    ``(1 + 3 + 3 + 1) POSITION_ROUNDING / dt^3``.
+    """
+    dt = trajectory.dt
+    third = np.abs(np.diff(trajectory.q, 3, axis=0)) / dt**3
+    return float(np.max((third - 8.0 * POSITION_ROUNDING / dt**3) / limits))

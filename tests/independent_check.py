@@ -1,8 +1,11 @@
 """Audit a `coordchart solve` output folder against its scenario, sharing no code with coordchart.
 
-Usage: ``python tests/independent_check.py SCENARIO.toml OUT_DIR``; prints the
+Usage: ``python tests/independent_check.py SCENARIO.toml OUT_DIR [CSV]``; prints the
 figures and exits 1 on any violation. Only the standard library and numpy:
-its own path geometry, kinematics, distances and finite differences.
+its own path geometry, kinematics, distances and finite differences. ``CSV`` is
+``trajectory.csv`` (default) or ``trajectory_smooth.csv``. Jerk is checked by
+third differences wherever a jerk limit applies: the scenario's ``jerk_limit``,
+or for the smoothed file the limit its ``summary.json`` reports.
 """
 
 from __future__ import annotations
@@ -109,19 +112,28 @@ def segment_distance(a, b, c, d) -> np.ndarray:
     return np.where(crossing, 0.0, ends)
 
 
-def audit(scenario_file: Path, folder: Path) -> list[str]:
+def jerk_limit(robot: dict, name: str, summary: dict, smooth: bool) -> np.ndarray | None:
+    """The jerk limit that applies to a robot's exported motion, or None."""
+    if "jerk_limit" in robot:
+        return np.array(robot["jerk_limit"], float)
+    return np.array(summary["jerk"]["limit"][name], float) if smooth else None
+
+
+def audit(scenario_file: Path, folder: Path, csv: str = "trajectory.csv") -> list[str]:
     spec = tomllib.loads(scenario_file.read_text())
     robots = [spec["robot1"], spec["robot2"]]
     clearance = spec.get("schedule", {}).get("clearance", 0.0)
-    header = (folder / "trajectory.csv").read_text().splitlines()[0].split(",")
-    table = np.loadtxt(folder / "trajectory.csv", delimiter=",", skiprows=1)
+    header = (folder / csv).read_text().splitlines()[0].split(",")
+    table = np.loadtxt(folder / csv, delimiter=",", skiprows=1)
     summary = json.loads((folder / "summary.json").read_text())
+    smooth = csv == "trajectory_smooth.csv"
     col = {name: table[:, k] for k, name in enumerate(header)}
     t = col["t"]
     dt = t[1] - t[0]
     problems = []
-    if abs(t[-1] - summary["duration"]) > 1e-9:
-        problems.append(f"summary duration {summary['duration']} is not the trajectory's {t[-1]}")
+    duration = summary["jerk"]["duration"] if smooth else summary["duration"]
+    if abs(t[-1] - duration) > 1e-9:
+        problems.append(f"summary duration {duration} is not the trajectory's {t[-1]}")
     if np.abs(np.diff(t) - dt).max() > 1e-9:
         problems.append("time steps are not uniform")
     gaps = []
@@ -162,6 +174,15 @@ def audit(scenario_file: Path, folder: Path) -> list[str]:
             k = int(np.argmin(np.abs(s - corner)))
             if np.abs(velocity[max(k - 1, 0)]).max() > 2 * np.max(robot["acceleration_limit"]) * dt:
                 problems.append(f"{name} does not stop at its sharp corner s = {corner:.4f}")
+        limit = jerk_limit(robot, name, summary, smooth)
+        if limit is not None:
+            # A third divided difference is a mean of the jerk (Peano kernel): within the limit with no allowance
+            # but the positions' rounding, 1 + 3 + 3 + 1 of it.
+            jerk = np.abs(np.diff(q, 3, axis=0)) / dt**3
+            jratio = ((jerk - 8 * POSITION_ROUNDING / dt**3) / limit).max()
+            print(f"{name}: third differences reach {jratio:.6f} of the jerk limit")
+            if jratio > 1.0:
+                problems.append(f"{name} exceeds its jerk limit ({jratio:.6f})")
         gaps.append(arm_points(robot, q))
     distance = np.min(
         [segment_distance(gaps[0][a], gaps[0][a + 1], gaps[1][b], gaps[1][b + 1]) for a in range(2) for b in range(2)],
@@ -175,7 +196,7 @@ def audit(scenario_file: Path, folder: Path) -> list[str]:
 
 
 if __name__ == "__main__":
-    found = audit(Path(sys.argv[1]), Path(sys.argv[2]))
+    found = audit(Path(sys.argv[1]), Path(sys.argv[2]), *sys.argv[3:4])
     for problem in found:
         print("VIOLATION:", problem)
     sys.exit(1 if found else 0)
