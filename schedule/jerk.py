@@ -432,7 +432,7 @@ class SegmentNlp:
                 lbg.append(np.full(expr.numel(), -bound))
                 ubg.append(np.full(expr.numel(), bound))
         # Time by the midpoint rule: a surrogate; the law's duration is integrated exactly afterwards.
-        objective = h * ca.sum1((zm + 1e-12) ** (-2.0 / 3.0))
+        objective = h * ca.sum1(ca.fmax(zm, 1e-12) ** (-2.0 / 3.0))  # fmax: iterates may dip below 0
         lbx = np.concatenate([np.zeros(n + 1), np.full(n + 1, -np.inf)])
         ubx = np.full(2 * (n + 1), np.inf)
         ubx[0] = ubx[n] = 0.0
