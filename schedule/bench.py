@@ -8,12 +8,19 @@ from __future__ import annotations
 import argparse
 import statistics
 import time
+from pathlib import Path
 
 from chart.scenario import bundled_scenario_path, bundled_scenarios, load_scenario
 from schedule.best_known import BEST_KNOWN
 from schedule.solve import solve
 
 STAGES = ("chart", "time laws", "baselines", "search", "nlp", "verification")
+#: The jerk-limited cells: a scenario file with ``jerk_limit`` (transit_a with limits on every joint), and a
+#: bundled cell with blends smoothed at the default limits (``--smooth``).
+JERK_CELLS = (
+    (Path(__file__).resolve().parents[1] / "examples" / "transit_a_jerk.toml", False),
+    (bundled_scenario_path("corridor"), True),
+)
 
 
 def _row(name: str, runs: int) -> str:
@@ -54,6 +61,30 @@ def main(argv: list[str] | None = None) -> None:
         "the best known verified schedule (BEST_KNOWN.md), in ms; stage columns: wall seconds per stage"
     )
     _execution_table()
+    _jerk_table()
+
+
+def _jerk_table() -> None:
+    """Durations with and without a jerk limit (one run each: the jerk stage's time is in its column)."""
+    print()
+    print("jerk-limited schedules at 1 ms: the same cell planned without and with a jerk limit")
+    print(
+        "| scenario file | jerk limits rad/s^3 (source) | without s | jerk-limited s | extra ms | extra % | method "
+        "| rests | jerk stage s |"
+    )
+    print("|---" * 9 + "|")
+    for path, smooth in JERK_CELLS:
+        result = solve(load_scenario(path), smooth=smooth)
+        jerk = result.jerk
+        assert jerk is not None
+        limits = f"{jerk.limits[:2].round(1).tolist()}, {jerk.limits[2:].round(1).tolist()} ({jerk.source})"
+        print(
+            f"| {path.name} | {limits} | {jerk.unlimited.duration:.4f} | {jerk.candidate.duration:.4f} "
+            f"| {1000 * jerk.extra_time:+.1f} | {100 * jerk.extra_time / jerk.unlimited.duration:.1f} "
+            f"| {jerk.candidate.name} | {jerk.rests} | {result.stages['jerk']:.2f} |",
+            flush=True,
+        )
+    print("rests: where both arms stop because a path turns a sharp corner or a blend meets a segment")
 
 
 def _execution_table() -> None:
