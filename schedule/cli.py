@@ -48,6 +48,13 @@ def _parser() -> argparse.ArgumentParser:
                 help="also write trajectory_smooth.csv, jerk-limited (the scenario's jerk_limit, or each joint's "
                 "acceleration limit over 50 ms)",
             )
+            command.add_argument(
+                "--ros",
+                type=Path,
+                metavar="DIR",
+                help="also write DIR/robot1.yaml, DIR/robot2.yaml (trajectory_msgs/JointTrajectory) and the "
+                "rosbag2 DIR/bag (needs the ros extra)",
+            )
     _add_replay(commands)
     _add_study_parser(commands)
     return parser
@@ -104,6 +111,13 @@ def main(argv: list[str] | None = None) -> int:
             check_dt(args.dt)
         except ScenarioError as exc:
             return _fail(EXIT_INVALID, str(exc))
+        if args.ros is not None:
+            from schedule.ros import require_rosbags
+
+            try:
+                require_rosbags()
+            except ImportError as exc:
+                return _fail(EXIT_INVALID, str(exc))
     try:
         scenario = _load(args.scenario)
         if args.command == "check":
@@ -163,7 +177,7 @@ def _solve(scenario: Scenario, args: argparse.Namespace) -> int:
     from schedule.solve import solve
 
     result = solve(scenario, dt=args.dt, smooth=args.smooth)
-    files = result.outputs(args.out, handshakes=args.handshakes, smooth=args.smooth)
+    files = result.outputs(args.out, handshakes=args.handshakes, ros=args.ros, smooth=args.smooth)
     if not args.no_figures:
         files.append((args.out / "chart.png", figure_writer(result.plot_chart, size=(9.5, 6))))
         files.append((args.out / "joints.png", figure_writer(result.plot_joints, shape=(2, 2), size=(11, 6.5))))
