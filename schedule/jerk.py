@@ -20,16 +20,18 @@ within a limit, in three steps.
    zero acceleration. The smoothed curve is cut there into segments timed
    each from rest to rest.
 3. **A minimum-time jerk-limited time law along each segment** (CasADi,
-   IPOPT): ``u`` on ``N`` equal time steps of a free duration ``T`` with a
-   piecewise-constant third derivative (the path jerk), integrated exactly;
-   the joint velocities, accelerations and jerks, by the chain rule through
-   ``q(s(u))`` to third order, are bounded at every knot and every step's
-   midpoint. The time domain rather than a spline of ``udot^2`` over ``u``:
-   from rest with zero acceleration ``udot^2`` grows like ``(u - u0)^(4/3)``,
-   which no spline in ``u`` follows, while the time domain starts from rest
-   naturally. The warm start is the chosen law along the smoothed curve,
-   eased into and out of each rest by a quintic ramp and slowed uniformly to
-   the limits; if IPOPT fails it is the law returned.
+   IPOPT, :class:`SegmentNlp`): in the path parameter ``u``, the variable
+   ``z = (du/dt)^(3/2)`` as a C1 quadratic spline on ``N`` equal steps. The
+   joint jerk, by the chain rule through ``q(s(u))`` to third order, is then
+   a polynomial in ``(z, z', z'')``, and a rest with zero acceleration is
+   ``z = 0`` at a finite slope; a spline of ``udot^2`` would have to follow
+   ``(u - u0)^(4/3)`` out of a rest, and a time-domain formulation moves its
+   knots along the path, so its geometry must be re-linearized round after
+   round (tried: it oscillates). Joint velocities, accelerations and jerks
+   are bounded at every knot and every step's midpoint. The warm start is
+   the chosen law along the smoothed curve (``du/dt`` constant, slowed to
+   ``z = 1/2``), eased from and to each rest; the time law is then integrated
+   exactly (:class:`HermiteLaw`).
 
 The result is verified like any schedule (velocities, accelerations and the
 clearance densely on the continuous motion, then the samples), its exact joint
@@ -37,7 +39,8 @@ jerk at :data:`~schedule.verify.MOTION_CHECK_RATE` and the third differences of
 its samples against the jerk limit (:func:`~schedule.verify.jerk_ratio`). A
 motion that exceeds a limit between the checked points is slowed uniformly by
 the measured ratio; a smoothed curve that loses the clearance is built again
-with a smaller ``W`` (:data:`SMOOTHING_WIDTHS`).
+with a smaller ``W`` (:data:`SMOOTHING_WIDTHS`), and then from the next
+fastest verified schedule.
 
 No library does this: toppra bounds velocity and acceleration only (its
 maintainers say jerk is out of reach, hungpham2511/toppra#133), ruckig and
@@ -401,8 +404,8 @@ class SegmentNlp:
         return combined_derivatives(self.scenario, self.curve, inner)[1:]
 
     def warm_start(self) -> FloatArray:
-        """The chosen law along the segment (``du/dt`` constant), eased from and to rest over :data:`RAMP_SHARE`
-        of it each and slowed to half its rate: ``(z, z')`` at the knots."""
+        """The chosen law along the segment (``du/dt`` constant, slowed to ``z = 1/2``), eased from and to rest
+        over :data:`RAMP_SHARE` of it each: ``(z, z')`` at the knots."""
         n, span = self.intervals, self.stop - self.start
         x = np.linspace(0.0, 1.0, n + 1)
         ramp = np.minimum(np.minimum(x, 1.0 - x) / RAMP_SHARE, 1.0)
