@@ -7,7 +7,11 @@ from __future__ import annotations
 
 import argparse
 import statistics
+import subprocess
+import sys
+import tempfile
 import time
+from pathlib import Path
 
 from chart.scenario import bundled_scenario_path, bundled_scenarios, load_scenario
 from schedule.best_known import BEST_KNOWN
@@ -54,6 +58,38 @@ def main(argv: list[str] | None = None) -> None:
         "the best known verified schedule (BEST_KNOWN.md), in ms; stage columns: wall seconds per stage"
     )
     _execution_table()
+    _start_up(args.runs)
+
+
+def _process_wall(argv: list[str], runs: int) -> float:
+    """Median wall time of ``coordchart ARGV`` as a new process, s (one warm-up run first, not counted)."""
+    walls = []
+    for _ in range(runs + 1):
+        wall = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "schedule.cli", *argv], check=True, capture_output=True)
+        walls.append(time.perf_counter() - wall)
+    return statistics.median(walls[1:])
+
+
+def _start_up(runs: int) -> None:
+    """Start-up: the whole ``check`` process, and ``solve --no-figures`` above the solve itself (default scenario)."""
+    from chart.scenario import default_scenario_path
+
+    scenario = load_scenario(default_scenario_path())
+    solves = []
+    for _ in range(runs):
+        wall = time.perf_counter()
+        solve(scenario)
+        solves.append(time.perf_counter() - wall)
+    inside = statistics.median(solves)
+    with tempfile.TemporaryDirectory() as out:
+        check = _process_wall(["check"], runs)
+        whole = _process_wall(["solve", "--no-figures", "--out", str(Path(out))], runs)
+    print()
+    print(f"start-up on {scenario.name}, wall s, median of {runs} runs as new processes (targets: 0.3 and 0.6)")
+    print("| check | solve --no-figures | solve() in process | solve --no-figures above the solve |")
+    print("|---" * 4 + "|")
+    print(f"| {check:.3f} | {whole:.3f} | {inside:.3f} | {whole - inside:.3f} |")
 
 
 def _execution_table() -> None:

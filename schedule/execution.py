@@ -27,7 +27,6 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy import ndimage
 
 from chart.coordination import CoordinationChart
 from chart.scenario import Scenario, load_scenario
@@ -303,6 +302,9 @@ def handshakes(
     list of Handshake
         Empty on a free chart.
     """
+    # scipy.ndimage costs about 0.3 s to import; only handshakes need it, not every solve's timing margin.
+    from scipy import ndimage
+
     table = PlanTable.of(motion)
     blocked = chart.occupancy(cells2=cells, conservative=True, cells1=cells)
     blocked = ndimage.binary_dilation(blocked, iterations=HANDSHAKE_PAD)

@@ -68,12 +68,18 @@ def test_summary_names_the_tool_and_its_layout(tmp_path):
     assert summary["schema_version"] == 2 and summary["coordchart_version"] == version("coordchart")
 
 
-@pytest.mark.parametrize("command", ["check", "--help"])
-def test_check_and_help_do_not_load_the_planner(command):
-    """Start-up: `check` and `--help` import neither scipy, CasADi, toppra nor matplotlib."""
+@pytest.mark.parametrize(
+    "args",
+    [["check"], ["--help"], ["solve", "--no-figures", "--out", "{out}"]],
+    ids=["check", "help", "solve-no-figures"],
+)
+def test_start_up_loads_no_heavy_module(args, tmp_path):
+    """Start-up: `check`, `--help` and a solve without figures or NLP import neither scipy, CasADi, toppra nor
+    matplotlib (transit_b needs no NLP; scipy is for handshakes only)."""
+    argv = [a.format(out=tmp_path) for a in args] + [str(bundled_scenario_path("transit_b"))]
     code = (
         "import sys; from schedule.cli import main\n"
-        f"try:\n    main([{command!r}, {str(bundled_scenario_path('transit_b'))!r}])\n"
+        f"try:\n    main({argv!r})\n"
         "except SystemExit:\n    pass\n"
         "print(sorted(m for m in ('scipy', 'casadi', 'toppra', 'matplotlib') if m in sys.modules))"
     )
