@@ -151,6 +151,7 @@ def solve(scenario: Scenario | str, dt: float = 1e-3, columns: int = PLANNING_CO
     check_dt(dt)
     if nlp not in ("auto", "always", "never"):
         raise ValueError(f"nlp must be 'auto', 'always' or 'never', got {nlp!r}")
+    _check_end_slack(scenario)
     stages = _Stages()
     chart = stages.timed("chart", lambda: build_chart(scenario, columns=columns))
     connectivity = stages.timed("chart", chart.connectivity)
@@ -199,6 +200,25 @@ def check_dt(dt: float) -> None:
     low, high = DT_RANGE
     if not (isinstance(dt, (int, float)) and low <= dt <= high):
         raise ScenarioError(f"--dt must be between {low:g} and {high:g} s, got {dt!r}")
+
+
+def _check_end_slack(scenario: Scenario) -> None:
+    """Refuse a start or goal that keeps less than :data:`KEPT_MARGIN` beyond the clearance.
+
+    Every schedule starts and ends there at rest, so none could be returned;
+    links touching at rest with a safe distance of zero are the usual case.
+
+    Raises
+    ------
+    NoCoordinationError
+    """
+    for label, s in (("start (s1, s2) = (0, 0)", 0.0), ("goal (s1, s2) = (1, 1)", 1.0)):
+        slack = float(scenario.margin(s, s))
+        if slack < KEPT_MARGIN:
+            raise NoCoordinationError(
+                f"the arms' link surfaces keep only {slack:.3g} beyond the clearance at the {label}, less than the "
+                f"{KEPT_MARGIN:g} every returned schedule keeps: the arms touch there"
+            )
 
 
 def _attempt(stages: _Stages, stage: str, make: Callable[[], Motion | None]) -> Motion | None:

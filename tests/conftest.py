@@ -58,3 +58,24 @@ def variant(name: str, **changes) -> object:
 def seed_arm() -> Arm:
     """The seed paper's arm of Fig. 1: l1 = 37 cm, l2 = 23 cm, at the origin."""
     return Arm("robot", (0.0, 0.0), (37.0, 23.0))
+
+
+def toml_text(data: dict) -> str:
+    """A TOML text for plain nested tables of numbers, strings, booleans and lists."""
+
+    def value(v) -> str:
+        if isinstance(v, bool):
+            return "true" if v else "false"
+        if isinstance(v, float):
+            return {float("inf"): "inf", float("-inf"): "-inf"}.get(v, "nan" if v != v else repr(v))
+        if isinstance(v, str):
+            return f'"{v}"'
+        if isinstance(v, dict):
+            return "{ " + ", ".join(f"{k} = {value(x)}" for k, x in v.items()) + " }"
+        if isinstance(v, list):
+            return "[" + ", ".join(value(x) for x in v) + "]"
+        return str(v)
+
+    return "\n".join(
+        f"[{name}]\n" + "\n".join(f"{k} = {value(v)}" for k, v in table.items()) for name, table in data.items()
+    )

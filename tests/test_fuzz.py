@@ -17,6 +17,8 @@ from pathlib import Path
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from tests.conftest import toml_text
+
 CHECK = Path(__file__).with_name("independent_check.py")
 EXAMPLES = int(os.environ.get("COORDCHART_FUZZ_EXAMPLES", "12"))
 
@@ -56,6 +58,9 @@ def scenarios(draw) -> dict:
         "robot1": draw(robots([0.0, 0.0])),
         "robot2": draw(robots([draw(st.floats(50.0, 70.0)), draw(st.floats(-5.0, 5.0))])),
     }
+    if draw(st.integers(0, 5)) == 0:  # now and then the tips touch at rest: at the start or at the goal
+        end = draw(st.sampled_from([0, -1]))
+        _set_end(data["robot2"]["path"], end, _path_end(data["robot1"]["path"], end))
     if draw(st.integers(0, 3)) == 0:  # now and then one odd value somewhere
         robot = draw(st.sampled_from(["robot1", "robot2"]))
         key = draw(st.sampled_from(["radius", "heading", "velocity_limit", "links"]))
@@ -63,25 +68,16 @@ def scenarios(draw) -> dict:
     return data
 
 
-def _toml(data: dict) -> str:
-    """A TOML text for plain nested tables of numbers, strings, booleans and lists."""
+def _path_end(path: dict, end: int) -> list:
+    """The first (``end`` 0) or last (-1) point of a path table."""
+    return path["points"][end] if "points" in path else path["start" if end == 0 else "end"]
 
-    def value(v) -> str:
-        if isinstance(v, bool):
-            return "true" if v else "false"
-        if isinstance(v, float):
-            return {float("inf"): "inf", float("-inf"): "-inf"}.get(v, "nan" if v != v else repr(v))
-        if isinstance(v, str):
-            return f'"{v}"'
-        if isinstance(v, dict):
-            return "{ " + ", ".join(f"{k} = {value(x)}" for k, x in v.items()) + " }"
-        if isinstance(v, list):
-            return "[" + ", ".join(value(x) for x in v) + "]"
-        return str(v)
 
-    return "\n".join(
-        f"[{name}]\n" + "\n".join(f"{k} = {value(v)}" for k, v in table.items()) for name, table in data.items()
-    )
+def _set_end(path: dict, end: int, point: list) -> None:
+    if "points" in path:
+        path["points"][end] = point
+    else:
+        path["start" if end == 0 else "end"] = point
 
 
 @settings(max_examples=EXAMPLES, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
@@ -89,7 +85,7 @@ def _toml(data: dict) -> str:
 def test_every_run_ends_in_an_outcome_the_contract_allows(tmp_path_factory, data, dt):
     folder = tmp_path_factory.mktemp("fuzz")
     scenario = folder / "cell.toml"
-    scenario.write_text(_toml(data))
+    scenario.write_text(toml_text(data))
     tomllib.loads(scenario.read_text())  # the fuzzer itself writes valid TOML
     out = folder / "out"
     result = subprocess.run(
@@ -125,4 +121,4 @@ def test_the_fuzzer_writes_the_bundled_format():
         "schedule": {"clearance": 0.5},
         "robot1": {"base": [0.0, 0.0], "path": {"type": "line", "start": [1.0, 2.0], "end": [3.0, 4.0]}},
     }
-    assert tomllib.loads(_toml(data)) == data
+    assert tomllib.loads(toml_text(data)) == data

@@ -18,8 +18,9 @@ from hypothesis import strategies as st
 from chart import build_chart, bundled_scenario_path, parse_scenario
 from chart.errors import ScenarioError
 from chart.geometry import point_segment_distance, signed_segment_distance
+from schedule.cli import main
 from schedule.verify import link_surface_distance
-from tests.conftest import scenario_data
+from tests.conftest import scenario_data, toml_text
 
 ROOT = Path(__file__).resolve().parents[1]
 #: Only a guard against a hang: a chart of 401 columns takes well under a second.
@@ -208,3 +209,30 @@ def test_signed_separation_is_the_distance_or_minus_the_depth_and_lipschitz(one,
     move = np.asarray(shift) * 0.1
     moved = float(signed_segment_distance(a + move, b + move, c, d))
     assert abs(moved - value) <= np.hypot(*move) + 1e-9
+
+
+@pytest.mark.parametrize("end", ["start", "goal"])
+@pytest.mark.parametrize("apart", [0.0, 1e-9, 1e-4])
+def test_tips_touching_at_rest_are_no_coordination(tmp_path, capsys, end, apart):
+    """A fuzzer's find: line links whose tips (nearly) touch at the start or goal. No schedule can keep the
+    margin a returned one keeps there, so it is exit 3 with one sentence and no file, not a failed planning."""
+    meet = [30.0, 30.0]
+    limits = {"radius": 0.0, "velocity_limit": [2.0, 2.0], "acceleration_limit": [10.0, 10.0]}
+    data = {
+        "schedule": {"clearance": 0.0},
+        "robot1": {"base": [0.0, 0.0], "links": [36.0, 25.0], "elbow": 1, **limits},
+        "robot2": {"base": [60.0, 0.0], "links": [36.0, 25.0], "elbow": -1, **limits},
+    }
+    for robot, other in (("robot1", [10.0, 40.0]), ("robot2", [50.0, 40.0])):
+        here = [meet[0] + (apart if robot == "robot2" else 0.0), meet[1]]
+        ends = (here, other) if end == "start" else (other, here)
+        data[robot]["path"] = {"type": "line", "start": ends[0], "end": ends[1]}
+    sc = parse_scenario(data)
+    s = 0.0 if end == "start" else 1.0
+    assert float(sc.margin(s, s)) == pytest.approx(apart, abs=1e-12)
+    path = tmp_path / "touch.toml"
+    path.write_text(toml_text(data))
+    assert main(["solve", str(path), "--out", str(tmp_path / "out"), "--no-figures"]) == 3
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"at the {end}" in err and "Traceback" not in err
+    assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
