@@ -41,7 +41,7 @@ def draw_paths(scenario: Scenario, ax: Axes | None = None) -> Axes:
         ax.plot(*pts[0], "o", color=colour)
         ax.plot(*pts[-1], "s", color=colour)
         ax.plot(*robot.arm.base, "k^", ms=8)
-    return ax
+    return label_workspace(ax)
 
 
 def draw_arms(scenario: Scenario, s1: float, s2: float, ax: Axes | None = None, alpha: float = 1.0) -> Axes:
@@ -82,24 +82,35 @@ def draw_point_virtual_obstacle(arm: Any, p: FloatArray, ax: Axes | None = None,
         ax.plot(curve[:, 0], curve[:, 1], color=colour, lw=2)
     ax.plot(*p, "kx", ms=8)
     ax.set_title(f"V(p), case {vo.case}")
-    return ax
+    return label_workspace(ax)
 
 
 def draw_virtual_obstacle(
     vo: VirtualObstacle, ax: Axes | None = None, colour: str = "tab:red", samples: int = 220
 ) -> Axes:
-    """``V(A)`` filled (membership on a grid, Theorem 1) and the obstacle ``A``."""
+    """``V(A)`` filled (Theorem 1: where the arm's margin is negative) and the obstacle ``A``.
+
+    The fill is the zero level set of the continuous margin on a ``samples`` grid, so its edge is interpolated
+    between grid points: smooth, not a staircase of cells.
+    """
     ax = _axes(ax)
     arm = vo.arm
     inner, outer = arm.reach
     lin = np.linspace(-outer, outer, samples)
     x, y = np.meshgrid(lin + arm.base[0], lin + arm.base[1])
-    pts = np.stack([x, y], axis=-1)
     radius = np.hypot(x - arm.base[0], y - arm.base[1])
-    inside = vo.contains(pts) & (radius > inner) & (radius < outer)
-    ax.contourf(x, y, inside.astype(float), levels=[0.5, 1.5], colors=[colour], alpha=0.35)
+    # Negative exactly inside V(A) and within reach; continuous, so its contour is a smooth outline.
+    field = np.maximum(vo.margin(np.stack([x, y], axis=-1)), np.maximum(radius - outer, inner - radius))
+    ax.contourf(x, y, field, levels=[float(field.min()) - 1.0, 0.0], colors=[colour], alpha=0.35, antialiased=True)
     _draw_workspace(arm, ax)
     draw_obstacle(vo.obstacle, ax)
+    return label_workspace(ax)
+
+
+def label_workspace(ax: Axes, unit: str = "scenario length unit") -> Axes:
+    """Name a workspace panel's axes: x and y in ``unit``; the drawing functions call it with the default."""
+    ax.set_xlabel(f"x ({unit})")
+    ax.set_ylabel(f"y ({unit})")
     return ax
 
 

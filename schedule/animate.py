@@ -69,8 +69,6 @@ def draw_frame(result: Result, axes, share: float) -> None:
     draw_arms(result.scenario, s1, s2, ax_arms)
     ax_arms.set_xlim(*limits[0])
     ax_arms.set_ylim(*limits[1])
-    ax_arms.set_xlabel("x (scenario length unit)")
-    ax_arms.set_ylabel("y")
     ax_arms.set_title(f"t = {trajectory.t[k]:.3f} s of {result.duration:.3f} s ({result.method})", fontsize=9)
     ax_arms.legend(handles=_key(), fontsize=7, loc="upper right")
     ax_chart.clear()

@@ -117,16 +117,19 @@ def draw_line(result: StudyResult, x: Dimension, ax: Axes) -> Axes:
     """Cycle time, the chart lower bound, max(T1*, T2*) and the best baseline against one dimension."""
     rows = sorted((r for r in result.rows if r["status"] == "ok"), key=x.value)
     xs = [x.value(r) for r in rows]
+    methods = {r["best_baseline_method"] for r in rows if r.get("best_baseline_method")}
+    baseline = "best baseline" + (f" ({methods.pop()})" if len(methods) == 1 else "")
+    # The best baseline often equals coordchart's duration: dashed with hollow markers on top of a thick solid
+    # line, so both stay visible where they coincide.
     series = (
-        ("best_baseline", "best baseline", "s--", "tab:blue"),
-        ("duration", "coordchart", "o-", "tab:red"),
-        ("chart_lower_bound", "chart lower bound", "^:", "tab:green"),
-        ("lower_bound", "max(T1*, T2*)", "v:", "tab:grey"),
+        ("duration", "coordchart", "o-", "tab:red", {"lw": 3.0, "ms": 5, "zorder": 2}),
+        ("best_baseline", baseline, "s--", "tab:blue", {"lw": 1.2, "ms": 9, "mfc": "none", "mew": 1.5, "zorder": 3}),
+        ("chart_lower_bound", "chart lower bound", "^:", "tab:green", {"ms": 5}),
+        ("lower_bound", "max(T1*, T2*)", "v:", "tab:grey", {"ms": 4}),
     )
-    for column, label, style, colour in series:
+    for column, label, style, colour, look in series:
         ys = [np.nan if r[column] is None else r[column] for r in rows]
-        hollow = {"mfc": "none", "ms": 8} if column == "best_baseline" else {"ms": 4}
-        ax.plot(xs, ys, style, color=colour, label=label, **hollow)
+        ax.plot(xs, ys, style, color=colour, label=label, **look)
     bottom = min((r["lower_bound"] for r in rows), default=0.0)
     _mark_failures(result, lambda r: (x.value(r), bottom), ax)
     ax.set_xlabel(x.label)

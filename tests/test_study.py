@@ -274,6 +274,10 @@ def test_one_moving_component_of_a_point_is_a_line_plot(tmp_path):
     ax = draw_line(result, numeric[0], Figure().add_subplot())
     assert ax.get_ylabel() == "duration (s)"
     assert {t.get_text() for t in ax.get_legend().get_texts()} >= {"coordchart", "best baseline", "chart lower bound"}
+    # Where the best baseline equals coordchart's duration, its dashed line lies on top, not hidden beneath.
+    lines = {line.get_label(): line for line in ax.get_lines()}
+    ours, baseline = lines["coordchart"], lines["best baseline"]
+    assert baseline.get_zorder() > ours.get_zorder() and baseline.get_linestyle() != ours.get_linestyle()
 
 
 def test_two_scalar_keys_are_a_heat_map_and_three_are_no_figure(tmp_path):
