@@ -6,6 +6,7 @@ on; matplotlib is imported only when a function runs without one.
 
 from __future__ import annotations
 
+import itertools
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -32,8 +33,10 @@ def _axes(ax: Axes | None, equal: bool = True) -> Axes:
 
 
 def draw_paths(scenario: Scenario, ax: Axes | None = None) -> Axes:
-    """Both designated paths, start (circle) and goal (square) marked."""
+    """Both designated paths, start (circle) and goal (square) marked, and the static obstacles (black)."""
     ax = _axes(ax)
+    for obstacle in scenario.obstacles:
+        draw_obstacle(obstacle, ax)
     s = np.linspace(0.0, 1.0, 400)
     for k, (robot, colour) in enumerate(zip(scenario.robots, ROBOT_COLOURS, strict=True)):
         pts = robot.path.points(s)
@@ -53,24 +56,16 @@ def draw_arms(scenario: Scenario, s1: float, s2: float, ax: Axes | None = None, 
 
 
 def draw_arm(arm: Any, q: FloatArray, ax: Axes | None = None, colour: str = "tab:blue", alpha: float = 1.0) -> Axes:
-    """One arm at joint angles ``q`` (shape (2,), rad)."""
+    """One arm at joint angles ``q`` (shape (2,), rad): its links' centre lines, and their capsules of its radius."""
     ax = _axes(ax)
     elbow, tip = arm.forward(np.asarray(q, dtype=float))
-    xs = [arm.base[0], elbow[0], tip[0]]
-    ys = [arm.base[1], elbow[1], tip[1]]
-    # A capsule of radius r drawn as a thick round-capped line: the width is in points, so convert.
-    width = _data_to_points(ax, 2.0 * arm.radius) if arm.radius > 0 else 2.0
-    ax.plot(xs, ys, "-", color=colour, lw=max(width, 2.0), alpha=0.35 * alpha, solid_capstyle="round")
-    ax.plot(xs, ys, "o-", color=colour, lw=1.5, ms=3, alpha=alpha)
+    joints = np.array([arm.base, elbow, tip], dtype=float)
+    if arm.radius > 0:
+        # Outlines in data units: the capsules keep their true width whatever the figure's layout does later.
+        for start, end in itertools.pairwise(joints):
+            ax.fill(*_capsule(start, end, arm.radius).T, color=colour, alpha=0.35 * alpha, lw=0)
+    ax.plot(joints[:, 0], joints[:, 1], "o-", color=colour, lw=1.5, ms=3, alpha=alpha)
     return ax
-
-
-def _data_to_points(ax: Axes, length: float) -> float:
-    fig = ax.figure
-    bbox = ax.get_window_extent().transformed(fig.dpi_scale_trans.inverted())
-    x0, x1 = ax.get_xlim()
-    span = abs(x1 - x0) or 1.0
-    return float(length / span * bbox.width * 72.0)
 
 
 def draw_point_virtual_obstacle(arm: Any, p: FloatArray, ax: Axes | None = None, colour: str = "tab:red") -> Axes:
@@ -149,11 +144,17 @@ def _draw_workspace(arm: Any, ax: Axes) -> None:
 def draw_chart(chart: CoordinationChart, ax: Axes | None = None, colour: str = "0.35") -> Axes:
     """The coordination chart (seed Fig. 9): ``s1`` across, ``s2`` up, collisions shaded."""
     ax = _axes(ax)
-    segments = [((s1, lo), (s1, hi)) for s1, column in zip(chart.s1, chart.intervals, strict=True) for lo, hi in column]
-    width = 1.0 / max(chart.columns - 1, 1)
-    for (s1, lo), (_, hi) in segments:
-        ax.add_patch(_rectangle((s1 - width / 2, lo), width, hi - lo, colour))
+    from matplotlib.collections import PolyCollection
     from matplotlib.patches import Patch
+
+    half = 0.5 / max(chart.columns - 1, 1)
+    cells = [
+        [(s1 - half, lo), (s1 + half, lo), (s1 + half, hi), (s1 - half, hi)]
+        for s1, column in zip(chart.s1, chart.intervals, strict=True)
+        for lo, hi in column
+    ]
+    # One collection rather than a patch per interval: the same picture, drawn many times faster (GIF frames).
+    ax.add_collection(PolyCollection(cells, facecolors=colour, edgecolors="none", linewidths=0))
 
     # Outlines in the fill's own colour: smooth edges, and no seam where two outline chains meet inside.
     for outline in chart.outlines():
@@ -171,12 +172,6 @@ def draw_chart(chart: CoordinationChart, ax: Axes | None = None, colour: str = "
     ax.set_ylabel("s2 (robot 2)")
     ax.set_title(f"coordination chart: {chart.name}")
     return ax
-
-
-def _rectangle(corner: tuple[float, float], width: float, height: float, colour: str) -> Any:
-    from matplotlib.patches import Rectangle
-
-    return Rectangle(corner, width, height, color=colour, lw=0)
 
 
 def draw_curve(s1: FloatArray, s2: FloatArray, ax: Axes | None = None, label: str | None = None, **style: Any) -> Axes:

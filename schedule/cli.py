@@ -160,7 +160,7 @@ def _solve(scenario: Scenario, args: argparse.Namespace) -> int:
     files = result.outputs(args.out, handshakes=args.handshakes)
     if not args.no_figures:
         files.append((args.out / "chart.png", figure_writer(result.plot_chart, size=(9.5, 6))))
-        files.append((args.out / "joints.png", figure_writer(result.plot_joints, shape=(2, 2), size=(11, 6.5))))
+        files.append((args.out / "joints.png", figure_writer(result.plot_joints, shape=(3, 2), size=(11, 8.5))))
     if args.animate:
         from schedule.animate import animation_writer
 

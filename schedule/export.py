@@ -139,11 +139,11 @@ def figure_writer(draw: Callable[[Any], Any], shape: tuple[int, int] = (1, 1), s
     def write(handle: IO[bytes]) -> None:
         from matplotlib.figure import Figure  # no pyplot: no global backend or figure manager
 
-        fig = Figure(figsize=size)
+        fig = Figure(figsize=size, layout="constrained")
         axes = fig.subplots(*shape)
         draw(axes)
-        fig.tight_layout()
-        fig.savefig(handle, format="png", dpi=110)
+        # A tight bounding box keeps a legend placed beside its Axes inside the picture.
+        fig.savefig(handle, format="png", dpi=110, bbox_inches="tight", pad_inches=0.1)
 
     return write
 

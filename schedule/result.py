@@ -211,23 +211,22 @@ class Result:
         return commit_all([(Path(path), json_writer(self.summary()))])[0]
 
     def plot(self) -> np.ndarray:
-        """One figure: the chart with the schedules (left) and the joint velocities and accelerations.
+        """One figure: the chart with the schedules (left) and the joint positions, velocities and accelerations.
 
         Returns
         -------
-        ndarray of Axes, shape (2, 3)
+        ndarray of Axes, shape (3, 3)
             ``[:, 0]`` share the chart; ``[:, 1:]`` are :meth:`plot_joints`.
         """
         import matplotlib.pyplot as plt
 
-        fig = plt.figure(figsize=(16, 6.5))
-        grid = fig.add_gridspec(2, 3)
+        fig = plt.figure(figsize=(18, 8.5), layout="constrained")
+        grid = fig.add_gridspec(3, 3)
         chart_ax = fig.add_subplot(grid[:, 0])
-        joint_axes = np.array([[fig.add_subplot(grid[r, c]) for c in (1, 2)] for r in (0, 1)])
+        joint_axes = np.array([[fig.add_subplot(grid[r, c]) for c in (1, 2)] for r in range(3)])
         self.plot_chart(chart_ax)
         self.plot_joints(joint_axes)
-        fig.tight_layout()
-        return np.array([[chart_ax, *joint_axes[0]], [chart_ax, *joint_axes[1]]])
+        return np.array([[chart_ax, *row] for row in joint_axes])
 
     def plot_chart(self, ax: Axes | None = None, baselines: bool = True) -> Axes:
         """The chart with the chosen curve (thick) and the other verified schedules."""
@@ -237,7 +236,8 @@ class Result:
         if baselines:
             for candidate, colour in zip(self.candidates[1:], itertools.cycle(OTHER_COLOURS), strict=False):
                 s = candidate.trajectory.s
-                # Unclipped and dashed, so a schedule running along the frame (one arm waits) stays visible.
+                # Unclipped, dashed and above the chosen curve, so a schedule running along the frame (one arm
+                # waits) or close to the chosen one stays visible.
                 draw_curve(
                     s[:, 0],
                     s[:, 1],
@@ -247,6 +247,7 @@ class Result:
                     color=colour,
                     ls="--",
                     clip_on=False,
+                    zorder=3,
                 )
         s = self.trajectory.s
         draw_curve(
@@ -258,32 +259,57 @@ class Result:
             color="tab:red",
             clip_on=False,
         )
+        # The bounds are durations, not curves: legend entries without a line, so the chart says what nothing beats.
+        for text in (
+            f"chart lower bound {self.chart_bound:.3f} s: no schedule is faster",
+            f"max(T1*, T2*) {self.lower_bound:.3f} s: each arm alone",
+        ):
+            ax.plot([], [], " ", label=text)
         # Beside the chart rather than on it: no curve hides under the legend.
         ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
         return ax
 
     def plot_joints(self, axes: np.ndarray | None = None) -> np.ndarray:
-        """Joint velocities and accelerations of both arms against their limits, a (2, 2) grid of Axes."""
+        """Joint positions, velocities and accelerations of both arms against their limits.
+
+        Parameters
+        ----------
+        axes : ndarray of Axes, shape (3, 2), optional
+            Rows position, velocity, acceleration; columns robot 1, robot 2.
+
+        Returns
+        -------
+        ndarray of Axes, shape (3, 2)
+        """
         if axes is None:
             import matplotlib.pyplot as plt
 
-            _, axes = plt.subplots(2, 2, figsize=(10, 6), sharex=True)
+            _, axes = plt.subplots(3, 2, figsize=(11, 8.5), sharex=True)
         trajectory = self.trajectory
         for i, arm in enumerate(self.scenario.arms):
-            for row, (values, limits, unit) in enumerate(
-                ((trajectory.qd, arm.velocity_limit, "rad/s"), (trajectory.qdd, arm.acceleration_limit, "rad/s²"))
-            ):
-                ax = axes[row, i]
-                for j in range(2):
-                    line = ax.plot(trajectory.t, values[:, 2 * i + j], label=f"joint {j + 1}")[0]
-                    ax.axhline(limits[j], color=line.get_color(), ls=":", lw=0.8, label=f"joint {j + 1} limit")
-                    ax.axhline(-limits[j], color=line.get_color(), ls=":", lw=0.8)
-                ax.set_title(f"robot {i + 1} {'velocity' if row == 0 else 'acceleration'}")
+            rows = (
+                ("position", trajectory.q, arm.joint_limits, "rad"),
+                ("velocity", trajectory.qd, [(-v, v) for v in arm.velocity_limit], "rad/s"),
+                ("acceleration", trajectory.qdd, [(-a, a) for a in arm.acceleration_limit], "rad/s²"),
+            )
+            for ax, (name, values, limits, unit) in zip(axes[:, i], rows, strict=True):
+                _draw_joint_row(ax, trajectory.t, values[:, 2 * i : 2 * i + 2], limits)
+                ax.set_title(f"robot {i + 1} {name}")
                 ax.set_ylabel(unit)
-                ax.legend(fontsize=7)
         for ax in axes[-1]:
             ax.set_xlabel("t (s)")
         return axes
+
+
+def _draw_joint_row(ax: Axes, t: np.ndarray, values: np.ndarray, limits) -> None:
+    """Both joints of one arm against time, each with its (lo, hi) limit lines if it has limits."""
+    for j in range(2):
+        line = ax.plot(t, values[:, j], label=f"joint {j + 1}")[0]
+        if limits is not None:
+            lo, hi = limits[j]
+            ax.axhline(hi, color=line.get_color(), ls=":", lw=0.8, label=f"joint {j + 1} limit")
+            ax.axhline(lo, color=line.get_color(), ls=":", lw=0.8)
+    ax.legend(fontsize=7)
 
 
 def coordchart_version() -> str:

@@ -194,6 +194,37 @@ def test_animation_writes_a_gif(tmp_path):
     assert not list(tmp_path.glob(".*tmp*"))
 
 
+def test_the_gif_plays_in_real_time_and_only_the_arms_move(tmp_path):
+    from PIL import Image, ImageChops
+
+    from schedule.animate import FPS, animate
+
+    result = solved("transit_b")
+    with Image.open(animate(result, tmp_path / "a.gif")) as gif:
+        frames = []
+        for k in range(gif.n_frames):
+            gif.seek(k)
+            frames.append((gif.convert("RGB"), gif.info["duration"]))
+    assert len(frames) == round(result.duration * FPS) + 1
+    assert sum(d for _, d in frames[:-1]) / 1000 == pytest.approx(result.duration, abs=1.0 / FPS)
+    first, last = (frame.crop((0, 0, frame.width // 2, frame.height)) for frame, _ in (frames[0], frames[-1]))
+    assert ImageChops.difference(first, last).getbbox() is not None  # the arms moved
+    # The chart and paths are drawn once; what a frame adds, the next one removes: nothing piles up.
+    from matplotlib.figure import Figure
+
+    from schedule.animate import _draw_moving, _draw_still
+
+    axes = Figure().subplots(1, 2)
+    _draw_still(result, axes)
+    still = [(len(ax.lines), len(ax.patches)) for ax in axes]
+    for share in (0.0, 0.5, 1.0):
+        moving = _draw_moving(result, axes, share)
+        assert moving
+        for artist in moving:
+            artist.remove()
+    assert [(len(ax.lines), len(ax.patches)) for ax in axes] == still
+
+
 def test_unwritable_output_is_one_sentence_and_exit_1(tmp_path, capsys):
     blocker = tmp_path / "file"
     blocker.write_text("x")
@@ -237,8 +268,12 @@ def test_result_plot_helpers_return_their_axes():
 
     result = solved("transit_b")
     axes = result.plot()
-    assert axes.shape == (2, 3)
+    assert axes.shape == (3, 3)
     assert len(axes[0, 0].lines) >= 1 + len(result.candidates)  # one curve per verified schedule, at least
+    # What the README promises: a (3, 2) grid, rows position / velocity / acceleration, a column per robot.
+    joints = result.plot_joints()
+    assert joints.shape == (3, 2)
+    assert [ax.get_title() for ax in joints[:, 1]] == [f"robot 2 {n}" for n in ("position", "velocity", "acceleration")]
     plt.close("all")
 
 
