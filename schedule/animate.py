@@ -26,7 +26,7 @@ def animation_writer(result: Result, frames: int | None = None) -> Writer:
         Number of frames, evenly spaced in time over the schedule; by default
         :data:`FPS` per second of the schedule, so the GIF plays in real time.
     """
-    count = frames if frames is not None else max(round(result.duration * FPS) + 1, 2)
+    count = frames if frames is not None else frame_count(result)
 
     def write(handle: IO[bytes]) -> None:
         with tempfile.TemporaryDirectory() as folder:
@@ -36,6 +36,11 @@ def animation_writer(result: Result, frames: int | None = None) -> Writer:
             handle.write(target.read_bytes())
 
     return write
+
+
+def frame_count(result: Result) -> int:
+    """Frames of a real-time GIF of the schedule: :data:`FPS` per second, both ends included."""
+    return max(round(result.duration * FPS) + 1, 2)
 
 
 def animate(result: Result, path: str | Path, frames: int | None = None) -> Path:

@@ -162,8 +162,10 @@ def _solve(scenario: Scenario, args: argparse.Namespace) -> int:
         files.append((args.out / "chart.png", figure_writer(result.plot_chart, size=(9.5, 6))))
         files.append((args.out / "joints.png", figure_writer(result.plot_joints, shape=(3, 2), size=(11, 8.5))))
     if args.animate:
-        from schedule.animate import animation_writer
+        from schedule.animate import animation_writer, frame_count
 
+        # The GIF takes a while (a fraction of a second per frame): say so before the commit draws it.
+        print(f"drawing animation.gif: {frame_count(result)} frames", flush=True)
         files.append((args.out / "animation.gif", animation_writer(result)))
     # An optional output this run does not write must not stay beside its outputs from an earlier run.
     written = commit_all(files, stale=[args.out / name for name in OPTIONAL_OUTPUTS])

@@ -197,7 +197,7 @@ def test_animation_writes_a_gif(tmp_path):
 def test_the_gif_plays_in_real_time_and_only_the_arms_move(tmp_path):
     from PIL import Image, ImageChops
 
-    from schedule.animate import FPS, animate
+    from schedule.animate import FPS, animate, frame_count
 
     result = solved("transit_b")
     with Image.open(animate(result, tmp_path / "a.gif")) as gif:
@@ -205,7 +205,7 @@ def test_the_gif_plays_in_real_time_and_only_the_arms_move(tmp_path):
         for k in range(gif.n_frames):
             gif.seek(k)
             frames.append((gif.convert("RGB"), gif.info["duration"]))
-    assert len(frames) == round(result.duration * FPS) + 1
+    assert len(frames) == frame_count(result) == round(result.duration * FPS) + 1
     assert sum(d for _, d in frames[:-1]) / 1000 == pytest.approx(result.duration, abs=1.0 / FPS)
     first, last = (frame.crop((0, 0, frame.width // 2, frame.height)) for frame, _ in (frames[0], frames[-1]))
     assert ImageChops.difference(first, last).getbbox() is not None  # the arms moved
