@@ -37,6 +37,10 @@ MOTION_CHECK_RATE = 4000.0
 MOTION_CHECK_SAMPLES = 200_000
 #: Halvings of a time step at most while certifying the clearance.
 CERTIFY_ROUNDS = 24
+#: Most extra samples one certification may take. A motion that grazes the clearance along a stretch
+#: doubles its doubtful steps every round (2**24 times over); past this it is "cannot be proven clear".
+#: The bundled scenarios' schedules need at most about 16,000.
+CERTIFY_BUDGET = 500_000
 
 
 @dataclass(frozen=True)
@@ -187,18 +191,25 @@ def _certified_clearance(scenario: Scenario, motion: Motion, times: FloatArray, 
 
     Between samples ``h`` apart the gap is at least ``(g_k + g_{k+1} - V h) / 2``, ``V`` the
     fastest it can change; steps that this does not prove are halved, up to
-    :data:`CERTIFY_ROUNDS` times, and any sample below the clearance refutes.
+    :data:`CERTIFY_ROUNDS` times and :data:`CERTIFY_BUDGET` samples, and any
+    sample at or below the clearance refutes.
     """
     speed, clearance = _gap_speed(scenario), scenario.clearance
     least = float(gaps.min())
+    budget = CERTIFY_BUDGET
     for _ in range(CERTIFY_ROUNDS):
-        if least < clearance:
+        # A sample at the clearance itself refutes too: with a safe distance of zero, a gap of exactly 0 is
+        # links that touch or cross, and no halving could ever prove such a stretch clear.
+        if least <= clearance:
             return least, False
         step = np.diff(times)
         margin = gaps - clearance
         doubtful = (margin[:-1] + margin[1:] - speed * step) / 2.0 < 0.0
         if not doubtful.any():
             return least, True
+        budget -= int(doubtful.sum())
+        if budget < 0:
+            return least, False
         middles = 0.5 * (times[:-1][doubtful] + times[1:][doubtful])
         s, sd, sdd = motion.progress(middles)
         middle_gaps = link_surface_distance(scenario, joint_motion(scenario, s, sd, sdd)[0])

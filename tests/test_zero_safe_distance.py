@@ -236,3 +236,18 @@ def test_tips_touching_at_rest_are_no_coordination(tmp_path, capsys, end, apart)
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and f"at the {end}" in err and "Traceback" not in err
     assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
+
+
+def test_line_link_solve_finishes_and_passes_the_independent_check(tmp_path):
+    """`coordchart solve` with radius 0 and clearance 0: it used to hang, certifying a stretch where the links
+    cross (gap 0) by halving its steps 24 times over; now such a sample refutes and certification has a budget."""
+    path = line_links_toml("transit_a", tmp_path)
+    out = tmp_path / "out"
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])}
+    command = [sys.executable, "-c", "import sys; from schedule.cli import main; sys.exit(main(sys.argv[1:]))"]
+    args = ["solve", str(path), "--out", str(out), "--no-figures"]
+    done = subprocess.run(command + args, env=env, capture_output=True, text=True, timeout=GUARD_SECONDS)
+    assert done.returncode == 0, done.stderr
+    audit = [sys.executable, str(ROOT / "tests" / "independent_check.py"), str(path), str(out)]
+    checked = subprocess.run(audit, env=env, capture_output=True, text=True, timeout=GUARD_SECONDS)
+    assert checked.returncode == 0, checked.stdout
