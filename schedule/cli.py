@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import warnings
 from pathlib import Path
 
 from chart.errors import CoordChartError, NoCoordinationError, ScenarioError
@@ -86,6 +87,18 @@ def _add_study_parser(commands) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; returns the exit status."""
+    # Warnings (a heading in degrees, say) as one line of their own, not Python's source path and code line;
+    # restored on return, so that a caller's own warning display stays as it was.
+    with warnings.catch_warnings():
+        warnings.showwarning = _show_warning
+        return _run(argv)
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    print(f"coordchart: warning: {message}", file=sys.stderr)
+
+
+def _run(argv: list[str] | None) -> int:
     args = _parser().parse_args(argv)
     if args.command == "study":
         from schedule.study_cli import run

@@ -189,6 +189,23 @@ def test_a_heading_beyond_a_full_turn_warns_once_that_headings_are_radians():
         parse_scenario(with_value("robot1.heading", -6.0))
 
 
+def test_the_command_line_shows_the_heading_warning_as_one_line(tmp_path, capsys):
+    text = re.sub(r"^heading = .*$", "heading = 90.0", (ROOT / "chart/scenarios/transit_a.toml").read_text(),
+                  count=1, flags=re.MULTILINE)
+    path = tmp_path / "degrees.toml"
+    path.write_text(text)
+    with warnings.catch_warnings():
+        warnings.simplefilter("always")
+        shown = warnings.showwarning
+        assert main(["check", str(path)]) == 0
+        assert warnings.showwarning is shown  # the CLI leaves the caller's warning display as it was
+    err = capsys.readouterr().err
+    assert err == (
+        "coordchart: warning: robot1: key 'heading' is 90 rad, more than a full turn: headings are in radians, "
+        "not degrees\n"
+    )
+
+
 def test_small_limits_are_not_refused():
     scenario = parse_scenario(with_value("robot1.velocity_limit", [1e-3, 1e-3]))
     assert scenario.arms[0].velocity_limit == (1e-3, 1e-3)
