@@ -23,6 +23,16 @@ from schedule.timelaw import TimeLaw
 
 #: Least link gap (length unit) kept by planned schedules beyond the clearance, against sampling between checks.
 PLAN_MARGIN = 1e-3
+#: ... but never more than this share of the longer arm's reach, so that a cell drawn in metres (or scaled
+#: down) keeps the same relative margin; cells of a reach of 50 length units or more keep :data:`PLAN_MARGIN`.
+PLAN_MARGIN_PER_REACH = 2e-5
+
+
+def plan_margin(scenario: Scenario) -> float:
+    """The link gap beyond the clearance planned schedules keep in this cell, length unit."""
+    reach = max(sum(arm.links) for arm in scenario.arms)
+    return min(PLAN_MARGIN, PLAN_MARGIN_PER_REACH * reach)
+
 #: Time samples per second used to check a planned motion against the chart's margin.
 CHECK_RATE = 1000.0
 #: Time samples per second of the exact-geometry checks while a delay is bisected.
@@ -138,7 +148,7 @@ def min_delay(scenario: Scenario, chart: CoordinationChart, profiles: ArmProfile
             return True
         times = np.linspace(start, end, max(int((end - start) * DELAY_CHECK_RATE), 2) + 1)
         s = motion(delay).progress(times)[0]
-        return bool(scenario.margin(s[:, 0], s[:, 1]).min() >= PLAN_MARGIN)
+        return bool(scenario.margin(s[:, 0], s[:, 1]).min() >= plan_margin(scenario))
 
     safe = screened_delay(chart, profiles.laws, first)
     if not np.isfinite(safe):
@@ -211,14 +221,14 @@ def interlock(scenario: Scenario, chart: CoordinationChart, profiles: ArmProfile
 def synchronized(scenario: Scenario, chart: CoordinationChart, profiles: ArmProfiles) -> Motion | None:
     """Both arms on one common time law along the chart's diagonal, if that is collision-free."""
     diagonal = np.linspace(0.0, 1.0, 401)
-    if scenario.margin(diagonal, diagonal).min() < PLAN_MARGIN:
+    if scenario.margin(diagonal, diagonal).min() < plan_margin(scenario):
         return None
     return time_curve(scenario, MonotoneCurve(np.array([[0.0, 0.0], [1.0, 1.0]])))
 
 
 def _if_clear(scenario: Scenario, motion: Motion) -> Motion | None:
     """The motion if the chart margin says it is collision-free, else ``None``."""
-    return motion if least_margin(scenario, motion) >= PLAN_MARGIN else None
+    return motion if least_margin(scenario, motion) >= plan_margin(scenario) else None
 
 
 #: Every baseline, name to rule ``(scenario, chart, profiles) -> Motion | None``.

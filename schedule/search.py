@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 from chart.coordination import CoordinationChart
 from chart.scenario import Scenario
 from chart.types import BoolArray, FloatArray
-from schedule.baselines import PLAN_MARGIN
+from schedule.baselines import plan_margin
 from schedule.motion import MonotoneCurve
 
 #: Raster cells per axis for the search.
@@ -221,7 +221,7 @@ def smooth_curve(scenario: Scenario, free: BoolArray, cells: NDArray[np.int_]) -
         keep = _shortcut(free, points)
         curve = MonotoneCurve(points[keep])
         s = curve.evaluate(np.linspace(0.0, 1.0, 1500))[0]
-        if scenario.margin(s[:, 0], s[:, 1]).min() >= PLAN_MARGIN:
+        if scenario.margin(s[:, 0], s[:, 1]).min() >= plan_margin(scenario):
             return curve
         free = _eroded(free)
     return None

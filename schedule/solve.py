@@ -45,9 +45,9 @@ PLANNING_COLUMNS = 201
 NLP_WORTHWHILE = 0.02
 #: Routes whose estimated cost is within this factor of the cheapest get an NLP solve.
 PROMISING = 1.25
-#: Least link gap beyond the clearance a returned schedule keeps (half the planning margin: the
-#: baselines plan with the full margin at sampled times), length unit.
-KEPT_MARGIN = 0.5 * baselines.PLAN_MARGIN
+#: Share of the planning margin (:func:`~schedule.baselines.plan_margin`) a returned schedule keeps as its
+#: least link gap beyond the clearance: the baselines plan with the full margin at sampled times.
+KEPT_SHARE = 0.5
 #: Sample steps of the exported trajectory allowed, s.
 DT_RANGE = (1e-4, 0.05)
 #: Most rows an exported trajectory may have.
@@ -104,9 +104,10 @@ class CandidatePool:
             self.rejected[name] = candidate
             return False
         slack = candidate.verification.min_clearance - self.scenario.clearance
-        if slack < KEPT_MARGIN:
+        kept = kept_margin(self.scenario)
+        if slack < kept:
             # Verified, but touching: the slightest timing error or rounding downstream would collide.
-            self.rejected[name] = f"keeps only {slack:.3g} beyond the clearance, less than {KEPT_MARGIN:g}"
+            self.rejected[name] = f"keeps only {slack:.3g} beyond the clearance, less than {kept:.3g}"
             return False
         self.accepted.append(candidate)
         return True
@@ -202,8 +203,13 @@ def check_dt(dt: float) -> None:
         raise ScenarioError(f"--dt must be between {low:g} and {high:g} s, got {dt!r}")
 
 
+def kept_margin(scenario: Scenario) -> float:
+    """Least link gap beyond the clearance a returned schedule keeps in this cell, length unit."""
+    return KEPT_SHARE * baselines.plan_margin(scenario)
+
+
 def _check_end_slack(scenario: Scenario) -> None:
-    """Refuse a start or goal that keeps less than :data:`KEPT_MARGIN` beyond the clearance.
+    """Refuse a start or goal that keeps less than :func:`kept_margin` beyond the clearance.
 
     Every schedule starts and ends there at rest, so none could be returned;
     links touching at rest with a safe distance of zero are the usual case.
@@ -212,12 +218,13 @@ def _check_end_slack(scenario: Scenario) -> None:
     ------
     NoCoordinationError
     """
+    kept = kept_margin(scenario)
     for label, s in (("start (s1, s2) = (0, 0)", 0.0), ("goal (s1, s2) = (1, 1)", 1.0)):
         slack = float(scenario.margin(s, s))
-        if slack < KEPT_MARGIN:
+        if slack < kept:
             raise NoCoordinationError(
                 f"the arms' link surfaces keep only {slack:.3g} beyond the clearance at the {label}, less than the "
-                f"{KEPT_MARGIN:g} every returned schedule keeps: the arms touch there"
+                f"{kept:.3g} every returned schedule keeps: the arms touch there"
             )
 
 

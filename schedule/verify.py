@@ -30,6 +30,8 @@ from schedule.motion import Motion, Trajectory, joint_motion
 
 #: Largest allowed distance between the forward-kinematics tip and the designated path, relative to its length.
 PATH_TOLERANCE = 1e-7
+#: Floating-point error of a tip position from forward kinematics, relative to the arm's reach (a few ulps).
+ROUNDING_PER_REACH = 1e-13
 #: Floating-point error of a joint position, rad: finite differences of positions are allowed this much noise.
 POSITION_ROUNDING = 1e-12
 #: Time samples per second of the continuous check, and most samples of one check.
@@ -174,7 +176,7 @@ def verify_motion(scenario: Scenario, motion: Motion) -> Verification:
         if ratio > 1.0:
             failures.append(f"a joint {name} of the planned motion reaches {ratio:.9f} of its limit")
     path_error = _path_error(scenario, s, q)
-    if path_error > PATH_TOLERANCE * max(r.path.length for r in scenario.robots):
+    if path_error > _path_tolerance(scenario):
         failures.append(f"a tip leaves its designated path by {path_error:.3g}")
     failures.extend(_corner_failures(scenario, s, qd, alim, times[1] - times[0]))
     clearance, certified = _certified_clearance(scenario, motion, times, link_surface_distance(scenario, q))
@@ -261,7 +263,7 @@ def verify_trajectory(scenario: Scenario, trajectory: Trajectory) -> Verificatio
             f"less than the clearance {scenario.clearance:.4g}"
         )
     path_error = _path_error(scenario, s, q)
-    if path_error > PATH_TOLERANCE * max(r.path.length for r in scenario.robots):
+    if path_error > _path_tolerance(scenario):
         failures.append(f"a tip leaves its designated path by {path_error:.3g}")
     vlim, alim = _limits(scenario)
     difference_v = np.abs(np.diff(q, axis=0)) / dt
@@ -269,7 +271,8 @@ def verify_trajectory(scenario: Scenario, trajectory: Trajectory) -> Verificatio
     noise_v, noise_a = 2.0 * POSITION_ROUNDING / dt, 4.0 * POSITION_ROUNDING / dt**2
     ratios = (
         float(max(np.max(np.abs(qd) / vlim), np.max((difference_v - noise_v) / vlim))),
-        float(max(np.max(np.abs(qdd) / alim), np.max((difference_a - noise_a) / alim))),
+        # A motion of one step (two rows) has no second difference: initial=0 rather than a reduction error.
+        float(max(np.max(np.abs(qdd) / alim), np.max((difference_a - noise_a) / alim, initial=0.0))),
     )
     for name, ratio in zip(("velocity", "acceleration"), ratios, strict=True):
         if ratio > 1.0:
@@ -279,6 +282,13 @@ def verify_trajectory(scenario: Scenario, trajectory: Trajectory) -> Verificatio
         failures.append("the exported joint velocities do not match the positions")
     failures.extend(_corner_failures(scenario, s, qd, alim, dt))
     return Verification.of(failures, float(clearance.min()), ratios, path_error)
+
+
+def _path_tolerance(scenario: Scenario) -> float:
+    """Largest allowed tip distance from the path: relative to the path, but never below the rounding of
+    forward kinematics at the arms' reach (a path of 1e-12 is planned exactly; its tips are not that exact)."""
+    rounding = ROUNDING_PER_REACH * max(sum(arm.links) for arm in scenario.arms)
+    return max(PATH_TOLERANCE * max(r.path.length for r in scenario.robots), rounding)
 
 
 def _path_error(scenario: Scenario, s: FloatArray, q: FloatArray) -> float:

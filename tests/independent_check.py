@@ -139,7 +139,7 @@ def audit(scenario_file: Path, folder: Path) -> list[str]:
         accel = np.diff(q, 2, axis=0) / dt**2
         vlim, alim = np.array(robot["velocity_limit"]), np.array(robot["acceleration_limit"])
         vratio = ((np.abs(velocity) - 2 * POSITION_ROUNDING / dt) / vlim).max()
-        aratio = ((np.abs(accel) - 4 * POSITION_ROUNDING / dt**2) / alim).max()
+        aratio = ((np.abs(accel) - 4 * POSITION_ROUNDING / dt**2) / alim).max(initial=0.0)  # none for one step
         exported = [
             (np.abs(np.column_stack([col[f"{name}_{kind}1"], col[f"{name}_{kind}2"]])) / limit).max()
             for kind, limit in (("qd", vlim), ("qdd", alim))

@@ -16,7 +16,7 @@ import pytest
 from chart import ScenarioError, ScenarioWarning, build_chart, line_path, load_scenario, parse_scenario, polyline_path
 from chart.scenario import MAX_FILE_BYTES
 from schedule.cli import main
-from tests.conftest import scenario_data
+from tests.conftest import scenario_data, solved, toml_text
 
 ROOT = Path(__file__).resolve().parents[1]
 #: Only a guard against a hang or a runaway read: each case takes well under a second.
@@ -228,6 +228,52 @@ def test_the_joint_path_of_a_very_short_line_scales_with_its_length(length):
     assert np.allclose(dq, path.length * dq1, rtol=1e-6, atol=0.0)
     assert np.allclose(ddq, path.length**2 * ddq1, rtol=1e-6, atol=0.0)
     assert build_chart(short, columns=21).columns == 21
+
+
+def scaled(name: str, factor: float) -> dict:
+    """A bundled scenario with every length (bases, links, radii, clearance, path points, blends) times ``factor``."""
+    data = scenario_data(name)
+    data["schedule"]["clearance"] *= factor
+    for robot in ("robot1", "robot2"):
+        table = data[robot]
+        table["base"] = [factor * v for v in table["base"]]
+        table["links"] = [factor * v for v in table["links"]]
+        table["radius"] *= factor
+        path = table["path"]
+        for key in ("start", "via", "end"):
+            if key in path:
+                path[key] = [factor * v for v in path[key]]
+        if "points" in path:
+            path["points"] = [[factor * v for v in p] for p in path["points"]]
+        if "blend" in path:
+            path["blend"] *= factor
+    return data
+
+
+def test_the_corridor_scaled_by_1e_3_plans_the_same_motion():
+    """Joint angles do not change with the scale, so neither may the plan: the planning margin shrinks with the
+    cell (it used to be 1e-3 length units whatever the size, wider than these links' radii)."""
+    from schedule import solve
+
+    small = solve(parse_scenario(scaled("corridor", 1e-3), name="corridor_small"))
+    assert small.verification.passed
+    assert small.duration == pytest.approx(solved("corridor").duration, abs=2e-3)
+
+
+@pytest.mark.parametrize("length", [1e-6, 1e-12])
+def test_both_arms_on_very_short_lines_solve_and_pass_the_independent_check(tmp_path, length):
+    """A motion of one 1 ms step (two rows): no second difference to reduce, and a tip rounding of 1e-14 is no
+    path error even on a path of 1e-12."""
+    data = scenario_data("transit_a")
+    for robot, step in (("robot1", length), ("robot2", -length)):
+        start = data[robot]["path"]["start"]
+        data[robot]["path"] = {"type": "line", "start": start, "end": [start[0] + step, start[1]]}
+    path = tmp_path / "short.toml"
+    path.write_text(toml_text(data))
+    assert main(["solve", str(path), "--out", str(tmp_path / "out"), "--no-figures"]) == 0
+    audit = [sys.executable, str(ROOT / "tests" / "independent_check.py"), str(path), str(tmp_path / "out")]
+    checked = subprocess.run(audit, capture_output=True, text=True, timeout=GUARD_SECONDS)
+    assert checked.returncode == 0, checked.stdout + checked.stderr
 
 
 def test_collinear_polyline_points_merge_into_one_line_piece():
