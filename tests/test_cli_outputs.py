@@ -85,3 +85,18 @@ def test_start_up_loads_no_heavy_module(args, tmp_path):
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip().splitlines()[-1] == "[]"
+
+
+def test_importing_and_animating_leave_logging_and_the_backend_alone(tmp_path):
+    """Global state is the application's: no logger level set on import, no backend switched by animate()."""
+    code = (
+        "import logging, matplotlib, sys\n"
+        "matplotlib.use('svg')\n"
+        "import chart, schedule, schedule.animate, schedule.cli, schedule.execution, schedule.nlp, schedule.study\n"
+        "levels = [n for n in logging.root.manager.loggerDict if logging.getLogger(n).level]\n"
+        "result = schedule.solve(chart.load_scenario(chart.bundled_scenario_path('transit_b')))\n"
+        f"schedule.animate.animate(result, {str(tmp_path / 'a.gif')!r}, frames=2)\n"
+        "print(levels, matplotlib.get_backend())"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip().splitlines()[-1] == "[] svg"
