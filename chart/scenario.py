@@ -13,7 +13,7 @@ import sys
 import tomllib
 import warnings
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -76,12 +76,16 @@ class Scenario:
         Static obstacles both designated paths were checked against.
     name : str
         Label for plots and reports (the file stem).
+    source : Path or None
+        The absolute path of the file it was loaded from (``summary.json``'s ``scenario_path``); ``None``
+        when built from data.
     """
 
     robots: tuple[JointPath, JointPath]
     clearance: float = 0.0
     obstacles: tuple[Obstacle, ...] = ()
     name: str = "scenario"
+    source: Path | None = None
 
     @property
     def arms(self) -> tuple[Arm, Arm]:
@@ -111,7 +115,7 @@ class Scenario:
 
     def swapped(self) -> Scenario:
         """The same cell with robot 1 and robot 2 exchanged."""
-        return Scenario((self.robots[1], self.robots[0]), self.clearance, self.obstacles, self.name + "_swapped")
+        return replace(self, robots=(self.robots[1], self.robots[0]), name=self.name + "_swapped")
 
 
 def default_scenario_path() -> Path:
@@ -158,7 +162,7 @@ def load_scenario(path: str | Path) -> Scenario:
         # tomllib lets int() refuse an integer of more than 4300 digits with a plain ValueError.
         reason = str(exc).split(";")[0]
         raise ScenarioError(f"scenario file {str(path)!r} is not valid TOML: {reason}") from None
-    return parse_scenario(data, name=path.stem)
+    return replace(parse_scenario(data, name=path.stem), source=path.resolve())
 
 
 def _read_text(path: Path) -> str:

@@ -166,6 +166,7 @@ class Result:
             "method": self.method,
             "dt": self.dt,
             "scenario": self.scenario.name,
+            "scenario_path": None if self.scenario.source is None else str(self.scenario.source),
             "robot_optimal_durations": [_rounded(d) for d in self.robot_durations],
             "verification": self.verification.as_dict(),
             "candidates": {c.name: _rounded(c.duration) for c in self.candidates},

@@ -66,6 +66,7 @@ def test_summary_names_the_tool_and_its_layout(tmp_path):
     assert main(["solve", str(bundled_scenario_path("transit_b")), "--out", str(tmp_path), "--no-figures"]) == 0
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["schema_version"] == 2 and summary["coordchart_version"] == version("coordchart")
+    assert summary["scenario_path"] == str(bundled_scenario_path("transit_b").resolve())
 
 
 @pytest.mark.parametrize(
