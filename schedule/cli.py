@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import warnings
 from pathlib import Path
 
 from chart.errors import CoordChartError, NoCoordinationError, ScenarioError
@@ -99,6 +100,18 @@ def _add_study_parser(commands) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; returns the exit status."""
+    # Warnings (a heading in degrees, say) as one line of their own, not Python's source path and code line;
+    # restored on return, so that a caller's own warning display stays as it was.
+    with warnings.catch_warnings():
+        warnings.showwarning = _show_warning
+        return _run(argv)
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    print(f"coordchart: warning: {message}", file=sys.stderr)
+
+
+def _run(argv: list[str] | None) -> int:
     args = _parser().parse_args(argv)
     if args.command == "study":
         from schedule.study_cli import run
@@ -180,10 +193,12 @@ def _solve(scenario: Scenario, args: argparse.Namespace) -> int:
     files = result.outputs(args.out, handshakes=args.handshakes, ros=args.ros, smooth=args.smooth)
     if not args.no_figures:
         files.append((args.out / "chart.png", figure_writer(result.plot_chart, size=(9.5, 6))))
-        files.append((args.out / "joints.png", figure_writer(result.plot_joints, shape=(2, 2), size=(11, 6.5))))
+        files.append((args.out / "joints.png", figure_writer(result.plot_joints, shape=(3, 2), size=(11, 8.5))))
     if args.animate:
-        from schedule.animate import animation_writer
+        from schedule.animate import animation_writer, frame_count
 
+        # The GIF takes a while (a fraction of a second per frame): say so before the commit draws it.
+        print(f"drawing animation.gif: {frame_count(result)} frames", flush=True)
         files.append((args.out / "animation.gif", animation_writer(result)))
     # An optional output this run does not write must not stay beside its outputs from an earlier run.
     written = commit_all(files, stale=[args.out / name for name in OPTIONAL_OUTPUTS])

@@ -608,15 +608,16 @@ def jerk_limited(scenario: Scenario, candidates: tuple[Candidate, ...], dt: floa
     PlanningError
         No smoothed schedule passed verification.
     """
-    from schedule.solve import KEPT_MARGIN
+    from schedule.solve import kept_margin
 
     limits = scenario_limits(scenario)
+    kept = kept_margin(scenario)
     reasons = []
     for unlimited in candidates:
         for width in SMOOTHING_WIDTHS:
             curve = SmoothCurve.of(unlimited.motion, width)
             slack = _curve_clearance(scenario, curve) - scenario.clearance
-            if slack < KEPT_MARGIN:
+            if slack < kept:
                 reasons.append(f"{unlimited.name} smoothed over {1000 * width:g} ms keeps only {slack:.3g}")
                 continue
             plan = _plan(scenario, unlimited, curve, limits, dt)
@@ -686,14 +687,14 @@ def _verified(
     scenario: Scenario, unlimited: Candidate, motion: RetimedMotion, dt: float, limits: Limits
 ) -> tuple[Candidate, float] | str:
     """The sampled, verified candidate and its third-difference jerk ratio, or why it failed."""
-    from schedule.solve import KEPT_MARGIN, realize
+    from schedule.solve import kept_margin, realize
 
     candidate = realize(scenario, f"jerk-limited {unlimited.name}", motion, dt)
     if isinstance(candidate, str):
         return candidate
     slack = candidate.verification.min_clearance - scenario.clearance
-    if slack < KEPT_MARGIN:
-        return f"keeps only {slack:.3g} beyond the clearance, less than {KEPT_MARGIN:g}"
+    if slack < kept_margin(scenario):
+        return f"keeps only {slack:.3g} beyond the clearance, less than {kept_margin(scenario):g}"
     third = jerk_ratio(candidate.trajectory, limits.jerk)
     if third > 1.0:
         return f"a third difference of the exported positions reaches {third:.9f} of the jerk limit"

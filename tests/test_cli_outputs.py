@@ -66,16 +66,38 @@ def test_summary_names_the_tool_and_its_layout(tmp_path):
     assert main(["solve", str(bundled_scenario_path("transit_b")), "--out", str(tmp_path), "--no-figures"]) == 0
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["schema_version"] == 2 and summary["coordchart_version"] == version("coordchart")
+    assert summary["scenario_path"] == str(bundled_scenario_path("transit_b").resolve())
 
 
-@pytest.mark.parametrize("command", ["check", "--help"])
-def test_check_and_help_do_not_load_the_planner(command):
-    """Start-up: `check` and `--help` import neither scipy, CasADi, toppra, matplotlib nor rosbags."""
+@pytest.mark.parametrize(
+    "args",
+    [["check"], ["--help"], ["solve", "--no-figures", "--out", "{out}"]],
+    ids=["check", "help", "solve-no-figures"],
+)
+def test_start_up_loads_no_heavy_module(args, tmp_path):
+    """Start-up: `check`, `--help` and a solve without figures or NLP import neither scipy, CasADi, toppra nor
+    matplotlib (transit_b needs no NLP; scipy is for handshakes only)."""
+    argv = [a.format(out=tmp_path) for a in args] + [str(bundled_scenario_path("transit_b"))]
     code = (
         "import sys; from schedule.cli import main\n"
-        f"try:\n    main([{command!r}, {str(bundled_scenario_path('transit_b'))!r}])\n"
+        f"try:\n    main({argv!r})\n"
         "except SystemExit:\n    pass\n"
         "print(sorted(m for m in ('scipy', 'casadi', 'toppra', 'matplotlib', 'rosbags') if m in sys.modules))"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip().splitlines()[-1] == "[]"
+
+
+def test_importing_and_animating_leave_logging_and_the_backend_alone(tmp_path):
+    """Global state is the application's: no logger level set on import, no backend switched by animate()."""
+    code = (
+        "import logging, matplotlib, sys\n"
+        "matplotlib.use('svg')\n"
+        "import chart, schedule, schedule.animate, schedule.cli, schedule.execution, schedule.nlp, schedule.study\n"
+        "levels = [n for n in logging.root.manager.loggerDict if logging.getLogger(n).level]\n"
+        "result = schedule.solve(chart.load_scenario(chart.bundled_scenario_path('transit_b')))\n"
+        f"schedule.animate.animate(result, {str(tmp_path / 'a.gif')!r}, frames=2)\n"
+        "print(levels, matplotlib.get_backend())"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip().splitlines()[-1] == "[] svg"

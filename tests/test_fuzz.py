@@ -58,11 +58,26 @@ def scenarios(draw) -> dict:
         "robot1": draw(robots([0.0, 0.0])),
         "robot2": draw(robots([draw(st.floats(50.0, 70.0)), draw(st.floats(-5.0, 5.0))])),
     }
+    if draw(st.integers(0, 5)) == 0:  # now and then the tips touch at rest: at the start or at the goal
+        end = draw(st.sampled_from([0, -1]))
+        _set_end(data["robot2"]["path"], end, _path_end(data["robot1"]["path"], end))
     if draw(st.integers(0, 3)) == 0:  # now and then one odd value somewhere
         robot = draw(st.sampled_from(["robot1", "robot2"]))
         key = draw(st.sampled_from(["radius", "heading", "velocity_limit", "links"]))
         data[robot][key] = draw(odd)
     return data
+
+
+def _path_end(path: dict, end: int) -> list:
+    """The first (``end`` 0) or last (-1) point of a path table."""
+    return path["points"][end] if "points" in path else path["start" if end == 0 else "end"]
+
+
+def _set_end(path: dict, end: int, point: list) -> None:
+    if "points" in path:
+        path["points"][end] = point
+    else:
+        path["start" if end == 0 else "end"] = point
 
 
 @settings(max_examples=EXAMPLES, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
