@@ -69,18 +69,21 @@ class PlanTable:
         Each arm's progress, non-decreasing.
     sd : ndarray, shape (n, 2)
         ``ds/dt``, 1/s.
+    sdd : ndarray, shape (n, 2)
+        ``d2s/dt2``, 1/s^2.
     """
 
     t: FloatArray
     s: FloatArray
     sd: FloatArray
+    sdd: FloatArray
 
     @classmethod
     def of(cls, motion: Motion, step: float = TABLE_STEP) -> PlanTable:
         """Tabulate ``motion.progress`` (works for independent laws and for curves alike)."""
         t = np.linspace(0.0, motion.duration, max(int(np.ceil(motion.duration / step)), 2) + 1)
-        s, sd, _ = motion.progress(t)
-        return cls(t, np.maximum.accumulate(s, axis=0), sd)
+        s, sd, sdd = motion.progress(t)
+        return cls(t, np.maximum.accumulate(s, axis=0), sd, sdd)
 
     def first(self, arm: int, s: FloatArray) -> FloatArray:
         """First plan time arm ``arm`` (0 or 1) is at ``s`` (shape (m,)); ``-inf`` at 0 (it rests there before), s."""
@@ -468,8 +471,8 @@ class Replay:
     ----------
     t : ndarray, shape (m,)
         Simulation times, s, step :data:`REPLAY_STEP`.
-    s, sd : ndarray, shape (m, n, 2)
-        Each arm's progress and its rate (1/s) in each run.
+    s, sd, sdd : ndarray, shape (m, n, 2)
+        Each arm's progress, its rate (1/s) and its acceleration (1/s^2) in each run.
     min_clearance : ndarray, shape (n,)
         Least distance between link surfaces in each run, length unit (exact geometry at every other step).
     cycle_time : ndarray, shape (n,)
@@ -477,12 +480,13 @@ class Replay:
     waits : ndarray, shape (n, 2)
         Time each arm stood still at a handshake, s.
     stops : ndarray of int, shape (n, 2)
-        How often each arm braked for a handshake.
+        How often each arm came to rest at a handshake.
     """
 
     t: FloatArray
     s: FloatArray
     sd: FloatArray
+    sdd: FloatArray
     min_clearance: FloatArray
     cycle_time: FloatArray
     waits: FloatArray
@@ -495,86 +499,117 @@ class Replay:
             if np.isfinite(self.cycle_time[run])
             else len(self.t)
         )
-        t, s, sd = self.t[:end], self.s[:end, run], self.sd[:end, run]
+        t, s, sd, sdd = self.t[:end], self.s[:end, run], self.sd[:end, run], self.sdd[:end, run]
         s = np.where(s >= 1.0 - DONE, 1.0, s)  # arrived: exactly at the goal, as trajectory.csv promises
-        sdd = np.gradient(sd, t, axis=0) if len(t) > 1 else np.zeros_like(sd)
         return Trajectory(t, s, *joint_motion(scenario, s, sd, sdd))
 
 
-#: Path samples of the braking tables.
-BRAKE_GRID = 2001
-#: Least braking deceleration, as a share of ``min A / |q'|`` at the same ``s``, where the bound leaves no room.
-BRAKE_FLOOR = 0.1
+#: Share of each joint acceleration limit a replayed arm's clock changes use (room for the plan's change within a step).
+CLOCK_SHARE = 0.98
+#: Share of each limit the stopping curves assume, below :data:`CLOCK_SHARE` so the arm can always brake under them.
+CURVE_SHARE = 0.9
+#: A clock rate below this is at rest.
+RESTING = 1e-12
 
 
 @dataclass(frozen=True)
-class Brakes:
-    """Each arm's path deceleration within its joint limits, and the fastest rates it can still stop from.
+class Clocks:
+    """Each arm's plan as a re-timeable law: how fast its clock rate may change within its joint limits.
 
-    Along the path ``qdd = q''(s) sd^2 + q'(s) sdd``, so ``|qdd| <= |q''| sd^2 + |q'| |sdd|``:
-    a path deceleration (or acceleration) of ``D(s, sd) = min_j (A_j - |q''_j| sd^2) / |q'_j|``
-    keeps every joint within its limit ``A_j``. Where the path's curvature
-    leaves no room at that rate (the bound is not positive), :data:`BRAKE_FLOOR`
-    of ``min_j A_j / |q'_j|`` is used instead, and the replayed joint
-    accelerations show it.
+    A replayed arm runs its planned path law on its own clock: ``s = s_i(theta)``
+    with ``dtheta/dt = c`` in ``[0, 1]``. Its joints then move with
+    ``qd = c v(theta)`` and ``qdd = c^2 a(theta) + v(theta) dc/dt``, ``v`` and ``a``
+    the planned joint rates and accelerations. The plan keeps ``|a_j| <= A_j``
+    and ``c <= 1``, so ``|qd_j| <= V_j`` always, and ``|qdd_j| <= A_j`` holds
+    whenever ``-(A_j + c^2 a_j sgn v_j) / |v_j| <= dc/dt <= (A_j - c^2 a_j sgn v_j) / |v_j|``,
+    an interval that always holds 0: stopping, waiting and restarting are time
+    scalings of the arm's own planned law that keep every joint within its limits.
 
     Parameters
     ----------
-    grid : ndarray, shape (G,)
-        Path positions, uniform on [0, 1].
-    steep, bend : ndarray, shape (2, G, 2)
-        ``|q'|`` and ``|q''|`` of arm, position, joint.
+    table : PlanTable
+    speed : ndarray, shape (K, 2, 2)
+        Largest ``|v_j|`` over the plan times one replay step may cover from
+        each table time (index, arm, joint), rad/s.
+    push, pull : ndarray, shape (K, 2, 2)
+        Largest and least ``a_j sgn v_j`` over the same window, rad/s^2.
     limit : ndarray, shape (2, 2)
         Acceleration limit of arm, joint, rad/s^2.
+    rest_end : ndarray of int, shape (K, 2)
+        Table index at which the plan leaves the position it has at each index.
     """
 
-    grid: FloatArray
-    steep: FloatArray
-    bend: FloatArray
+    table: PlanTable
+    speed: FloatArray
+    push: FloatArray
+    pull: FloatArray
     limit: FloatArray
+    rest_end: NDArray[np.int_]
 
     @classmethod
-    def of(cls, scenario: Scenario) -> Brakes:
-        grid = np.linspace(0.0, 1.0, BRAKE_GRID)
-        parts = [robot.evaluate(grid) for robot in scenario.robots]
-        steep = np.maximum(np.abs(np.stack([p[1] for p in parts])), 1e-12)
-        bend = np.abs(np.stack([p[2] for p in parts]))
+    def of(cls, scenario: Scenario, motion: Motion, step: float = REPLAY_STEP) -> Clocks:
+        table = PlanTable.of(motion)
+        _, v, a = joint_motion(scenario, table.s, table.sd, table.sdd)
+        v, a = v.reshape(-1, 2, 2), a.reshape(-1, 2, 2)
+        signed = a * np.sign(v)
+        # One replay step advances a clock by at most one step of plan time (c <= 1): the window ahead.
+        width = int(np.ceil(step / (table.t[1] - table.t[0]))) + 2
+        speed, push = _ahead(np.abs(v), width, np.max), _ahead(signed, width, np.max)
+        pull = _ahead(signed, width, np.min)
         limit = np.array([np.asarray(arm.acceleration_limit, dtype=float) for arm in scenario.arms])
-        return cls(grid, steep, bend, limit)
+        return cls(table, np.maximum(speed, 1e-12), push, pull, limit, _rest_ends(table.s))
 
-    def deceleration(self, arm: int, s: FloatArray, sd: FloatArray) -> FloatArray:
-        """``D(s, sd)`` of arm ``arm`` at positions ``s`` and rates ``sd`` (same shape), 1/s^2."""
-        g = np.clip(np.rint(s * (len(self.grid) - 1)).astype(int), 0, len(self.grid) - 1)
-        limit = self.limit[arm]
-        room = ((limit - self.bend[arm, g] * np.asarray(sd)[..., None] ** 2) / self.steep[arm, g]).min(axis=-1)
-        floor = BRAKE_FLOOR * (limit / self.steep[arm, g]).min(axis=-1)
-        return np.maximum(room, floor)
+    def rate_change(self, k: NDArray[np.int_], c: FloatArray, share: float) -> tuple[FloatArray, FloatArray]:
+        """Least and largest ``dc/dt`` (1/s^2) at table indices ``k`` and clock rates ``c`` (each (n, 2)).
 
-    def stopping_curve(self, arm: int, stop: float) -> FloatArray:
-        """Fastest rate at each grid position from which arm ``arm`` brakes to rest by ``stop``, shape (G,), 1/s.
-
-        Integrated backward from rest at ``stop``: ``d(sd^2)/ds = -2 D``, with ``D``
-        taken at the larger rate of each step (it falls as the rate grows),
-        so the curve errs on the slow side. Zero at and beyond ``stop``.
+        Within ``share`` of every joint's limit over the window ahead; the least is <= 0 <= the largest.
         """
-        # A plain loop over Python floats: the integration is sequential, and numpy per step would dominate.
-        steep, bend = self.steep[arm].tolist(), self.bend[arm].tolist()
-        limit = self.limit[arm].tolist()
+        arms = np.arange(2)
+        limit = share * self.limit[None, :, :]
+        speed, c2 = self.speed[k, arms], (c * c)[..., None]
+        low = -((limit + c2 * self.pull[k, arms]) / speed).min(axis=-1)
+        high = ((limit - c2 * self.push[k, arms]) / speed).min(axis=-1)
+        return np.minimum(low, 0.0), np.maximum(high, 0.0)
 
-        def decel(g: int, rate: float) -> float:
-            room = min((limit[j] - bend[g][j] * rate * rate) / steep[g][j] for j in (0, 1))
-            return max(room, BRAKE_FLOOR * min(limit[j] / steep[g][j] for j in (0, 1)))
+    def stopping_curve(self, arm: int, stop: int) -> FloatArray:
+        """Fastest clock rate at each table index from which arm ``arm`` stops by index ``stop``, shape (K,).
 
-        curve = np.zeros(len(self.grid))
-        last = int(np.floor(stop * (len(self.grid) - 1) + 1e-9))
-        ds = float(self.grid[1] - self.grid[0])
-        rate = float(np.sqrt(2.0 * decel(last, 0.0) * max(stop - float(self.grid[last]), 0.0)))
-        curve[last] = rate
-        for g in range(last - 1, -1, -1):
-            guess = (rate * rate + 2.0 * decel(g, rate) * ds) ** 0.5
-            rate = (rate * rate + 2.0 * decel(g, guess) * ds) ** 0.5
-            curve[g] = rate
+        Integrated backward from rest: ``d(c^2)/dtheta = -2 D`` with ``D`` the
+        braking :meth:`rate_change` allows at :data:`CURVE_SHARE` of the
+        limits, taken at the larger rate of each step and the smaller
+        of a step's two ends, so the curve errs on the slow side. ``inf``
+        where it exceeds 1 (the clock never runs faster), 0 beyond ``stop``.
+        """
+        dt = float(self.table.t[1] - self.table.t[0])
+        curve = np.zeros(len(self.table.t))
+        curve[:stop] = np.inf
+        rate = 0.0
+        for k in range(stop - 1, -1, -1):
+            index = np.array([[k, k], [k + 1, k + 1]])
+            guess = float(np.sqrt(rate * rate + 2.0 * self._brake(index, rate, arm) * dt))
+            rate = float(np.sqrt(rate * rate + 2.0 * self._brake(index, guess, arm) * dt))
+            if rate > 1.0:
+                break
+            curve[k] = rate
         return curve
+
+    def _brake(self, index: NDArray[np.int_], rate: float, arm: int) -> float:
+        """Least braking (>= 0, 1/s^2) of arm ``arm`` at ``CURVE_SHARE`` over the table indices ``index`` (2, 2)."""
+        low, _ = self.rate_change(np.minimum(index, len(self.table.t) - 1), np.full((2, 2), rate), CURVE_SHARE)
+        return float(-low[:, arm].max())
+
+
+def _ahead(values: FloatArray, width: int, reduce: Callable[..., FloatArray]) -> FloatArray:
+    """``reduce`` of ``values`` (K, ...) over indices ``k .. k + width - 1`` (the last value repeated past the end)."""
+    padded = np.concatenate([values, np.repeat(values[-1:], width - 1, axis=0)])
+    return reduce(np.stack([padded[j : j + len(values)] for j in range(width)]), axis=0)
+
+
+def _rest_ends(s: FloatArray) -> NDArray[np.int_]:
+    """Per table index and arm, the first index at or after it where the plan has moved on from its position."""
+    moves = np.vstack([s[1:] > s[:-1], np.ones((1, 2), dtype=bool)])
+    index = np.where(moves, np.arange(len(s))[:, None], len(s) - 1)
+    return np.minimum.accumulate(index[::-1], axis=0)[::-1]
 
 
 def replay(
@@ -586,143 +621,180 @@ def replay(
 ) -> Replay:
     """Run both arms under timing faults, timed (``conditions=None``) or with handshakes, all runs at once.
 
-    Timed, each arm follows its planned law ``s_i(theta)`` on its own clock
-    ``theta``, which runs at the fault's rate (0 before a late start and in a
-    pause, the share when slowed). With handshakes an arm also keeps its rate
-    below the :meth:`Brakes.stopping_curve` of the nearest wait point ahead
-    whose condition is unmet: when its next step would break that, it brakes
-    at ``D(s, sd)`` instead (within its joint limits) and stops at or before
-    the wait point (clamped there against rounding). Once the condition holds
-    it accelerates at ``D`` back up to its planned rate at that ``s`` and
-    rejoins its clock there. Braking and catching up keep the joints within
-    their acceleration limits, but the path acceleration jumps where an arm
-    rejoins its clock: the replayed accelerations (finite differences of the
-    rates) exceed the limits there by up to about 45 % for single 1 ms
-    samples on the bundled cells. Faults themselves (a pause) stop an arm at once.
+    Each arm runs its planned law on its own clock (:class:`Clocks`), whose
+    rate ``c`` follows the fault's target (0 before a late start and in a
+    pause, its share of speed otherwise) as fast as the arm's joint limits let
+    it: a pause brakes the arm to rest within its limits and restarts it the
+    same way. With handshakes an arm also keeps ``c`` under the stopping curve
+    of the nearest wait point ahead whose condition is unmet, so it can always
+    stop there; it never passes one. An arm with handshakes that has fallen
+    behind the cell's clock skips what it needs of a planned rest (the
+    conditions keep it safe whatever its timing); timed arms never do.
 
     Returns
     -------
     Replay
     """
-    table = PlanTable.of(motion)
-    brakes = Brakes.of(scenario)
-    rules = _rules(conditions or [], brakes)
+    clocks = Clocks.of(scenario, motion, step)
+    rules = _rules(conditions or [], clocks)
+    table = clocks.table
     n = faults.runs
-    horizon = motion.duration / faults.share.min() + faults.lost_time().max() + 2.0 * motion.duration + 1.0
-    steps = int(np.ceil(horizon / step)) + 1
-    theta, s, sd = np.zeros((n, 2)), np.zeros((n, 2)), np.zeros((n, 2))
-    clock = np.ones((n, 2), dtype=bool)
-    states_s, states_sd = [s.copy()], [sd.copy()]
+    horizon = motion.duration / faults.share.min() + 2.0 * faults.lost_time().max() + 2.0 * motion.duration + 1.0
+    # The plan starts at rest, where the clock's rate moves no joint: it starts at the fault's rate.
+    theta, c = np.zeros((n, 2)), faults.rate(0.0)
+    states = [_state(table, theta, c, np.zeros((n, 2)))]
     waits, stops = np.zeros((n, 2)), np.zeros((n, 2), dtype=int)
-    was_braking = np.zeros((n, 2), dtype=bool)
-    for k in range(1, steps):
+    for k in range(1, int(np.ceil(horizon / step)) + 1):
         rate = faults.rate((k - 1) * step)
-        limit, ceiling = _limits(rules, brakes, s)
-        moving = sd > 0.0
-        theta, s, sd, clock, braking = _step(table, brakes, theta, s, sd, clock, rate, limit, ceiling, step)
-        stops += braking & moving & ~was_braking
-        was_braking = braking & moving
-        # Standing off its clock with a wait point ahead and no fault holding it: waiting for a handshake.
-        waits += step * ((sd == 0.0) & ~clock & np.isfinite(limit) & (rate > 0.0))
-        states_s.append(s.copy())
-        states_sd.append(sd.copy())
-        if np.all(s >= 1.0 - DONE):
+        s = states[-1][0]
+        stop, ceiling = _guard(rules, s)
+        theta, c_new, change = _advance(clocks, theta, c, rate, stop, ceiling, step)
+        if conditions is not None:
+            theta = _skip_rest(clocks, theta, np.minimum(k * step, stop))
+        # At rest with a wait point ahead and no fault holding it: waiting for a handshake.
+        held = (c_new <= RESTING) & np.isfinite(stop) & (rate > 0.0)
+        stops += held & (c > RESTING)
+        waits += step * (held & (c <= RESTING))
+        c = c_new
+        states.append(_state(table, theta, c, change))
+        if np.all(states[-1][0] >= 1.0 - DONE):
             break
-    return _finish(scenario, step, np.array(states_s), np.array(states_sd), waits, stops)
+    s_all, sd_all, sdd_all = (np.array(column) for column in zip(*states, strict=True))
+    return _finish(scenario, step, s_all, sd_all, sdd_all, waits, stops)
 
 
 #: An arm within this of s = 1 has arrived (the plan tables end there to rounding).
 DONE = 1e-9
 
 
-def _rules(conditions: list[Handshake], brakes: Brakes) -> list[tuple[FloatArray, FloatArray, FloatArray]]:
-    """Per arm (0, 1): wait points (h,), the other arm's positions to reach (h,), and stopping curves (h, G)."""
+@dataclass(frozen=True)
+class _Rule:
+    """One arm's handshakes: wait points (h,), the other arm's positions to reach (h,), the table index it must
+    not pass at each (h,), s, its stopping curves (h, K) and the table's time step, s."""
+
+    wait: FloatArray
+    passed: FloatArray
+    stop: FloatArray
+    curves: FloatArray
+    spacing: float
+
+
+def _rules(conditions: list[Handshake], clocks: Clocks) -> list[_Rule]:
+    """Per arm (0, 1), its handshakes with the stopping curves of their wait points."""
     rules = []
     for arm in (1, 2):
         mine = [c for c in conditions if c.waiting == arm]
-        curves = np.array([brakes.stopping_curve(arm - 1, c.wait_s) for c in mine]).reshape(len(mine), len(brakes.grid))
-        rules.append((np.array([c.wait_s for c in mine]), np.array([c.passed_s for c in mine]), curves))
+        # The last plan time at the wait point: the clock may run through a planned rest there.
+        wait = np.array([c.wait_s for c in mine])
+        stop = np.minimum(clocks.table.last(arm - 1, wait), clocks.table.t[-1])
+        spacing = float(clocks.table.t[1] - clocks.table.t[0])
+        index = np.floor(stop / spacing + 1e-9).astype(int)
+        curves = np.zeros((len(mine), len(clocks.table.t)))
+        for row, i in enumerate(index):
+            curves[row] = clocks.stopping_curve(arm - 1, int(i))
+        rules.append(_Rule(wait, np.array([c.passed_s for c in mine]), index * spacing, curves, spacing))
     return rules
 
 
-def _limits(
-    rules: list[tuple[FloatArray, FloatArray, FloatArray]], brakes: Brakes, s: FloatArray
-) -> tuple[FloatArray, Callable[[FloatArray], FloatArray]]:
-    """Nearest unmet wait point ahead of each arm (``inf``: none), (n, 2), and the rate ceiling it sets at any ``s``."""
-    limit = np.full(s.shape, np.inf)
+def _guard(rules: list[_Rule], s: FloatArray) -> tuple[FloatArray, Callable[[FloatArray], FloatArray]]:
+    """The plan time each arm must not pass for the nearest unmet wait point ahead (``inf``: none), (n, 2),
+    and the clock-rate ceiling that sets at any plan times (n, 2)."""
+    stop = np.full(s.shape, np.inf)
     chosen = np.full(s.shape, -1)
-    for arm, (wait, passed, _) in enumerate(rules):
-        if not len(wait):
+    for arm, rule in enumerate(rules):
+        if not len(rule.wait):
             continue
-        unmet = s[:, 1 - arm, None] < passed[None, :]
-        ahead = wait[None, :] >= s[:, arm, None] - 1e-9
-        candidates = np.where(unmet & ahead, wait[None, :], np.inf)
-        limit[:, arm] = candidates.min(axis=1)
-        chosen[:, arm] = np.where(np.isfinite(limit[:, arm]), candidates.argmin(axis=1), -1)
+        unmet = s[:, 1 - arm, None] < rule.passed[None, :]
+        ahead = rule.wait[None, :] >= s[:, arm, None] - DONE
+        candidates = np.where(unmet & ahead, rule.wait[None, :], np.inf)
+        chosen[:, arm] = np.where(np.isfinite(candidates.min(axis=1)), candidates.argmin(axis=1), -1)
+        stop[:, arm] = np.where(chosen[:, arm] >= 0, rule.stop[np.maximum(chosen[:, arm], 0)], np.inf)
 
-    def ceiling(at: FloatArray) -> FloatArray:
-        top = np.full(at.shape, np.inf)
-        last = len(brakes.grid) - 1
-        for arm, (_, _, curves) in enumerate(rules):
+    def ceiling(theta: FloatArray) -> FloatArray:
+        top = np.full(theta.shape, np.inf)
+        for arm, rule in enumerate(rules):
             active = chosen[:, arm] >= 0
             if not active.any():
                 continue
-            x = np.clip(at[active, arm], 0.0, 1.0) * last
-            g = np.minimum(np.floor(x).astype(int), last - 1)
-            rows = curves[chosen[active, arm]]
-            # The curve falls with s: its value at the cell's far end is a safe ceiling inside the cell.
-            top[active, arm] = rows[np.arange(len(g)), g + 1]
+            # The curve falls with theta: its value at the cell's far end is a safe ceiling inside the cell.
+            g = np.minimum(np.ceil(theta[active, arm] / rule.spacing - 1e-9).astype(int), rule.curves.shape[1] - 1)
+            top[active, arm] = rule.curves[chosen[active, arm], g]
         return top
 
-    return limit, ceiling
+    return stop, ceiling
 
 
-def _step(
-    table: PlanTable,
-    brakes: Brakes,
+def _advance(
+    clocks: Clocks,
     theta: FloatArray,
-    s: FloatArray,
-    sd: FloatArray,
-    clock: NDArray[np.bool_],
+    c: FloatArray,
     rate: FloatArray,
-    limit: FloatArray,
+    stop: FloatArray,
     ceiling: Callable[[FloatArray], FloatArray],
     step: float,
-) -> tuple[FloatArray, FloatArray, FloatArray, NDArray[np.bool_], NDArray[np.bool_]]:
-    """One simulation step of every run: on the clock, catching up to it, or braking for a wait point."""
-    decel = np.column_stack([brakes.deceleration(i, s[:, i], sd[:, i]) for i in range(2)])
-    ahead = theta + rate * step
-    s_clock, sd_clock = _on_plan(table, ahead, rate)
-    # Off the clock: accelerate at D toward the plan's rate at this s, and rejoin the clock on reaching it.
-    target = _on_plan(table, _plan_time(table, s), rate)[1]
-    sd_free = np.minimum(sd + decel * step, target)
-    s_free = s + 0.5 * (sd + sd_free) * step
-    rejoin = ~clock & (sd + decel * step >= target)
-    s_next, sd_next = np.where(clock, s_clock, s_free), np.where(clock, sd_clock, sd_free)
-    safe = (sd_next <= ceiling(s_next)) & (s_next <= limit)
-    sd_brake = np.maximum(sd - decel * step, 0.0)
-    s_brake = np.minimum(s + 0.5 * (sd + sd_brake) * step, np.maximum(limit, s))
-    s_new, sd_new = np.where(safe, s_next, s_brake), np.where(safe, sd_next, sd_brake)
-    clock_new = (clock | rejoin) & safe
-    theta_new = np.where(clock & safe, ahead, np.where(clock_new, _plan_time(table, s_new), theta))
-    return theta_new, np.minimum(s_new, 1.0), sd_new, clock_new, ~safe
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """One step of every arm's clock: toward the fault's rate, braking where a wait point needs it.
+
+    The clock rate changes at a constant ``dc/dt`` over the step within
+    :meth:`Clocks.rate_change`; where the step would leave the rate above the
+    stopping curve (or pass the wait point), the arm brakes as hard as the
+    limits allow instead. Returns the new clock, its rate and the ``dc/dt`` used.
+    """
+    spacing = clocks.table.t[1] - clocks.table.t[0]
+    k = np.clip((theta / spacing).astype(int), 0, len(clocks.table.t) - 1)
+    change = _rate_change(clocks, k, c, rate, step)
+    low = _rate_change(clocks, k, c, np.zeros_like(c), step)
+    c_next = np.maximum(c + change * step, 0.0)
+    theta_next = theta + 0.5 * (c + c_next) * step
+    braking = (c_next > ceiling(theta_next)) | (theta_next > stop)
+    brake = np.maximum(c + low * step, 0.0)
+    change = np.where(braking, (brake - c) / step, (c_next - c) / step)
+    c_next = np.where(braking, brake, c_next)
+    # The clamp is the guarantee (an arm never passes its wait point); the curves keep it from binding.
+    theta_next = np.minimum(theta + 0.5 * (c + c_next) * step, np.minimum(stop, clocks.table.t[-1]))
+    return theta_next, c_next, change
 
 
-def _on_plan(table: PlanTable, theta: FloatArray, rate: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Planned ``s`` at clock ``theta`` and the rate at clock rate ``rate``, each (n, 2)."""
-    s = np.column_stack([np.interp(theta[:, i], table.t, table.s[:, i]) for i in range(2)])
-    sd = np.column_stack([np.interp(theta[:, i], table.t, table.sd[:, i]) for i in range(2)])
-    return s, sd * rate
+def _rate_change(clocks: Clocks, k: NDArray[np.int_], c: FloatArray, target: FloatArray, step: float) -> FloatArray:
+    """The ``dc/dt`` (n, 2) of one step from rate ``c`` toward ``target`` within the limits at both ends of the step.
+
+    The bounds of :meth:`Clocks.rate_change` move with ``c^2``; they are read
+    at the rate now and at the rate the first reading reaches, and the
+    tighter is kept: over a step between the two the limits then hold.
+    """
+    low, high = clocks.rate_change(k, c, CLOCK_SHARE)
+    first = np.clip((target - c) / step, low, high)
+    low2, high2 = clocks.rate_change(k, np.maximum(c + first * step, 0.0), CLOCK_SHARE)
+    return np.clip((target - c) / step, np.maximum(low, low2), np.minimum(high, high2))
 
 
-def _plan_time(table: PlanTable, s: FloatArray) -> FloatArray:
-    """Last plan time each arm is at ``s`` (n, 2), s: an arm rejoining its clock skips a planned rest there,
-    which the handshake it stopped for has replaced (a planned start delay would otherwise be waited twice)."""
-    return np.column_stack([np.clip(table.last(i, s[:, i]), 0.0, table.t[-1]) for i in range(2)])
+def _skip_rest(clocks: Clocks, theta: FloatArray, now: FloatArray) -> FloatArray:
+    """Each arm in a planned rest skips it up to plan time ``now`` ((n, 2), s): its position does not change,
+    and the plan is at rest at both ends, so its joints stay within their limits."""
+    spacing = clocks.table.t[1] - clocks.table.t[0]
+    k = np.clip((theta / spacing).astype(int), 0, len(clocks.table.t) - 1)
+    end = clocks.table.t[np.take_along_axis(clocks.rest_end, k, axis=0)]
+    return np.maximum(theta, np.minimum(end, now))
+
+
+def _state(table: PlanTable, theta: FloatArray, c: FloatArray, change: FloatArray) -> tuple[FloatArray, ...]:
+    """``s``, ``ds/dt`` and ``d2s/dt2`` (n, 2) of arms at plan times ``theta`` with clock rates ``c`` changing
+    at ``change`` (1/s^2)."""
+    s, sd, sdd = (
+        np.column_stack([np.interp(theta[:, i], table.t, column[:, i]) for i in range(2)])
+        for column in (table.s, table.sd, table.sdd)
+    )
+    return s, sd * c, sdd * c * c + sd * change
 
 
 def _finish(
-    scenario: Scenario, step: float, s: FloatArray, sd: FloatArray, waits: FloatArray, stops: NDArray[np.int_]
+    scenario: Scenario,
+    step: float,
+    s: FloatArray,
+    sd: FloatArray,
+    sdd: FloatArray,
+    waits: FloatArray,
+    stops: NDArray[np.int_],
 ) -> Replay:
     t: FloatArray = step * np.arange(len(s), dtype=float)
     at_goal = np.all(s >= 1.0 - DONE, axis=2)
@@ -730,7 +802,7 @@ def _finish(
     # Clearance on the exact geometry every other step (2 ms at the default step): the arms move little between.
     sampled = s[::2]
     margin = scenario.margin(sampled[..., 0], sampled[..., 1]).min(axis=0)
-    return Replay(t, s, sd, margin + scenario.clearance, done, waits, stops)
+    return Replay(t, s, sd, sdd, margin + scenario.clearance, done, waits, stops)
 
 
 def interlock_handshakes(chart: CoordinationChart, motion: Motion, first: int) -> list[Handshake]:
