@@ -61,30 +61,39 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _delay(text: str) -> tuple[int, float]:
-    from schedule.execution import parse_delay
+def _fault(flag: str):
+    """The argparse type of one ``replay`` fault flag (a one-sentence error naming the flag and the value)."""
+    from schedule.execution import parse_fault
 
-    try:
-        return parse_delay(text)
-    except ValueError as exc:
-        raise argparse.ArgumentTypeError(str(exc)) from None
+    def parse(text: str) -> tuple[int, tuple[float, ...]]:
+        try:
+            return parse_fault(flag, text)
+        except ValueError as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from None
+
+    return parse
 
 
 def _add_replay(commands) -> None:
-    """``replay``: solve, then run the schedule under late starts (timed, or with handshakes)."""
+    """``replay``: solve, then run the schedule under timing faults (timed, or with handshakes)."""
+    from schedule.execution import FAULT_FLAGS
+
     text = "replay the solved schedule under timing faults and write the replayed trajectory.csv"
     command = commands.add_parser("replay", help=text, description=text)
     command.add_argument(
         "scenario", nargs="?", type=Path, help="scenario TOML file (default: the built-in default scenario)"
     )
     command.add_argument("--out", type=Path, required=True, help="output folder")
-    command.add_argument(
-        "--delay",
-        action="append",
-        default=[],
-        type=_delay,
-        help="late start, ARM:SECONDS (robot2:0.2); repeatable",
-    )
+    examples = {"delay": "robot2:0.2", "pause": "robot1:0.4:0.1 (at 0.4 s, for 0.1 s)", "slow": "robot2:0.7"}
+    for flag, (fields, meaning) in FAULT_FLAGS.items():
+        command.add_argument(
+            f"--{flag}",
+            action="append",
+            default=[],
+            type=_fault(flag),
+            metavar=f"ROBOT:{fields}",
+            help=f"{meaning}, e.g. {examples[flag]}; repeatable",
+        )
     command.add_argument("--handshakes", action="store_true", help="stop at the handshakes' wait points when needed")
 
 
@@ -219,9 +228,11 @@ def _solve(scenario: Scenario, args: argparse.Namespace) -> int:
 
 
 def _replay(scenario: Scenario, args: argparse.Namespace) -> int:
-    from schedule.execution import replay_command
+    from schedule.execution import command_faults, describe_faults, replay_command
 
-    message, written = replay_command(scenario, args.out, args.delay, args.handshakes)
+    faults = command_faults(args.delay, args.pause, args.slow)
+    described = describe_faults(args.delay, args.pause, args.slow)
+    message, written = replay_command(scenario, args.out, faults, described, args.handshakes)
     print(message)
     _report(written)
     return 0

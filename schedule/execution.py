@@ -405,7 +405,7 @@ class Faults:
         Share of its planned speed each arm runs at, in (0, 1].
     pauses : ndarray, shape (n, 2, m, 2)
         Start (time since the cycle began) and length of up to ``m`` pauses per arm, s;
-        an arm in a pause stands still (its plan clock stops).
+        in a pause an arm brakes to rest within its limits and stays there (see :func:`replay`).
     """
 
     delay: FloatArray
@@ -831,28 +831,63 @@ def practice(scenario: Scenario, chart: CoordinationChart) -> tuple[Motion, list
     return motion, options[int(np.argmin(times))]
 
 
-def parse_delay(text: str) -> tuple[int, float]:
-    """``"robot2:0.2"`` -> ``(1, 0.2)``: the arm (0 or 1) and its late start, s.
+#: The ``coordchart replay`` fault flags: the fields after ``robotN:`` and what they are.
+FAULT_FLAGS = {"delay": ("SECONDS", "late start"), "pause": ("AT:FOR", "pause"), "slow": ("SHARE", "share of speed")}
+
+
+def parse_fault(flag: str, text: str) -> tuple[int, tuple[float, ...]]:
+    """One ``coordchart replay`` fault: ``--delay robot2:0.2``, ``--pause robot1:0.4:0.1``, ``--slow robot2:0.7``.
+
+    Returns the arm (0 or 1) and the numbers: the late start (s); the pause's
+    start time since the cycle began and its length (s); the share of speed.
 
     Raises
     ------
     ValueError
-        Not ``robot1:SECONDS`` or ``robot2:SECONDS`` with finite seconds >= 0.
+        One sentence naming the flag and the value.
     """
-    robot, _, seconds = text.partition(":")
+    fields, meaning = FAULT_FLAGS[flag]
+    robot, *parts = text.split(":")
     try:
-        delay = float(seconds)
+        numbers = tuple(float(part) for part in parts)
     except ValueError:
-        delay = np.nan
-    if robot not in ("robot1", "robot2") or not (np.isfinite(delay) and delay >= 0.0):
-        raise ValueError(f"--delay must look like robot2:0.2 (robot1 or robot2, seconds >= 0), got {text!r}")
-    return int(robot[-1]) - 1, delay
+        numbers = ()
+    valid = robot in ("robot1", "robot2") and len(numbers) == fields.count(":") + 1 and all(np.isfinite(numbers))
+    valid = valid and (0.0 < numbers[0] <= 1.0 if flag == "slow" else min(numbers) >= 0.0)
+    if not valid:
+        rule = "in (0, 1]" if flag == "slow" else "seconds >= 0"
+        raise ValueError(f"--{flag} must be robot1:{fields} or robot2:{fields} ({meaning}, {rule}), got {text!r}")
+    return int(robot[-1]) - 1, numbers
+
+
+def command_faults(delays: list, pauses: list, slows: list) -> Faults:
+    """One run of the parsed ``--delay``, ``--pause`` and ``--slow`` faults (:func:`parse_fault`); repeats of
+    ``--delay`` or ``--slow`` for one arm add up and multiply, each ``--pause`` is one more pause."""
+    faults = Faults.none()
+    for arm, (delay,) in delays:
+        faults.delay[0, arm] += delay
+    for arm, (share,) in slows:
+        faults.share[0, arm] *= share
+    per_arm = [[numbers for a, numbers in pauses if a == arm] for arm in (0, 1)]
+    table = np.zeros((1, 2, max(len(p) for p in per_arm), 2))
+    for arm, listed in enumerate(per_arm):
+        if listed:
+            table[0, arm, : len(listed)] = listed
+    return Faults(faults.delay, faults.share, table)
+
+
+def describe_faults(delays: list, pauses: list, slows: list) -> str:
+    """The faults in words, for the command's one line (``on time`` when there are none)."""
+    words = [f"robot{arm + 1} {d:g} s late" for arm, (d,) in delays]
+    words += [f"robot{arm + 1} paused {length:g} s at {at:g} s" for arm, (at, length) in pauses]
+    words += [f"robot{arm + 1} at {100 * share:g} % speed" for arm, (share,) in slows]
+    return ", ".join(words) or "on time"
 
 
 def replay_command(
-    scenario: Scenario | str | Path, out: Path, delays: list[tuple[int, float]], with_handshakes: bool
+    scenario: Scenario | str | Path, out: Path, faults: Faults, described: str, with_handshakes: bool
 ) -> tuple[str, list[Path]]:
-    """``coordchart replay``: solve, replay under late starts, write the replayed ``trajectory.csv``.
+    """``coordchart replay``: solve, replay under the faults, write the replayed ``trajectory.csv``.
 
     Returns
     -------
@@ -865,17 +900,13 @@ def replay_command(
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
     result = solve(scenario)
-    faults = Faults.none()
-    for arm, delay in delays:
-        faults.delay[0, arm] = delay
     conditions = handshakes(result.chart, result.best.motion) if with_handshakes else None
     run = replay(scenario, result.best.motion, faults, conditions)
     written = commit_all([(out / "trajectory.csv", trajectory_writer(run.trajectory(scenario)))])
-    late = ", ".join(f"robot{arm + 1} {delay:g} s late" for arm, delay in delays) or "on time"
     mode = f"with {len(conditions)} handshakes" if conditions is not None else "timed"
     safe = "clear" if run.min_clearance[0] >= scenario.clearance else "COLLIDES"
     message = (
-        f"{scenario.name}: {result.method} replayed {mode}, {late}: cycle time {run.cycle_time[0]:.4f} s "
+        f"{scenario.name}: {result.method} replayed {mode}, {described}: cycle time {run.cycle_time[0]:.4f} s "
         f"(plan {result.duration:.4f} s), min clearance {run.min_clearance[0]:.4g} "
         f"(required {scenario.clearance:g}, {safe}), waits {run.waits[0, 0]:.3f} s / {run.waits[0, 1]:.3f} s"
     )

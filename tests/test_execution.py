@@ -11,6 +11,7 @@ import pytest
 
 from schedule.execution import (
     PAIRS,
+    REPLAY_STEP,
     TABLE_STEP,
     Faults,
     PlanTable,
@@ -25,6 +26,7 @@ from schedule.export import commit_all, json_writer
 from schedule.motion import joint_motion
 from schedule.verify import link_surface_distance
 from tests.conftest import FEASIBLE, solved
+from tests.independent_check import POSITION_ROUNDING
 
 #: Random fault draws per bundled scenario (7 scenarios: over 1,000 in all).
 DRAWS = 143
@@ -250,3 +252,120 @@ def test_cli_replay_writes_the_replayed_trajectory(tmp_path, capsys):
     with pytest.raises(SystemExit) as exit_info:
         main(["replay", path, "--out", str(tmp_path), "--delay", "robot3:0.2"])
     assert exit_info.value.code == 2
+
+
+def finite_difference_ratios(scenario, trajectory) -> np.ndarray:
+    """Largest |velocity| and |acceleration| over the limits, per robot (2, 2), as tests/independent_check.py
+    reads them: divided differences of the positions, and the exported qd/qdd columns."""
+    dt = trajectory.t[1] - trajectory.t[0]
+    ratios = []
+    for i, arm in enumerate(scenario.arms):
+        q = trajectory.q[:, 2 * i : 2 * i + 2]
+        vlim, alim = np.asarray(arm.velocity_limit), np.asarray(arm.acceleration_limit)
+        velocity = (np.abs(np.diff(q, axis=0)) / dt - 2 * POSITION_ROUNDING / dt) / vlim
+        accel = (np.abs(np.diff(q, 2, axis=0)) / dt**2 - 4 * POSITION_ROUNDING / dt**2) / alim
+        exported = max(
+            (np.abs(trajectory.qd[:, 2 * i : 2 * i + 2]) / vlim).max(),
+            (np.abs(trajectory.qdd[:, 2 * i : 2 * i + 2]) / alim).max(),
+        )
+        ratios.append((max(velocity.max(), accel.max()), exported))
+    return np.array(ratios)
+
+
+def every_kind_of_fault(duration: float) -> Faults:
+    """On time, each arm 0.1 s late, each arm paused mid-motion, each arm at 70 % speed, and four random draws."""
+    n = 7
+    delay, share, pauses = np.zeros((n, 2)), np.ones((n, 2)), np.zeros((n, 2, 2, 2))
+    delay[1, 0] = delay[2, 1] = 0.1
+    pauses[3, 0, 0] = pauses[4, 1, 0] = (0.4 * duration, 0.1)
+    share[5, 0] = share[6, 1] = 0.7
+    random = Faults.random(np.random.default_rng(3), 4, duration)
+    return Faults(
+        np.vstack([delay, random.delay]), np.vstack([share, random.share]), np.concatenate([pauses, random.pauses])
+    )
+
+
+@pytest.mark.parametrize("name", FEASIBLE)
+def test_replayed_trajectories_keep_every_joint_within_its_limits(name):
+    result = solved(name)
+    motion, scenario = result.best.motion, result.scenario
+    faults = every_kind_of_fault(motion.duration)
+    for conditions in (None, list(conditions_of(name))):
+        runs = replay(scenario, motion, faults, conditions)
+        for run in range(faults.runs):
+            ratios = finite_difference_ratios(scenario, runs.trajectory(scenario, run))
+            assert ratios.max() <= 1.0, (conditions is not None, run, ratios)
+    # A pause stops the arm within its limits, so it still travels its braking distance after the pause begins.
+    paused = replay(scenario, motion, Faults(np.zeros((1, 2)), np.ones((1, 2)), faults.pauses[3:4]))
+    begins = round(0.4 * motion.duration / REPLAY_STEP)
+    assert paused.s[begins + 5, 0, 0] > paused.s[begins, 0, 0]
+
+
+def test_cli_replay_injects_pauses_and_slowed_arms_within_the_limits(tmp_path, capsys):
+    from chart import bundled_scenario_path
+    from schedule.cli import main
+    from schedule.export import read_trajectory
+
+    path = str(bundled_scenario_path("swap_b"))
+    faults = ["--delay", "robot2:0.05", "--pause", "robot1:0.3:0.2", "--pause", "robot1:0.9:0.1"]
+    faults += ["--slow", "robot2:0.8"]
+    assert main(["replay", path, "--out", str(tmp_path), *faults, "--handshakes"]) == 0
+    line = capsys.readouterr().out
+    assert "robot1 paused 0.2 s at 0.3 s" in line and "robot2 at 80 % speed" in line and "clear" in line
+    trajectory = read_trajectory(tmp_path / "trajectory.csv")
+    scenario = solved("swap_b").scenario
+    assert finite_difference_ratios(scenario, trajectory).max() <= 1.0
+    # Slower and paused: longer than the plan by at least the pauses.
+    assert trajectory.t[-1] > solved("swap_b").duration + 0.3
+
+
+@pytest.mark.parametrize(
+    ("flag", "value"),
+    [
+        ("--pause", "robot1:0.4"),
+        ("--pause", "robot2:-1:0.1"),
+        ("--slow", "robot2:0"),
+        ("--slow", "robot1:1.5"),
+        ("--delay", "robot2:inf"),
+        ("--delay", "arm2:0.1"),
+    ],
+)
+def test_cli_replay_refuses_a_malformed_fault_in_one_sentence(tmp_path, capsys, flag, value):
+    from schedule.cli import main
+
+    with pytest.raises(SystemExit) as exit_info:
+        main(["replay", "--out", str(tmp_path / "out"), flag, value])
+    assert exit_info.value.code == 2
+    error = capsys.readouterr().err.strip().splitlines()[-1]
+    assert flag in error and repr(value) in error
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("name", FEASIBLE)
+def test_no_position_handshake_can_be_free_on_time_for_the_minimum_time_plan(name):
+    """Why handshakes cost time on time (see the module's docstring), on the exact geometry.
+
+    Some planned instant has the following arm so close below (or left of) a
+    chart obstacle that even braking at its full joint limits, with no loss to
+    the path's curvature, it could not stop short of the obstacle if the
+    leading arm stood still there. A position condition cannot tell "on time"
+    from "stopped just short of its passing point", so any set of handshakes
+    that keeps every execution safe must have the follower braking before this
+    instant on time too.
+    """
+    result = solved(name)
+    scenario, table = result.scenario, PlanTable.of(result.best.motion, 1e-3)
+    conflicts = 0
+    for arm in (0, 1):
+        s, sd = table.s[:, arm], table.sd[:, arm]
+        steep = np.maximum(np.abs(scenario.robots[arm].evaluate(s)[1]), 1e-12)
+        braking = (np.asarray(scenario.arms[arm].acceleration_limit)[None] / steep).min(axis=1)
+        reach = s[:, None] + (sd**2 / (2.0 * braking))[:, None] * np.linspace(0.0, 1.0, 50)[None]
+        other = np.repeat(table.s[:, 1 - arm, None], 50, axis=1)
+        pair = (reach, other) if arm == 0 else (other, reach)
+        conflicts += int((scenario.margin(np.minimum(pair[0], 1.0), np.minimum(pair[1], 1.0)) < 0.0).any(axis=1).sum())
+    assert conflicts > 0
+    # So the safe replay on time is slower than the plan, by less than the interlock practice loses.
+    on_time = replay(scenario, result.best.motion, Faults.none(), list(conditions_of(name))).cycle_time[0]
+    own, rule = practice(scenario, result.chart)
+    assert result.duration < on_time < replay(scenario, own, Faults.none(), rule).cycle_time[0]
