@@ -164,7 +164,10 @@ def _execution_table() -> None:
     from schedule.execution import execution_row
 
     print()
-    print("cycle times in s replayed at 1 ms: the chosen schedule with handshakes, and practice (interlock)")
+    print(
+        "cycle times in s replayed at 1 ms, each with its cost over the plan in ms: the chosen schedule with "
+        "handshakes, and practice (interlock)"
+    )
     print(
         "| scenario | plan | timing margin ms | handshakes | on time | robot1 +0.1 s | robot2 +0.1 s "
         "| interlock on time | interlock robot1 +0.1 s | interlock robot2 +0.1 s |"
@@ -175,7 +178,9 @@ def _execution_table() -> None:
             print(execution_row(solve(load_scenario(bundled_scenario_path(name)))), flush=True)
     print(
         "handshakes: 8 pairs per chart obstacle; interlock: each arm on its own optimal law, the waiting arm stops at "
-        "its zone until the other has left (the faster order)"
+        "its zone until the other has left (the faster order). On time the handshake schedule costs the braking "
+        "its follower needs wherever the plan passes an obstacle closer than its stopping distance: no position "
+        "handshake can be free there (tests/test_execution.py shows such an instant in every scenario)"
     )
 
 

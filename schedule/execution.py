@@ -10,12 +10,21 @@ A timed schedule is safe only while both arms run on time. Three tools:
 - :func:`replay`: a simulator of both arms under injected faults (late start,
   pauses, an arm slowed to a share of its speed), timed or with handshakes.
 
-A handshake is free on time only where the plan lets the other arm pass
-sooner than the waiting arm needs to stop: the waiting arm must start braking
-before the condition can hold. A minimum-time plan passes every chart
-obstacle as closely as its planning margin allows (its timing margin is a
-few microseconds), so on time its handshakes cost the braking at each
-critical passage; :func:`replay` measures it.
+Handshakes cannot be free on time for a minimum-time plan. A waiting arm
+knows only whether the other arm has passed its position, so it cannot tell
+"on time" from "paused for good just short of it" (the leader paused, the
+follower late enough to arrive after it), and must be able to stop before
+the obstacle in both. Where the plan runs the following arm closer to a
+chart obstacle than its stopping distance (a minimum-time plan does at its
+critical passages: its timing margin is a few microseconds), it must
+therefore brake on time too: no set of position conditions is both safe for
+every timing and free on time there. :func:`replay` measures what the
+braking costs (tests/test_execution.py shows such an instant on every
+bundled cell).
+
+Replayed arms stay within their joint limits: each runs its planned law on
+its own clock, whose rate changes only as fast as the limits allow
+(:class:`Clocks`).
 """
 
 from __future__ import annotations
@@ -239,8 +248,8 @@ class Handshake:
     slack : float
         Planned time between the ``until`` arm passing and the ``waiting`` arm
         leaving ``wait_s``, s. Negative: the plan itself enters the forbidden
-        quadrant, so on time the waiting arm stops here; below the arm's
-        stopping time it still slows here.
+        quadrant, so on time the waiting arm slows or stops here; below the
+        arm's stopping time it still slows here (see the module's docstring).
     """
 
     waiting: int
@@ -916,7 +925,8 @@ def replay_command(
 def execution_row(result: Result) -> str:
     """One ``make bench`` row: the plan, its margin, and its cycle times replayed with handshakes and as practice.
 
-    Each runs on time and with either arm 100 ms late; practice is :func:`practice`.
+    Each runs on time and with either arm 100 ms late; practice is :func:`practice`. Every cycle time is
+    followed by its cost over the plan, ms.
     """
     faults = Faults(np.array([[0.0, 0.0], [0.1, 0.0], [0.0, 0.1]]), np.ones((3, 2)), np.zeros((3, 2, 0, 2)))
     motion = result.best.motion
@@ -924,6 +934,6 @@ def execution_row(result: Result) -> str:
     guarded = replay(result.scenario, motion, faults, conditions).cycle_time
     own, rule = practice(result.scenario, result.chart)
     baseline = replay(result.scenario, own, faults, rule).cycle_time
-    cells = " | ".join(f"{v:.4f}" for v in (*guarded, *baseline))
+    cells = " | ".join(f"{v:.4f} ({1000 * (v - motion.duration):+.0f})" for v in (*guarded, *baseline))
     margin = 1000 * result.timing_margin
     return f"| {result.scenario.name} | {motion.duration:.4f} | {margin:.4f} | {len(conditions)} | {cells} |"

@@ -345,13 +345,18 @@ def test_cli_replay_refuses_a_malformed_fault_in_one_sentence(tmp_path, capsys, 
 def test_no_position_handshake_can_be_free_on_time_for_the_minimum_time_plan(name):
     """Why handshakes cost time on time (see the module's docstring), on the exact geometry.
 
-    Some planned instant has the following arm so close below (or left of) a
-    chart obstacle that even braking at its full joint limits, with no loss to
-    the path's curvature, it could not stop short of the obstacle if the
-    leading arm stood still there. A position condition cannot tell "on time"
-    from "stopped just short of its passing point", so any set of handshakes
-    that keeps every execution safe must have the follower braking before this
-    instant on time too.
+    Some planned instant ``theta`` has the following arm so close below (or
+    left of) a chart obstacle that even braking at its full joint limits with
+    no loss to the path's curvature, it could not stop short of the obstacle
+    if the leading arm stood still at its planned position. That situation is
+    a fault of the model: the leader pauses (for good) so that it comes to
+    rest at its plan position of ``theta``, and the follower starts late
+    enough to get there after it. Up to ``theta`` the follower then sees every
+    condition met at least as early in its own plan time as on time, so if on
+    time it never brakes, it does not brake here either, and collides.
+    Hence every safe set of position handshakes makes the follower brake on
+    time (replay's controller: braking depends only on which conditions are
+    met now).
     """
     result = solved(name)
     scenario, table = result.scenario, PlanTable.of(result.best.motion, 1e-3)
