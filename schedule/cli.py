@@ -9,6 +9,7 @@ run is written: every output of a run goes through one atomic commit.
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import warnings
 from pathlib import Path
@@ -61,9 +62,39 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
+#: The ``coordchart replay`` fault flags: the fields after ``robotN:`` and what they are.
+FAULT_FLAGS = {"delay": ("SECONDS", "late start"), "pause": ("AT:FOR", "pause"), "slow": ("SHARE", "share of speed")}
+
+
+def parse_fault(flag: str, text: str) -> tuple[int, tuple[float, ...]]:
+    """One ``coordchart replay`` fault: ``--delay robot2:0.2``, ``--pause robot1:0.4:0.1``, ``--slow robot2:0.7``.
+
+    Returns the arm (0 or 1) and the numbers: the late start (s); the pause's
+    start time since the cycle began and its length (s); the share of speed.
+
+    Raises
+    ------
+    ValueError
+        One sentence naming the flag and the value.
+    """
+    fields, meaning = FAULT_FLAGS[flag]
+    robot, *parts = text.split(":")
+    try:
+        numbers = tuple(float(part) for part in parts)
+    except ValueError:
+        numbers = ()
+    valid = robot in ("robot1", "robot2") and len(numbers) == fields.count(":") + 1
+    valid = valid and all(math.isfinite(v) for v in numbers)
+    valid = valid and (0.0 < numbers[0] <= 1.0 if flag == "slow" else min(numbers) >= 0.0)
+    if not valid:
+        rule = "in (0, 1]" if flag == "slow" else "seconds >= 0"
+        raise ValueError(f"--{flag} must be robot1:{fields} or robot2:{fields} ({meaning}, {rule}), got {text!r}")
+    return int(robot[-1]) - 1, numbers
+
+
+
 def _fault(flag: str):
     """The argparse type of one ``replay`` fault flag (a one-sentence error naming the flag and the value)."""
-    from schedule.execution import parse_fault
 
     def parse(text: str) -> tuple[int, tuple[float, ...]]:
         try:
@@ -76,8 +107,6 @@ def _fault(flag: str):
 
 def _add_replay(commands) -> None:
     """``replay``: solve, then run the schedule under timing faults (timed, or with handshakes)."""
-    from schedule.execution import FAULT_FLAGS
-
     text = "replay the solved schedule under timing faults and write the replayed trajectory.csv"
     command = commands.add_parser("replay", help=text, description=text)
     command.add_argument(

@@ -678,7 +678,7 @@ DONE = 1e-9
 
 @dataclass(frozen=True)
 class _Rule:
-    """One arm's handshakes: wait points (h,), the other arm's positions to reach (h,), the table index it must
+    """One arm's handshakes: wait points (h,), the other arm's positions to reach (h,), the plan time it must
     not pass at each (h,), s, its stopping curves (h, K) and the table's time step, s."""
 
     wait: FloatArray
@@ -840,37 +840,8 @@ def practice(scenario: Scenario, chart: CoordinationChart) -> tuple[Motion, list
     return motion, options[int(np.argmin(times))]
 
 
-#: The ``coordchart replay`` fault flags: the fields after ``robotN:`` and what they are.
-FAULT_FLAGS = {"delay": ("SECONDS", "late start"), "pause": ("AT:FOR", "pause"), "slow": ("SHARE", "share of speed")}
-
-
-def parse_fault(flag: str, text: str) -> tuple[int, tuple[float, ...]]:
-    """One ``coordchart replay`` fault: ``--delay robot2:0.2``, ``--pause robot1:0.4:0.1``, ``--slow robot2:0.7``.
-
-    Returns the arm (0 or 1) and the numbers: the late start (s); the pause's
-    start time since the cycle began and its length (s); the share of speed.
-
-    Raises
-    ------
-    ValueError
-        One sentence naming the flag and the value.
-    """
-    fields, meaning = FAULT_FLAGS[flag]
-    robot, *parts = text.split(":")
-    try:
-        numbers = tuple(float(part) for part in parts)
-    except ValueError:
-        numbers = ()
-    valid = robot in ("robot1", "robot2") and len(numbers) == fields.count(":") + 1 and all(np.isfinite(numbers))
-    valid = valid and (0.0 < numbers[0] <= 1.0 if flag == "slow" else min(numbers) >= 0.0)
-    if not valid:
-        rule = "in (0, 1]" if flag == "slow" else "seconds >= 0"
-        raise ValueError(f"--{flag} must be robot1:{fields} or robot2:{fields} ({meaning}, {rule}), got {text!r}")
-    return int(robot[-1]) - 1, numbers
-
-
 def command_faults(delays: list, pauses: list, slows: list) -> Faults:
-    """One run of the parsed ``--delay``, ``--pause`` and ``--slow`` faults (:func:`parse_fault`); repeats of
+    """One run of the parsed ``--delay``, ``--pause`` and ``--slow`` faults (``schedule.cli.parse_fault``); repeats of
     ``--delay`` or ``--slow`` for one arm add up and multiply, each ``--pause`` is one more pause."""
     faults = Faults.none()
     for arm, (delay,) in delays:

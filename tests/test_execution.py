@@ -183,13 +183,16 @@ def test_with_handshakes_no_random_fault_collides_and_every_run_finishes(name):
 def test_timed_replay_collides_once_a_late_start_exceeds_the_margin(name):
     result = solved(name)
     motion, scenario = result.best.motion, result.scenario
-    # Run 0 on time, run 1 robot 1 100 ms late, run 2 robot 2 100 ms late.
-    faults = Faults(np.array([[0.0, 0.0], [0.1, 0.0], [0.0, 0.1]]), np.ones((3, 2)), np.zeros((3, 2, 0, 2)))
+    # Run 0 on time, runs 1-2 robot 1 or 2 100 ms late, runs 3-4 one replay step late (the least late start
+    # the replay resolves, still over twice the margin).
+    delays = np.array([[0.0, 0.0], [0.1, 0.0], [0.0, 0.1], [REPLAY_STEP, 0.0], [0.0, REPLAY_STEP]])
+    faults = Faults(delays, np.ones((5, 2)), np.zeros((5, 2, 0, 2)))
     timed = replay(scenario, motion, faults)
     assert timed.min_clearance[0] >= scenario.clearance
     assert timed.cycle_time[0] == pytest.approx(motion.duration, abs=1.5e-3)
-    assert 0.1 > 2.0 * margin_of(name)
-    assert timed.min_clearance[1:].min() < scenario.clearance
+    assert REPLAY_STEP > 2.0 * margin_of(name)
+    assert timed.min_clearance[1:3].min() < scenario.clearance
+    assert timed.min_clearance[3:].min() < scenario.clearance
     guarded = replay(scenario, motion, faults, list(conditions_of(name)))
     assert guarded.min_clearance.min() >= scenario.clearance
 
