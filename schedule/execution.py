@@ -585,27 +585,31 @@ class Clocks:
 
         Integrated backward from rest: ``d(c^2)/dtheta = -2 D`` with ``D`` the
         braking :meth:`rate_change` allows at :data:`CURVE_SHARE` of the
-        limits, taken at the larger rate of each step and the smaller
-        of a step's two ends, so the curve errs on the slow side. ``inf``
+        limits, the least at a step's two rates and two ends, so the curve
+        errs on the slow side. ``inf``
         where it exceeds 1 (the clock never runs faster), 0 beyond ``stop``.
         """
         dt = float(self.table.t[1] - self.table.t[0])
         curve = np.zeros(len(self.table.t))
         curve[:stop] = np.inf
+        # A plain loop over Python floats: the integration is sequential, and numpy per step would dominate.
+        speed, pull = self.speed[:, arm].tolist(), self.pull[:, arm].tolist()
+        limit = (CURVE_SHARE * self.limit[arm]).tolist()
+        last = len(speed) - 1
+
+        def brake(k: int, rate: float) -> float:
+            ends = (k, min(k + 1, last))
+            return min((limit[j] + rate * rate * pull[e][j]) / speed[e][j] for e in ends for j in (0, 1))
+
         rate = 0.0
         for k in range(stop - 1, -1, -1):
-            index = np.array([[k, k], [k + 1, k + 1]])
-            guess = float(np.sqrt(rate * rate + 2.0 * self._brake(index, rate, arm) * dt))
-            rate = float(np.sqrt(rate * rate + 2.0 * self._brake(index, guess, arm) * dt))
+            guess = (rate * rate + 2.0 * max(brake(k, rate), 0.0) * dt) ** 0.5
+            # D moves with c^2 either way (the sign of a_j sgn v_j): the lesser at the step's two rates.
+            rate = (rate * rate + 2.0 * max(min(brake(k, rate), brake(k, guess)), 0.0) * dt) ** 0.5
             if rate > 1.0:
                 break
             curve[k] = rate
         return curve
-
-    def _brake(self, index: NDArray[np.int_], rate: float, arm: int) -> float:
-        """Least braking (>= 0, 1/s^2) of arm ``arm`` at ``CURVE_SHARE`` over the table indices ``index`` (2, 2)."""
-        low, _ = self.rate_change(np.minimum(index, len(self.table.t) - 1), np.full((2, 2), rate), CURVE_SHARE)
-        return float(-low[:, arm].max())
 
 
 def _ahead(values: FloatArray, width: int, reduce: Callable[..., FloatArray]) -> FloatArray:
