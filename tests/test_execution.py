@@ -174,6 +174,8 @@ def test_with_handshakes_no_random_fault_collides_and_every_run_finishes(name):
     faults = Faults.random(np.random.default_rng(zlib.crc32(name.encode())), DRAWS, motion.duration)
     runs = replay(result.scenario, motion, faults, list(conditions_of(name)))
     assert runs.min_clearance.min() >= result.scenario.clearance
+    # Every sample of every run respects every condition: the staircase argument is what keeps them clear.
+    assert not forbidden(conditions_of(name), runs.s[..., 0], runs.s[..., 1]).any()
     assert np.all(np.isfinite(runs.cycle_time))
     # Every run is at least as long as its plan slowed by its faults could be.
     assert np.all(runs.cycle_time >= motion.duration - 1e-3)
