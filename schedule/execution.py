@@ -844,7 +844,11 @@ def practice(scenario: Scenario, chart: CoordinationChart) -> tuple[Motion, list
     return motion, options[int(np.argmin(times))]
 
 
-def command_faults(delays: list, pauses: list, slows: list) -> Faults:
+#: One parsed command-line fault: the arm (0 or 1) and its numbers (``schedule.cli.parse_fault``).
+Fault = tuple[int, tuple[float, ...]]
+
+
+def command_faults(delays: list[Fault], pauses: list[Fault], slows: list[Fault]) -> Faults:
     """One run of the parsed ``--delay``, ``--pause`` and ``--slow`` faults (``schedule.cli.parse_fault``); repeats of
     ``--delay`` or ``--slow`` for one arm add up and multiply, each ``--pause`` is one more pause."""
     faults = Faults.none()
@@ -860,7 +864,7 @@ def command_faults(delays: list, pauses: list, slows: list) -> Faults:
     return Faults(faults.delay, faults.share, table)
 
 
-def describe_faults(delays: list, pauses: list, slows: list) -> str:
+def describe_faults(delays: list[Fault], pauses: list[Fault], slows: list[Fault]) -> str:
     """The faults in words, for the command's one line (``on time`` when there are none)."""
     words = [f"robot{arm + 1} {d:g} s late" for arm, (d,) in delays]
     words += [f"robot{arm + 1} paused {length:g} s at {at:g} s" for arm, (at, length) in pauses]
