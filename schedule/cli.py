@@ -9,6 +9,7 @@ run is written: every output of a run goes through one atomic commit.
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import warnings
 from pathlib import Path
@@ -61,30 +62,67 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _delay(text: str) -> tuple[int, float]:
-    from schedule.execution import parse_delay
+#: The ``coordchart replay`` fault flags: the fields after ``robotN:`` and what they are.
+FAULT_FLAGS = {"delay": ("SECONDS", "late start"), "pause": ("AT:FOR", "pause"), "slow": ("SHARE", "share of speed")}
 
+
+def parse_fault(flag: str, text: str) -> tuple[int, tuple[float, ...]]:
+    """One ``coordchart replay`` fault: ``--delay robot2:0.2``, ``--pause robot1:0.4:0.1``, ``--slow robot2:0.7``.
+
+    Returns the arm (0 or 1) and the numbers: the late start (s); the pause's
+    start time since the cycle began and its length (s); the share of speed.
+
+    Raises
+    ------
+    ValueError
+        One sentence naming the flag and the value.
+    """
+    fields, meaning = FAULT_FLAGS[flag]
+    robot, *parts = text.split(":")
     try:
-        return parse_delay(text)
-    except ValueError as exc:
-        raise argparse.ArgumentTypeError(str(exc)) from None
+        numbers = tuple(float(part) for part in parts)
+    except ValueError:
+        numbers = ()
+    valid = robot in ("robot1", "robot2") and len(numbers) == fields.count(":") + 1
+    valid = valid and all(math.isfinite(v) for v in numbers)
+    valid = valid and (0.0 < numbers[0] <= 1.0 if flag == "slow" else min(numbers) >= 0.0)
+    if not valid:
+        rule = "in (0, 1]" if flag == "slow" else "seconds >= 0"
+        raise ValueError(f"--{flag} must be robot1:{fields} or robot2:{fields} ({meaning}, {rule}), got {text!r}")
+    return int(robot[-1]) - 1, numbers
+
+
+
+def _fault(flag: str):
+    """The argparse type of one ``replay`` fault flag (a one-sentence error naming the flag and the value)."""
+
+    def parse(text: str) -> tuple[int, tuple[float, ...]]:
+        try:
+            return parse_fault(flag, text)
+        except ValueError as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from None
+
+    return parse
 
 
 def _add_replay(commands) -> None:
-    """``replay``: solve, then run the schedule under late starts (timed, or with handshakes)."""
+    """``replay``: solve, then run the schedule under timing faults (timed, or with handshakes)."""
     text = "replay the solved schedule under timing faults and write the replayed trajectory.csv"
     command = commands.add_parser("replay", help=text, description=text)
     command.add_argument(
         "scenario", nargs="?", type=Path, help="scenario TOML file (default: the built-in default scenario)"
     )
     command.add_argument("--out", type=Path, required=True, help="output folder")
-    command.add_argument(
-        "--delay",
-        action="append",
-        default=[],
-        type=_delay,
-        help="late start, ARM:SECONDS (robot2:0.2); repeatable",
-    )
+    examples = {"delay": "robot2:0.2", "pause": "robot1:0.4:0.1 (at 0.4 s, for 0.1 s)", "slow": "robot2:0.7"}
+    for flag, (fields, meaning) in FAULT_FLAGS.items():
+        command.add_argument(
+            f"--{flag}",
+            action="append",
+            default=[],
+            type=_fault(flag),
+            metavar=f"ROBOT:{fields}",
+            help=f"{meaning}, e.g. {examples[flag]}; repeatable",
+        )
     command.add_argument("--handshakes", action="store_true", help="stop at the handshakes' wait points when needed")
 
 
@@ -219,9 +257,11 @@ def _solve(scenario: Scenario, args: argparse.Namespace) -> int:
 
 
 def _replay(scenario: Scenario, args: argparse.Namespace) -> int:
-    from schedule.execution import replay_command
+    from schedule.execution import command_faults, describe_faults, replay_command
 
-    message, written = replay_command(scenario, args.out, args.delay, args.handshakes)
+    faults = command_faults(args.delay, args.pause, args.slow)
+    described = describe_faults(args.delay, args.pause, args.slow)
+    message, written = replay_command(scenario, args.out, faults, described, args.handshakes)
     print(message)
     _report(written)
     return 0
