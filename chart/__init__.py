@@ -1,13 +1,13 @@
 """coordchart's geometric half: arms, designated paths, virtual obstacles and the coordination chart.
 
-numpy only; plotting lives in :mod:`chart.plot` and imports matplotlib lazily.
+numpy only; plotting lives in :mod:`coordchart.chart.plot` and imports matplotlib lazily.
 """
 
-from chart.arm import Arm
-from chart.coordination import Connectivity, CoordinationChart, build_chart, monotone_reachable
-from chart.errors import CoordChartError, NoCoordinationError, PlanningError, ScenarioError, ScenarioWarning
-from chart.paths import CartesianPath, JointPath, arc_path, line_path, polyline_path
-from chart.scenario import (
+from coordchart.chart.arm import Arm
+from coordchart.chart.coordination import Connectivity, CoordinationChart, build_chart, monotone_reachable
+from coordchart.chart.errors import CoordChartError, NoCoordinationError, PlanningError, ScenarioError, ScenarioWarning
+from coordchart.chart.paths import CartesianPath, JointPath, arc_path, line_path, polyline_path
+from coordchart.chart.scenario import (
     Scenario,
     bundled_scenario_path,
     bundled_scenarios,
@@ -15,7 +15,7 @@ from chart.scenario import (
     load_scenario,
     parse_scenario,
 )
-from chart.virtual import (
+from coordchart.chart.virtual import (
     Obstacle,
     PointVirtualObstacle,
     VirtualObstacle,

@@ -14,8 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-
-from chart.types import ArrayLike, FloatArray
+from coordchart.chart.types import ArrayLike, FloatArray
 
 
 def unit(angle: ArrayLike) -> FloatArray:
@@ -56,7 +55,7 @@ class Arm:
     velocity_limit, acceleration_limit : tuple of float
         Per joint, rad/s and rad/s^2.
     jerk_limit : tuple of float or None
-        Optional per joint, rad/s^3: when given, the exported motion is jerk-limited (:mod:`schedule.jerk`).
+        Optional per joint, rad/s^3: when given, the exported motion is jerk-limited (:mod:`coordchart.schedule.jerk`).
     joint_limits : tuple of (lo, hi) pairs or None
         Optional position limits per joint, rad.
     joint_names : tuple of str

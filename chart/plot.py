@@ -10,11 +10,10 @@ import itertools
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-
-from chart.coordination import CoordinationChart
-from chart.scenario import Scenario
-from chart.types import FloatArray
-from chart.virtual import Obstacle, VirtualObstacle, point_virtual_obstacle
+from coordchart.chart.coordination import CoordinationChart
+from coordchart.chart.scenario import Scenario
+from coordchart.chart.types import FloatArray
+from coordchart.chart.virtual import Obstacle, VirtualObstacle, point_virtual_obstacle
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes

@@ -2,7 +2,7 @@
 
 :func:`load_scenario` reads and validates a file; :func:`parse_scenario` does
 the same for an already-parsed mapping. Every problem raises
-:class:`~chart.errors.ScenarioError` with one sentence naming the robot, the
+:class:`~coordchart.chart.errors.ScenarioError` with one sentence naming the robot, the
 key and the value.
 """
 
@@ -19,12 +19,11 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-
-from chart.arm import Arm
-from chart.errors import ScenarioError, ScenarioWarning
-from chart.paths import CartesianPath, JointPath, arc_path, line_path, polyline_path
-from chart.types import ArrayLike, FloatArray
-from chart.virtual import (
+from coordchart.chart.arm import Arm
+from coordchart.chart.errors import ScenarioError, ScenarioWarning
+from coordchart.chart.paths import CartesianPath, JointPath, arc_path, line_path, polyline_path
+from coordchart.chart.types import ArrayLike, FloatArray
+from coordchart.chart.virtual import (
     Obstacle,
     VirtualObstacle,
     disc_obstacle,
@@ -104,7 +103,7 @@ class Scenario:
 
         Negative where the arms collide, also with zero safe distance: where
         link centre lines cross it is minus the penetration depth (see
-        :func:`~chart.geometry.signed_segment_distance`), not 0. Computed as
+        :func:`~coordchart.chart.geometry.signed_segment_distance`), not 0. Computed as
         robot 2's end-effector against the virtual obstacle of robot 1's
         grown links.
         """
@@ -127,7 +126,7 @@ def default_scenario_path() -> Path:
 
 def bundled_scenario_path(name: str) -> Path:
     """Path of a scenario shipped with the package (``chart/scenarios/NAME.toml``)."""
-    path = Path(str(resources.files("chart") / "scenarios" / f"{name}.toml"))
+    path = Path(str(resources.files("coordchart.chart") / "scenarios" / f"{name}.toml"))
     if not path.is_file():
         raise ScenarioError(f"there is no bundled scenario named {name!r}")
     return path
@@ -135,7 +134,7 @@ def bundled_scenario_path(name: str) -> Path:
 
 def bundled_scenarios() -> list[str]:
     """Names of the scenarios shipped with the package, sorted."""
-    return sorted(p.stem for p in Path(str(resources.files("chart") / "scenarios")).glob("*.toml"))
+    return sorted(p.stem for p in Path(str(resources.files("coordchart.chart") / "scenarios")).glob("*.toml"))
 
 
 def load_scenario(path: str | Path) -> Scenario:

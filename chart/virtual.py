@@ -13,11 +13,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from coordchart.chart.arm import Arm, unit
+from coordchart.chart.geometry import point_segment_distance, signed_segment_distance
+from coordchart.chart.types import ArrayLike, FloatArray
 from numpy.typing import NDArray
-
-from chart.arm import Arm, unit
-from chart.geometry import point_segment_distance, signed_segment_distance
-from chart.types import ArrayLike, FloatArray
 
 
 @dataclass(frozen=True)
@@ -67,7 +66,7 @@ class Obstacle:
         """Signed core separation minus ``grow``: negative when the segment enters the grown cores.
 
         A segment crossing a core counts minus its penetration depth (see
-        :func:`~chart.geometry.signed_segment_distance`), so even with
+        :func:`~coordchart.chart.geometry.signed_segment_distance`), so even with
         ``grow = 0`` a crossing is negative, not a touch.
         """
         a_ = np.asarray(a, dtype=float)[..., None, :]

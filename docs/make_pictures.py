@@ -8,10 +8,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from chart import bundled_scenario_path, load_scenario
-from schedule import solve
-from schedule.animate import draw_frame
-from schedule.export import commit_all, figure_writer
+from coordchart.chart import bundled_scenario_path, load_scenario
+from coordchart.schedule import solve
+from coordchart.schedule.animate import draw_frame
+from coordchart.schedule.export import commit_all, figure_writer
 
 HERE = Path(__file__).parent
 

@@ -4,8 +4,8 @@ import sys
 import time
 from pathlib import Path
 
-from chart import NoCoordinationError, bundled_scenario_path, bundled_scenarios, load_scenario
-from schedule import solve
+from coordchart.chart import NoCoordinationError, bundled_scenario_path, bundled_scenarios, load_scenario
+from coordchart.schedule import solve
 
 OUT = Path("out/examples/batch")
 

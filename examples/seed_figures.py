@@ -8,9 +8,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
-
-from chart import Arm, VirtualObstacle, build_chart, bundled_scenario_path, load_scenario, segment_obstacle
-from chart.plot import (
+from coordchart.chart import Arm, VirtualObstacle, build_chart, bundled_scenario_path, load_scenario, segment_obstacle
+from coordchart.chart.plot import (
     draw_arms,
     draw_chart,
     draw_paths,

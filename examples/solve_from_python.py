@@ -2,8 +2,8 @@
 
 from pathlib import Path
 
-from chart import parse_scenario
-from schedule import solve
+from coordchart.chart import parse_scenario
+from coordchart.schedule import solve
 
 OUT = Path("out/examples")
 

@@ -1,14 +1,14 @@
 """coordchart's planning half: minimum-time coordination of two arms on their paths.
 
->>> import schedule
+>>> from coordchart import schedule
 >>> result = schedule.solve("scenario.toml")  # doctest: +SKIP
 >>> result.duration, result.method  # doctest: +SKIP
 """
 
-from schedule.motion import CurveMotion, IndependentMotion, MonotoneCurve, QuadraticCurve, Trajectory
-from schedule.result import Candidate, Result
-from schedule.solve import solve
-from schedule.verify import Verification, verify_trajectory
+from coordchart.schedule.motion import CurveMotion, IndependentMotion, MonotoneCurve, QuadraticCurve, Trajectory
+from coordchart.schedule.result import Candidate, Result
+from coordchart.schedule.solve import solve
+from coordchart.schedule.verify import Verification, verify_trajectory
 
 __all__ = [
     "Candidate",

@@ -8,16 +8,15 @@ from pathlib import Path
 from typing import IO
 
 import numpy as np
-
-from schedule.export import Writer, commit_all
-from schedule.result import Result
+from coordchart.schedule.export import Writer, commit_all
+from coordchart.schedule.result import Result
 
 #: Frames per second of the GIF.
 FPS = 20
 
 
 def animation_writer(result: Result, frames: int | None = None) -> Writer:
-    """A :data:`~schedule.export.Writer` of a GIF: left the arms and their paths, right the chart and a cursor.
+    """A GIF :data:`~coordchart.schedule.export.Writer`: left the arms and their paths, right the chart and a cursor.
 
     Parameters
     ----------
@@ -90,7 +89,7 @@ def draw_frame(result: Result, axes, share: float) -> None:
 
 def _draw_still(result: Result, axes) -> None:
     """What every frame shares: the paths and their key, the chart with the schedule's curve."""
-    from chart.plot import draw_chart, draw_paths
+    from coordchart.chart.plot import draw_chart, draw_paths
 
     ax_arms, ax_chart = axes
     limits = _workspace_limits(result)
@@ -109,7 +108,7 @@ def _draw_still(result: Result, axes) -> None:
 
 def _draw_moving(result: Result, axes, share: float) -> list:
     """The arms at ``share`` of the schedule and the cursor on the chart; the artists added."""
-    from chart.plot import draw_arms
+    from coordchart.chart.plot import draw_arms
 
     ax_arms, ax_chart = axes
     trajectory = result.trajectory
@@ -124,10 +123,9 @@ def _draw_moving(result: Result, axes, share: float) -> list:
 
 def _key(obstacles: bool) -> list:
     """Legend entries of the workspace panel: which colour is which robot, the markers, and static obstacles."""
+    from coordchart.chart.plot import ROBOT_COLOURS
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
-
-    from chart.plot import ROBOT_COLOURS
 
     robots = [Line2D([], [], color=c, lw=3, label=f"robot {i + 1}") for i, c in enumerate(ROBOT_COLOURS)]
     return [

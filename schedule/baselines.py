@@ -1,6 +1,6 @@
 """Baseline coordinations: what practice does without a coordination chart.
 
-Each rule returns a complete :class:`~schedule.motion.Motion` or ``None``
+Each rule returns a complete :class:`~coordchart.schedule.motion.Motion` or ``None``
 when it gives no collision-free schedule here. All are verified later like
 any other candidate. :data:`BASELINES` registers them once, name to rule;
 results, the bench and the command line read the names from there.
@@ -13,13 +13,12 @@ from dataclasses import dataclass
 from functools import partial
 
 import numpy as np
-
-from chart.coordination import CoordinationChart
-from chart.scenario import Scenario
-from chart.types import FloatArray
-from schedule.motion import IndependentMotion, MonotoneCurve, Motion, arm_bound, arm_law, time_curve
-from schedule.reachability import TimeBound
-from schedule.timelaw import TimeLaw
+from coordchart.chart.coordination import CoordinationChart
+from coordchart.chart.scenario import Scenario
+from coordchart.chart.types import FloatArray
+from coordchart.schedule.motion import IndependentMotion, MonotoneCurve, Motion, arm_bound, arm_law, time_curve
+from coordchart.schedule.reachability import TimeBound
+from coordchart.schedule.timelaw import TimeLaw
 
 #: Least link gap (length unit) kept by planned schedules beyond the clearance, against sampling between checks.
 PLAN_MARGIN = 1e-3
@@ -51,7 +50,7 @@ class ArmProfiles:
     ----------
     laws : tuple of TimeLaw
         The time-optimal laws at the full limits: ``T1*`` and ``T2*``, within
-        :data:`~schedule.reachability.CONVERGENCE` of the continuous optimum.
+        :data:`~coordchart.schedule.reachability.CONVERGENCE` of the continuous optimum.
     bounds : tuple of TimeBound
         Provable lower bounds on every feasible law's times.
     """

@@ -13,10 +13,10 @@ import tempfile
 import time
 from pathlib import Path
 
-from chart.scenario import bundled_scenario_path, bundled_scenarios, load_scenario
-from schedule.best_known import BEST_KNOWN
-from schedule.result import Result
-from schedule.solve import solve
+from coordchart.chart.scenario import bundled_scenario_path, bundled_scenarios, load_scenario
+from coordchart.schedule.best_known import BEST_KNOWN
+from coordchart.schedule.result import Result
+from coordchart.schedule.solve import solve
 
 STAGES = ("chart", "time laws", "baselines", "search", "nlp", "verification")
 #: The jerk-limited cells: a scenario file with ``jerk_limit`` (transit_a with limits on every joint), and a
@@ -75,14 +75,14 @@ def _process_wall(argv: list[str], runs: int) -> float:
     walls = []
     for _ in range(runs + 1):
         wall = time.perf_counter()
-        subprocess.run([sys.executable, "-m", "schedule.cli", *argv], check=True, capture_output=True)
+        subprocess.run([sys.executable, "-m", "coordchart", *argv], check=True, capture_output=True)
         walls.append(time.perf_counter() - wall)
     return statistics.median(walls[1:])
 
 
 def _start_up(runs: int) -> None:
     """Start-up: the whole ``check`` process, and ``solve --no-figures`` above the solve itself (default scenario)."""
-    from chart.scenario import default_scenario_path
+    from coordchart.chart.scenario import default_scenario_path
 
     scenario = load_scenario(default_scenario_path())
     solves = []
@@ -161,7 +161,7 @@ def _nlp_row(result: Result) -> str:
 
 def _execution_table() -> None:
     """Cycle times replayed with handshakes against the interlock baseline: on time and with one arm 100 ms late."""
-    from schedule.execution import execution_row
+    from coordchart.schedule.execution import execution_row
 
     print()
     print(

@@ -7,7 +7,7 @@ only after robot 1 has passed ``s1 = a``: ``T >= t1(a) + r2(b)``. Below-right,
 ``T >= t2(b) + r1(a)``. Here ``t_i(s)`` is a lower bound on the time arm
 ``i`` needs to reach ``s`` from rest and ``r_i(s)`` one on the time from ``s``
 to rest at 1, whatever it did before: both come from
-:func:`~schedule.reachability.law_bound`, which bounds every feasible law
+:func:`~coordchart.schedule.reachability.law_bound`, which bounds every feasible law
 of the arm's path (waiting only adds time). Taking, over every assignment of
 sides, the largest such bound and then the least over assignments bounds
 every schedule from below. Obstacle points are taken only from raster cells
@@ -20,10 +20,9 @@ from __future__ import annotations
 import itertools
 
 import numpy as np
-
-from chart.coordination import CoordinationChart
-from schedule.reachability import TimeBound
-from schedule.search import largest_components
+from coordchart.chart.coordination import CoordinationChart
+from coordchart.schedule.reachability import TimeBound
+from coordchart.schedule.search import largest_components
 
 #: Raster rows in s2 for the bound.
 BOUND_ROWS = 200

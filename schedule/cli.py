@@ -14,8 +14,10 @@ import sys
 import warnings
 from pathlib import Path
 
-from chart.errors import CoordChartError, NoCoordinationError, ScenarioError
-from chart.scenario import Scenario, default_scenario_path, load_scenario
+from coordchart.chart.errors import CoordChartError, NoCoordinationError, ScenarioError
+from coordchart.chart.scenario import Scenario, default_scenario_path, load_scenario
+
+from coordchart import __version__
 
 EXIT_INVALID = 2
 EXIT_NO_COORDINATION = 3
@@ -27,6 +29,7 @@ OPTIONAL_OUTPUTS = ("chart.png", "joints.png", "animation.gif", "handshakes.json
 
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="coordchart", description=__doc__.splitlines()[0])
+    parser.add_argument("--version", action="version", version=f"coordchart {__version__}")
     commands = parser.add_subparsers(dest="command", required=True)
     for name, text in (
         ("solve", "plan the minimum-time collision-free coordination"),
@@ -152,18 +155,18 @@ def _show_warning(message, category, filename, lineno, file=None, line=None) -> 
 def _run(argv: list[str] | None) -> int:
     args = _parser().parse_args(argv)
     if args.command == "study":
-        from schedule.study_cli import run
+        from coordchart.schedule.study_cli import run
 
         return run(args)
     if args.command == "solve":
-        from schedule.solve import check_dt
+        from coordchart.schedule.solve import check_dt
 
         try:
             check_dt(args.dt)
         except ScenarioError as exc:
             return _fail(EXIT_INVALID, str(exc))
         if args.ros is not None:
-            from schedule.ros import require_rosbags
+            from coordchart.schedule.ros import require_rosbags
 
             try:
                 require_rosbags()
@@ -208,9 +211,9 @@ def _load(path: Path | None) -> Scenario:
 
 
 def _chart(scenario: Scenario, args: argparse.Namespace) -> int:
-    from chart.coordination import build_chart
-    from chart.plot import draw_chart
-    from schedule.export import commit_all, figure_writer, json_writer
+    from coordchart.chart.coordination import build_chart
+    from coordchart.chart.plot import draw_chart
+    from coordchart.schedule.export import commit_all, figure_writer, json_writer
 
     chart = build_chart(scenario)
     connectivity = chart.connectivity()
@@ -224,8 +227,8 @@ def _chart(scenario: Scenario, args: argparse.Namespace) -> int:
 
 
 def _solve(scenario: Scenario, args: argparse.Namespace) -> int:
-    from schedule.export import commit_all, figure_writer
-    from schedule.solve import solve
+    from coordchart.schedule.export import commit_all, figure_writer
+    from coordchart.schedule.solve import solve
 
     result = solve(scenario, dt=args.dt, smooth=args.smooth)
     files = result.outputs(args.out, handshakes=args.handshakes, ros=args.ros, smooth=args.smooth)
@@ -233,7 +236,7 @@ def _solve(scenario: Scenario, args: argparse.Namespace) -> int:
         files.append((args.out / "chart.png", figure_writer(result.plot_chart, size=(9.5, 6))))
         files.append((args.out / "joints.png", figure_writer(result.plot_joints, shape=(3, 2), size=(11, 8.5))))
     if args.animate:
-        from schedule.animate import animation_writer, frame_count
+        from coordchart.schedule.animate import animation_writer, frame_count
 
         # The GIF takes a while (a fraction of a second per frame): say so before the commit draws it.
         print(f"drawing animation.gif: {frame_count(result)} frames", flush=True)
@@ -257,7 +260,7 @@ def _solve(scenario: Scenario, args: argparse.Namespace) -> int:
 
 
 def _replay(scenario: Scenario, args: argparse.Namespace) -> int:
-    from schedule.execution import command_faults, describe_faults, replay_command
+    from coordchart.schedule.execution import command_faults, describe_faults, replay_command
 
     faults = command_faults(args.delay, args.pause, args.slow)
     described = describe_faults(args.delay, args.pause, args.slow)

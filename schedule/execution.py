@@ -35,16 +35,15 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
+from coordchart.chart.coordination import CoordinationChart
+from coordchart.chart.scenario import Scenario, load_scenario
+from coordchart.chart.types import FloatArray
+from coordchart.schedule.baselines import arm_profiles, shared_zones
+from coordchart.schedule.motion import IndependentMotion, Motion, Trajectory, joint_motion
 from numpy.typing import NDArray
 
-from chart.coordination import CoordinationChart
-from chart.scenario import Scenario, load_scenario
-from chart.types import FloatArray
-from schedule.baselines import arm_profiles, shared_zones
-from schedule.motion import IndependentMotion, Motion, Trajectory, joint_motion
-
 if TYPE_CHECKING:
-    from schedule.result import Result
+    from coordchart.schedule.result import Result
 
 
 #: Plan time step of the tables of ``s_i(t)`` from which arrival times are read, s.
@@ -821,7 +820,7 @@ def _finish(
 def interlock_handshakes(chart: CoordinationChart, motion: Motion, first: int) -> list[Handshake]:
     """Today's practice as one handshake: the other arm waits at its zone's entry until ``first`` has left its own.
 
-    The zones are :func:`~schedule.baselines.shared_zones` (the projections of
+    The zones are :func:`~coordchart.schedule.baselines.shared_zones` (the projections of
     every chart obstacle), so the one quadrant this forbids encloses every
     obstacle; empty on a free chart.
     """
@@ -882,8 +881,8 @@ def replay_command(
     message, written
         One line with the clearance and the cycle time, and the files written.
     """
-    from schedule.export import commit_all, trajectory_writer
-    from schedule.solve import solve
+    from coordchart.schedule.export import commit_all, trajectory_writer
+    from coordchart.schedule.solve import solve
 
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)

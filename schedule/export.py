@@ -18,8 +18,7 @@ from pathlib import Path
 from typing import IO, Any
 
 import numpy as np
-
-from schedule.motion import Trajectory
+from coordchart.schedule.motion import Trajectory
 
 CSV_COLUMNS = (
     "t,s1,s2,robot1_q1,robot1_q2,robot2_q1,robot2_q2,robot1_qd1,robot1_qd2,robot2_qd1,robot2_qd2,"

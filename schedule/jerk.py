@@ -35,8 +35,8 @@ within a limit, in three steps.
 
 The result is verified like any schedule (velocities, accelerations and the
 clearance densely on the continuous motion, then the samples), its exact joint
-jerk at :data:`~schedule.verify.MOTION_CHECK_RATE` and the third differences of
-its samples against the jerk limit (:func:`~schedule.verify.jerk_ratio`). A
+jerk at :data:`~coordchart.schedule.verify.MOTION_CHECK_RATE` and the third differences of
+its samples against the jerk limit (:func:`~.verify.jerk_ratio`). A
 motion that exceeds a limit between the checked points is slowed uniformly by
 the measured ratio; a smoothed curve that loses the clearance is built again
 with a smaller ``W`` (:data:`SMOOTHING_WIDTHS`), and then from the next
@@ -58,14 +58,13 @@ from typing import Any
 
 import casadi as ca
 import numpy as np
-
-from chart.errors import PlanningError
-from chart.paths import JointPath
-from chart.scenario import Scenario
-from chart.types import FloatArray
-from schedule.motion import Motion
-from schedule.result import Candidate
-from schedule.verify import MOTION_CHECK_RATE, MOTION_CHECK_SAMPLES, jerk_ratio
+from coordchart.chart.errors import PlanningError
+from coordchart.chart.paths import JointPath
+from coordchart.chart.scenario import Scenario
+from coordchart.chart.types import FloatArray
+from coordchart.schedule.motion import Motion
+from coordchart.schedule.result import Candidate
+from coordchart.schedule.verify import MOTION_CHECK_RATE, MOTION_CHECK_SAMPLES, jerk_ratio
 
 #: Without a ``jerk_limit`` in the scenario, ``--smooth`` limits each joint's jerk to its acceleration limit over
 #: this ramp time, s: the acceleration may go from zero to its limit in 50 ms.
@@ -278,7 +277,7 @@ class HermiteLaw:
 
 @dataclass(frozen=True)
 class RetimedMotion:
-    """Both arms along a :class:`SmoothCurve`, timed by a :class:`HermiteLaw` (a :data:`~schedule.motion.Motion`)."""
+    """Both arms along a :class:`SmoothCurve`, timed by a :class:`HermiteLaw` (a :data:`~.motion.Motion`)."""
 
     curve: SmoothCurve
     law: HermiteLaw
@@ -548,7 +547,7 @@ class JerkPlan:
     rests : int
         Inner rests (path joints passed at rest).
     jerk_ratio : float
-        Largest third difference of the exported positions over its limit (:func:`~schedule.verify.jerk_ratio`).
+        Largest third difference of the exported positions over its limit (:func:`~.verify.jerk_ratio`).
     motion_ratios : tuple of float
         Largest velocity, acceleration and jerk over their limits on the continuous motion, densely.
     solver : list of dict
@@ -608,7 +607,7 @@ def jerk_limited(scenario: Scenario, candidates: tuple[Candidate, ...], dt: floa
     PlanningError
         No smoothed schedule passed verification.
     """
-    from schedule.solve import kept_margin
+    from coordchart.schedule.solve import kept_margin
 
     limits = scenario_limits(scenario)
     kept = kept_margin(scenario)
@@ -658,7 +657,7 @@ def _plan(scenario: Scenario, unlimited: Candidate, curve: SmoothCurve, limits: 
 
 def _curve_clearance(scenario: Scenario, curve: SmoothCurve) -> float:
     """Least link-surface gap along the smoothed curve, sampled every 0.1 ms of ``u`` (the timing cannot change it)."""
-    from schedule.verify import link_surface_distance
+    from coordchart.schedule.verify import link_surface_distance
 
     u = np.linspace(0.0, curve.end, max(int(curve.end / 1e-4), 2) + 1)
     s = curve.derivatives(u)[0]
@@ -687,7 +686,7 @@ def _verified(
     scenario: Scenario, unlimited: Candidate, motion: RetimedMotion, dt: float, limits: Limits
 ) -> tuple[Candidate, float] | str:
     """The sampled, verified candidate and its third-difference jerk ratio, or why it failed."""
-    from schedule.solve import kept_margin, realize
+    from coordchart.schedule.solve import kept_margin, realize
 
     candidate = realize(scenario, f"jerk-limited {unlimited.name}", motion, dt)
     if isinstance(candidate, str):

@@ -16,14 +16,13 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Union
 
 import numpy as np
-
-from chart.scenario import Scenario
-from chart.types import FloatArray
-from schedule.reachability import CONVERGENCE, NO_JOINTS, TimeBound, rest_to_rest_bound, rest_to_rest_law
-from schedule.timelaw import TimeLaw
+from coordchart.chart.scenario import Scenario
+from coordchart.chart.types import FloatArray
+from coordchart.schedule.reachability import CONVERGENCE, NO_JOINTS, TimeBound, rest_to_rest_bound, rest_to_rest_law
+from coordchart.schedule.timelaw import TimeLaw
 
 if TYPE_CHECKING:
-    from schedule.jerk import RetimedMotion
+    from coordchart.schedule.jerk import RetimedMotion
 
 #: Below this ``ds/dsigma`` an arm counts as at rest where it passes a sharp corner.
 CORNER_SLOPE = 1e-9
@@ -329,7 +328,7 @@ def arm_law(
 
 
 def arm_bound(scenario: Scenario, arm: int) -> TimeBound:
-    """Provable lower bounds on arm ``arm``'s times over its whole path (:func:`~schedule.reachability.law_bound`)."""
+    """Provable lower bounds on arm ``arm``'s times (:func:`~coordchart.schedule.reachability.law_bound`)."""
     robot = scenario.robots[arm]
     return rest_to_rest_bound(
         robot.evaluate,

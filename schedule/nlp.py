@@ -1,6 +1,6 @@
 """The CasADi NLPs: minimum-time monotone coordinations that avoid the chart obstacles.
 
-Two formulations, run in turn by :func:`schedule.solve`:
+Two formulations, run in turn by :func:`coordchart.schedule.solve`:
 
 **Path-rate NLP** (:class:`CoordinationNlp`): one curve through the chart and
 one time law along it. The curve is parametrized by ``sigma = (s1 + s2) / 2``
@@ -34,7 +34,7 @@ time law, so one can hurry while the other waits or rests.
 
 Both are built once per scenario and solved from warm starts. Neither's own
 duration is exported: the coordination curve each produces is timed exactly
-(:func:`~schedule.motion.time_curve`) and verified on the exact geometry.
+(:func:`~coordchart.schedule.motion.time_curve`) and verified on the exact geometry.
 """
 
 from __future__ import annotations
@@ -45,12 +45,11 @@ from typing import Any, ClassVar
 
 import casadi as ca
 import numpy as np
-
-from chart.coordination import CoordinationChart
-from chart.scenario import Scenario
-from chart.types import FloatArray, IntArray
-from schedule.motion import Motion, QuadraticCurve
-from schedule.timelaw import TimeLaw
+from coordchart.chart.coordination import CoordinationChart
+from coordchart.chart.scenario import Scenario
+from coordchart.chart.types import FloatArray, IntArray
+from coordchart.schedule.motion import Motion, QuadraticCurve
+from coordchart.schedule.timelaw import TimeLaw
 
 #: Curve intervals K.
 KNOTS = 60

@@ -9,7 +9,7 @@ path acceleration, so ``dx/ds = 2 u`` along the path. Joint ``j`` moves with
 ``qd_j = q_j' sqrt(x)`` and ``qdd_j = q_j' u + q_j'' x``. Between two grid
 points ``s_k < s_{k+1}`` (``Delta_k`` apart) a law of constant ``u_k`` has
 ``x`` linear in ``s`` (TOPPRA's own model), which is a
-:class:`~schedule.timelaw.TimeLaw` of piecewise-constant acceleration.
+:class:`~coordchart.schedule.timelaw.TimeLaw` of piecewise-constant acceleration.
 
 Two discretizations of the same limits are built on a grid:
 
@@ -41,10 +41,9 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-
-from chart.errors import PlanningError
-from chart.types import ArrayLike, FloatArray
-from schedule.timelaw import TimeLaw
+from coordchart.chart.errors import PlanningError
+from coordchart.chart.types import ArrayLike, FloatArray
+from coordchart.schedule.timelaw import TimeLaw
 
 PathFunction = Callable[[FloatArray], tuple[FloatArray, FloatArray, FloatArray]]
 

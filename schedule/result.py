@@ -1,4 +1,4 @@
-"""The result of :func:`schedule.solve`: the chosen schedule, the alternatives, and how they were found."""
+"""The result of :func:`coordchart.schedule.solve`: the chosen schedule, the alternatives, and how they were found."""
 
 from __future__ import annotations
 
@@ -9,19 +9,17 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-
-from chart.coordination import CoordinationChart
-from chart.scenario import Scenario
-from schedule.baselines import BASELINES
-from schedule.export import Output, commit_all, json_writer, trajectory_writer
-from schedule.motion import Motion, Trajectory
-from schedule.verify import Verification
+from coordchart.chart.coordination import CoordinationChart
+from coordchart.chart.scenario import Scenario
+from coordchart.schedule.baselines import BASELINES
+from coordchart.schedule.export import Output, commit_all, json_writer, trajectory_writer
+from coordchart.schedule.motion import Motion, Trajectory
+from coordchart.schedule.verify import Verification
 
 if TYPE_CHECKING:
+    from coordchart.schedule.jerk import JerkPlan
+    from coordchart.schedule.nlp import ArmTimeLaws, NlpSolution
     from matplotlib.axes import Axes
-
-    from schedule.jerk import JerkPlan
-    from schedule.nlp import ArmTimeLaws, NlpSolution
 
 
 #: Colours of the schedules not chosen (the chosen one alone is red).
@@ -70,7 +68,7 @@ class Result:
         ``(T1*, T2*)``, each arm's own time-optimal duration, s (within 0.01 % of the continuous optimum).
     chart_bound : float
         A provable lower bound on every schedule from the chart obstacles
-        (:func:`schedule.bounds.chart_lower_bound`), s.
+        (:func:`coordchart.schedule.bounds.chart_lower_bound`), s.
     candidates : tuple of Candidate
         Every verified schedule, fastest first.
     rejected : dict
@@ -150,8 +148,8 @@ class Result:
     @cached_property
     def timing_margin(self) -> float:
         """How late or early each arm may run, independently, without losing the clearance, s
-        (:func:`schedule.execution.timing_margin`; ``inf`` on a free chart)."""
-        from schedule.execution import timing_margin
+        (:func:`coordchart.schedule.execution.timing_margin`; ``inf`` on a free chart)."""
+        from coordchart.schedule.execution import timing_margin
 
         return timing_margin(self.scenario, self.chart, self.best.motion)
 
@@ -198,7 +196,7 @@ class Result:
     ) -> list[Output]:
         """``trajectory.csv``, ``summary.json`` (and ``handshakes.json``, and with ``smooth`` the jerk-limited
         ``trajectory_smooth.csv``) in ``folder``, and with ``ros`` the ROS 2 export in that folder
-        (:func:`schedule.ros.ros_outputs`), as outputs for :func:`~schedule.export.commit_all`."""
+        (:func:`coordchart.schedule.ros.ros_outputs`), as outputs for :func:`~coordchart.schedule.export.commit_all`."""
         folder = Path(folder)
         files: list[Output] = [
             (folder / "trajectory.csv", trajectory_writer(self.trajectory)),
@@ -209,11 +207,11 @@ class Result:
                 raise ValueError("no jerk-limited schedule to write: solve with smooth=True")
             files.append((folder / "trajectory_smooth.csv", trajectory_writer(self.jerk.candidate.trajectory)))
         if handshakes:
-            from schedule.execution import handshakes_document
+            from coordchart.schedule.execution import handshakes_document
 
             files.append((folder / "handshakes.json", json_writer(handshakes_document(self))))
         if ros is not None:
-            from schedule.ros import ros_outputs
+            from coordchart.schedule.ros import ros_outputs
 
             files.extend(ros_outputs(self.scenario, self.trajectory, ros))
         return files
@@ -250,7 +248,7 @@ class Result:
 
     def plot_chart(self, ax: Axes | None = None, baselines: bool = True) -> Axes:
         """The chart with the chosen curve (thick) and the other verified schedules."""
-        from chart.plot import draw_chart, draw_curve
+        from coordchart.chart.plot import draw_chart, draw_curve
 
         ax = draw_chart(self.chart, ax)
         if baselines:
@@ -334,12 +332,9 @@ def _draw_joint_row(ax: Axes, t: np.ndarray, values: np.ndarray, limits) -> None
 
 def coordchart_version() -> str:
     """The installed coordchart's version (summary.json, and the key of a study's stored cases)."""
-    from importlib.metadata import PackageNotFoundError, version
+    from coordchart import __version__
 
-    try:
-        return version("coordchart")
-    except PackageNotFoundError:  # pragma: no cover - run from a source tree without an install
-        return "unknown"
+    return __version__
 
 
 def _rounded(duration: float | None) -> float | None:

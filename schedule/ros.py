@@ -24,12 +24,11 @@ from pathlib import Path
 from typing import IO, Any, Final, Literal
 
 import numpy as np
+from coordchart.chart.scenario import ROBOTS, Scenario
+from coordchart.chart.types import FloatArray
+from coordchart.schedule.export import FolderWriter, Output, Writer, text_writer
+from coordchart.schedule.motion import Trajectory
 from numpy.typing import NDArray
-
-from chart.scenario import ROBOTS, Scenario
-from chart.types import FloatArray
-from schedule.export import FolderWriter, Output, Writer, text_writer
-from schedule.motion import Trajectory
 
 #: The message type of every topic.
 MESSAGE_TYPE = "trajectory_msgs/msg/JointTrajectory"
@@ -114,7 +113,7 @@ def require_rosbags() -> None:
 
 
 def ros_outputs(scenario: Scenario, trajectory: Trajectory, folder: str | Path) -> list[Output]:
-    """``robot1.yaml``, ``robot2.yaml`` and the bag folder in ``folder``, for :func:`~schedule.export.commit_all`.
+    """``robot1.yaml``, ``robot2.yaml`` and the bag folder in ``folder``, for :func:`~.export.commit_all`.
 
     Raises
     ------

@@ -4,7 +4,7 @@ A route fixes, for every chart obstacle, which arm passes first (the curve
 runs below-right of it: robot 1 first; above-left: robot 2 first). For each
 route a dynamic programme on the conservative raster finds the monotone
 staircase of least estimated time, which is simplified, smoothed into a
-:class:`~schedule.motion.MonotoneCurve` and checked against the chart margin.
+:class:`~coordchart.schedule.motion.MonotoneCurve` and checked against the chart margin.
 """
 
 from __future__ import annotations
@@ -13,13 +13,12 @@ import itertools
 from dataclasses import dataclass
 
 import numpy as np
+from coordchart.chart.coordination import CoordinationChart
+from coordchart.chart.scenario import Scenario
+from coordchart.chart.types import BoolArray, FloatArray
+from coordchart.schedule.baselines import plan_margin
+from coordchart.schedule.motion import MonotoneCurve
 from numpy.typing import NDArray
-
-from chart.coordination import CoordinationChart
-from chart.scenario import Scenario
-from chart.types import BoolArray, FloatArray
-from schedule.baselines import plan_margin
-from schedule.motion import MonotoneCurve
 
 #: Raster cells per axis for the search.
 SEARCH_CELLS = 200

@@ -18,22 +18,20 @@ from functools import partial
 from typing import TYPE_CHECKING
 
 import numpy as np
-
-from chart.coordination import CoordinationChart, build_chart
-from chart.errors import NoCoordinationError, PlanningError, ScenarioError
-from chart.scenario import Scenario, load_scenario
-from schedule import baselines
-from schedule.bounds import chart_lower_bound
-from schedule.motion import Motion, QuadraticCurve, sample, time_curve
-from schedule.result import Candidate, Result
-from schedule.search import Route, find_routes
-from schedule.verify import verify_motion, verify_trajectory
+from coordchart.chart.coordination import CoordinationChart, build_chart
+from coordchart.chart.errors import NoCoordinationError, PlanningError, ScenarioError
+from coordchart.chart.scenario import Scenario, load_scenario
+from coordchart.schedule import baselines
+from coordchart.schedule.bounds import chart_lower_bound
+from coordchart.schedule.motion import Motion, QuadraticCurve, sample, time_curve
+from coordchart.schedule.result import Candidate, Result
+from coordchart.schedule.search import Route, find_routes
+from coordchart.schedule.verify import verify_motion, verify_trajectory
 
 if TYPE_CHECKING:
     import casadi as ca
-
-    from schedule.jerk import JerkPlan
-    from schedule.nlp import ArmTimeLaws, NlpSolution
+    from coordchart.schedule.jerk import JerkPlan
+    from coordchart.schedule.nlp import ArmTimeLaws, NlpSolution
 
 #: Chart-distance margins (units of s) the NLP keeps, shrinking while its schedules verify; each
 #: solve starts from the fastest verified schedule so far.
@@ -52,7 +50,7 @@ PLANNING_COLUMNS = 201
 NLP_WORTHWHILE = 0.02
 #: Routes whose estimated cost is within this factor of the cheapest get an NLP solve.
 PROMISING = 1.25
-#: Share of the planning margin (:func:`~schedule.baselines.plan_margin`) a returned schedule keeps as its
+#: Share of the planning margin (:func:`~coordchart.schedule.baselines.plan_margin`) a returned schedule keeps as its
 #: least link gap beyond the clearance: the baselines plan with the full margin at sampled times.
 KEPT_SHARE = 0.5
 #: Sample steps of the exported trajectory allowed, s.
@@ -147,7 +145,7 @@ def solve(
         already within :data:`NLP_WORTHWHILE` of the chart lower bound, since no
         schedule can gain more than that.
     smooth : bool
-        Also make the jerk-limited schedule (:mod:`schedule.jerk`) when the
+        Also make the jerk-limited schedule (:mod:`coordchart.schedule.jerk`) when the
         scenario has no ``jerk_limit`` (with one it is always made, and returned).
 
     Returns
@@ -189,7 +187,7 @@ def solve(
     worthwhile = nlp == "always" or (nlp == "auto" and fastest > (1.0 + NLP_WORTHWHILE) * chart_bound)
     solutions: list[NlpSolution | ArmTimeLaws] = []
     if worthwhile and (routes or pool.best is not None):
-        from schedule.nlp import chart_distance  # CasADi costs start-up; most cells never need the NLP
+        from coordchart.schedule.nlp import chart_distance  # CasADi costs start-up; most cells never need the NLP
 
         distance = stages.timed("nlp", lambda: chart_distance(chart))
         solutions.extend(_run_nlp(scenario, chart, stages, pool, routes, route_motions, distance))
@@ -223,7 +221,7 @@ def has_jerk_limit(scenario: Scenario) -> bool:
 
 
 def _jerk_limited(scenario: Scenario, accepted: tuple[Candidate, ...], dt: float, stages: _Stages) -> JerkPlan:
-    from schedule.jerk import jerk_limited  # CasADi costs start-up; only jerk-limited runs need it here
+    from coordchart.schedule.jerk import jerk_limited  # CasADi costs start-up; only jerk-limited runs need it here
 
     return stages.timed("jerk", lambda: jerk_limited(scenario, accepted, dt))
 
@@ -300,7 +298,7 @@ def _run_nlp(
     solutions: list[NlpSolution] = []
     if not warm:
         return solutions
-    from schedule.nlp import CoordinationNlp
+    from coordchart.schedule.nlp import CoordinationNlp
 
     nlp = stages.timed("nlp", lambda: CoordinationNlp(scenario, chart, distance=distance))
     for label, motion in warm:
@@ -329,10 +327,10 @@ def _run_time_domain_nlp(
 
     Each solution's coordination curve is retimed exactly. Once a smaller
     margin no longer verifies, the curve is bisected between the last one that
-    did and the one that did not (:func:`~schedule.nlp.blended`), which brings
+    did and the one that did not (:func:`~coordchart.schedule.nlp.blended`), which brings
     the schedule as close to the obstacle as the exact geometry allows.
     """
-    from schedule.nlp import TimeDomainNlp
+    from coordchart.schedule.nlp import TimeDomainNlp
 
     best = pool.best
     assert best is not None
@@ -365,7 +363,7 @@ def _bisect_blends(
     bolder: QuadraticCurve,
 ) -> None:
     """Bisect the share of ``bolder`` in a blend with the verified curve; keep the fastest blend that verifies."""
-    from schedule.nlp import blended
+    from coordchart.schedule.nlp import blended
 
     safe, unsafe = 0.0, 1.0
     kept: tuple[float, Motion] | None = None

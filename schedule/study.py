@@ -39,10 +39,9 @@ from pathlib import Path
 from typing import IO, Any
 
 import numpy as np
-
-from chart.errors import NoCoordinationError, PlanningError, ScenarioError
-from chart.scenario import ROBOT_KEYS, parse_scenario
-from schedule.export import Writer, commit_all, json_writer, text_writer
+from coordchart.chart.errors import NoCoordinationError, PlanningError, ScenarioError
+from coordchart.chart.scenario import ROBOT_KEYS, parse_scenario
+from coordchart.schedule.export import Writer, commit_all, json_writer, text_writer
 
 #: Result columns after the varied keys, in this order (the file contract; more may follow).
 RESULT_COLUMNS = (
@@ -75,7 +74,7 @@ FLOAT_COLUMNS = (
 SECTION_KEYS = {"schedule": {"clearance"}, "robot1": ROBOT_KEYS, "robot2": ROBOT_KEYS}
 #: Keys of a study file.
 STUDY_KEYS = {"scenario", "vary", "seeds", "solve", "length_unit"}
-#: Options of the ``[solve]`` table, passed to :func:`schedule.solve`.
+#: Options of the ``[solve]`` table, passed to :func:`coordchart.schedule.solve`.
 SOLVE_OPTIONS = {"dt": 1e-3, "nlp": "auto"}
 #: Bumped when a stored case's content changes meaning, so old case files are not reused.
 CASE_FORMAT = 2
@@ -116,7 +115,7 @@ class Case:
     params : dict
         Column name -> value (numbers, lists for points, the seed).
     data : dict
-        The scenario mapping with the values applied (for :func:`chart.parse_scenario`).
+        The scenario mapping with the values applied (for :func:`coordchart.chart.parse_scenario`).
     key : str
         SHA-256 hex digest of the scenario content and the solve options; names the case file.
     """
@@ -142,7 +141,7 @@ class Study:
     seeds : tuple of int
         Seeds of the random draws (empty: no ``seed`` column).
     solve_options : dict
-        ``dt`` (s) and ``nlp`` passed to :func:`schedule.solve`.
+        ``dt`` (s) and ``nlp`` passed to :func:`coordchart.schedule.solve`.
     length_unit : str
         The scenario's length unit, for figure labels only.
     """
@@ -291,7 +290,7 @@ def _seeds(spec: Any) -> tuple[int, ...]:
 
 
 def _solve_options(spec: Any) -> dict[str, Any]:
-    from schedule.solve import DT_RANGE
+    from coordchart.schedule.solve import DT_RANGE
 
     if not isinstance(spec, Mapping) or set(spec) - set(SOLVE_OPTIONS):
         raise StudyError(f"[solve] may hold only {', '.join(SOLVE_OPTIONS)}, got {_shown(spec)}")
@@ -367,7 +366,7 @@ def draw(spec: Mapping[str, Any], key: str, seed: int | None) -> float | list[fl
 
 def case_key(data: Mapping[str, Any], options: Mapping[str, Any]) -> str:
     """SHA-256 hex digest of a scenario mapping and the solve options (canonical JSON)."""
-    from schedule.result import coordchart_version
+    from coordchart.schedule.result import coordchart_version
 
     document = {"format": CASE_FORMAT, "version": coordchart_version(), "scenario": data, "solve": dict(options)}
     return hashlib.sha256(json.dumps(document, sort_keys=True, separators=(",", ":")).encode()).hexdigest()
@@ -381,14 +380,14 @@ def solve_case(data: Mapping[str, Any], options: Mapping[str, Any]) -> dict[str,
     data : mapping
         The scenario mapping.
     options : mapping
-        ``dt`` (s) and ``nlp`` for :func:`schedule.solve`.
+        ``dt`` (s) and ``nlp`` for :func:`coordchart.schedule.solve`.
 
     Returns
     -------
     dict
         The :data:`RESULT_COLUMNS` but ``case``: durations in s, ``None`` where a case has no value.
     """
-    from schedule.solve import solve
+    from coordchart.schedule.solve import solve
 
     row: dict[str, Any] = dict.fromkeys(RESULT_COLUMNS[:-1])
     started = time.perf_counter()
@@ -513,7 +512,7 @@ def run_study(
     if out is not None:
         files = table_outputs(result, Path(out))
         if figures:
-            from schedule.study_plots import FIGURES, figure_outputs
+            from coordchart.schedule.study_plots import FIGURES, figure_outputs
 
             files += figure_outputs(result, Path(out), study.length_unit)
         # Tables and figures in one commit; a figure this study's shape does not draw goes with it.
@@ -600,7 +599,7 @@ def write_tables(result: StudyResult, out: Path) -> list[Path]:
 
 
 def table_outputs(result: StudyResult, out: Path) -> list[tuple[Path, Writer]]:
-    """``results.parquet`` and ``results.csv`` (the same rows) as writers for :func:`~schedule.export.commit_all`."""
+    """The results table (Parquet and CSV), writers for :func:`~coordchart.schedule.export.commit_all`."""
     import pyarrow.parquet as pq
 
     table = to_arrow(result)

@@ -1,8 +1,8 @@
-"""``python -m schedule.study_bench`` (``make bench-study``): throughput of a study, its overhead, a projection.
+"""``python -m coordchart.schedule.study_bench`` (``make bench-study``): a study's throughput, overhead, projection.
 
 Solves a side x side grid of robot 2's base on ``transit_a`` (100 cases by
 default) bare, one ``solve()`` after another in this process, then with
-:func:`schedule.study.run_study` on 1, 2 and 4 local worker processes (a fresh
+:func:`coordchart.schedule.study.run_study` on 1, 2 and 4 local worker processes (a fresh
 output folder each time, so nothing is read back). Prints the cases per
 second, the overhead per case against the bare loop, and the projected time
 of 10,000 cases on a 64-core Dask cluster with its arithmetic. Speed is
@@ -16,8 +16,8 @@ import os
 import tempfile
 import time
 
-from chart.scenario import bundled_scenario_path, parse_scenario
-from schedule.study import Study, parse_study, run_study, solve_case
+from coordchart.chart.scenario import bundled_scenario_path, parse_scenario
+from coordchart.schedule.study import Study, parse_study, run_study, solve_case
 
 WORKERS = (1, 2, 4)
 CLUSTER_CORES = 64
@@ -33,7 +33,7 @@ def bench_study(side: int) -> Study:
 
 def bare_seconds(study: Study) -> tuple[float, dict[str, int]]:
     """Wall time of solving every case in this process, one after another, s; and the status counts."""
-    from schedule.solve import solve
+    from coordchart.schedule.solve import solve
 
     counts: dict[str, int] = {}
     started = time.perf_counter()

@@ -16,7 +16,7 @@ from concurrent.futures.process import BrokenProcessPool
 from contextlib import ExitStack
 from pathlib import Path
 
-from schedule.study import Progress, StudyError, load_study, run_study
+from coordchart.schedule.study import Progress, StudyError, load_study, run_study
 
 EXIT_INVALID = 2
 EXIT_FAILED = 1

@@ -12,13 +12,11 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-
-from schedule.export import Writer, commit_all, figure_writer
+from coordchart.schedule.export import Writer, commit_all, figure_writer
 
 if TYPE_CHECKING:
+    from coordchart.schedule.study import StudyResult
     from matplotlib.axes import Axes
-
-    from schedule.study import StudyResult
 
 #: Units of the varied keys by their last part; other keys are lengths.
 UNITS = {"velocity_limit": "rad/s", "acceleration_limit": "rad/s²", "heading": "rad", "elbow": "", "seed": ""}

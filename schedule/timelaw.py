@@ -11,9 +11,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-
-from chart.errors import PlanningError
-from chart.types import FloatArray
+from coordchart.chart.errors import PlanningError
+from coordchart.chart.types import FloatArray
 
 
 @dataclass(frozen=True)

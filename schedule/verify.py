@@ -23,10 +23,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-
-from chart.scenario import Scenario
-from chart.types import FloatArray
-from schedule.motion import Motion, Trajectory, joint_motion
+from coordchart.chart.scenario import Scenario
+from coordchart.chart.types import FloatArray
+from coordchart.schedule.motion import Motion, Trajectory, joint_motion
 
 #: Largest allowed distance between the forward-kinematics tip and the designated path, relative to its length.
 PATH_TOLERANCE = 1e-7

@@ -9,9 +9,8 @@ import os
 import tomllib
 
 import pytest
+from coordchart.chart import Arm, build_chart, bundled_scenario_path, bundled_scenarios, load_scenario, parse_scenario
 from hypothesis import settings
-
-from chart import Arm, build_chart, bundled_scenario_path, bundled_scenarios, load_scenario, parse_scenario
 
 # CI replays a fixed set of examples (no flaky runs); local runs keep exploring new ones.
 settings.register_profile("ci", derandomize=True)
@@ -36,7 +35,7 @@ def chart_of(name: str):
 @functools.cache
 def solved(name: str, nlp: str = "auto"):
     """The solve result of a bundled scenario."""
-    from schedule import solve
+    from coordchart.schedule import solve
 
     return solve(scenario(name), nlp=nlp)
 

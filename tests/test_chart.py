@@ -6,13 +6,13 @@ import json
 
 import numpy as np
 import pytest
+from coordchart.chart import build_chart, bundled_scenario_path, bundled_scenarios, monotone_reachable
+from coordchart.schedule.cli import main
+from coordchart.schedule.verify import link_surface_distance
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from chart import build_chart, bundled_scenario_path, bundled_scenarios, monotone_reachable
-from schedule.cli import main
-from schedule.verify import link_surface_distance
 from tests.conftest import chart_of, scenario
 
 

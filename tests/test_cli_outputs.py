@@ -7,12 +7,11 @@ import subprocess
 import sys
 from importlib.metadata import version
 
+import coordchart.schedule.solve  # noqa: F401 - the module whose solve() is patched
 import pytest
-
-import schedule.solve  # noqa: F401 - the module whose solve() is patched
-from chart import bundled_scenario_path
-from schedule import cli
-from schedule.cli import main
+from coordchart.chart import bundled_scenario_path
+from coordchart.schedule import cli
+from coordchart.schedule.cli import main
 
 
 def test_a_rerun_without_figures_removes_the_earlier_figures(tmp_path):
@@ -38,7 +37,7 @@ def test_a_bug_is_exit_1_with_one_sentence_not_an_invalid_scenario(tmp_path, cap
     def broken(*args, **kwargs):
         raise ValueError("an internal inconsistency")
 
-    monkeypatch.setattr(sys.modules["schedule.solve"], "solve", broken)
+    monkeypatch.setattr(sys.modules["coordchart.schedule.solve"], "solve", broken)
     assert main(["solve", str(bundled_scenario_path("transit_b")), "--out", str(tmp_path)]) == 1
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "internal error" in err and "invalid scenario" not in err
@@ -49,7 +48,7 @@ def test_ctrl_c_is_exit_130_and_writes_nothing(tmp_path, capsys, monkeypatch):
     def interrupted(*args, **kwargs):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(sys.modules["schedule.solve"], "solve", interrupted)
+    monkeypatch.setattr(sys.modules["coordchart.schedule.solve"], "solve", interrupted)
     assert main(["solve", str(bundled_scenario_path("transit_b")), "--out", str(tmp_path)]) == cli.EXIT_INTERRUPTED
     assert "interrupted" in capsys.readouterr().err
     assert not list(tmp_path.iterdir())
@@ -79,7 +78,7 @@ def test_start_up_loads_no_heavy_module(args, tmp_path):
     matplotlib (transit_b needs no NLP; scipy is for handshakes only)."""
     argv = [a.format(out=tmp_path) for a in args] + [str(bundled_scenario_path("transit_b"))]
     code = (
-        "import sys; from schedule.cli import main\n"
+        "import sys; from coordchart.schedule.cli import main\n"
         f"try:\n    main({argv!r})\n"
         "except SystemExit:\n    pass\n"
         "print(sorted(m for m in ('scipy', 'casadi', 'toppra', 'matplotlib', 'rosbags') if m in sys.modules))"
@@ -93,7 +92,9 @@ def test_importing_and_animating_leave_logging_and_the_backend_alone(tmp_path):
     code = (
         "import logging, matplotlib, sys\n"
         "matplotlib.use('svg')\n"
-        "import chart, schedule, schedule.animate, schedule.cli, schedule.execution, schedule.nlp, schedule.study\n"
+        "import coordchart.schedule.animate, coordchart.schedule.cli, coordchart.schedule.execution\n"
+        "import coordchart.schedule.nlp, coordchart.schedule.study\n"
+        "from coordchart import chart, schedule\n"
         "levels = [n for n in logging.root.manager.loggerDict if logging.getLogger(n).level]\n"
         "result = schedule.solve(chart.load_scenario(chart.bundled_scenario_path('transit_b')))\n"
         f"schedule.animate.animate(result, {str(tmp_path / 'a.gif')!r}, frames=2)\n"

@@ -8,8 +8,7 @@ import zlib
 
 import numpy as np
 import pytest
-
-from schedule.execution import (
+from coordchart.schedule.execution import (
     PAIRS,
     REPLAY_STEP,
     TABLE_STEP,
@@ -22,9 +21,10 @@ from schedule.execution import (
     timing_margin,
     write_handshakes,
 )
-from schedule.export import commit_all, json_writer
-from schedule.motion import joint_motion
-from schedule.verify import link_surface_distance
+from coordchart.schedule.export import commit_all, json_writer
+from coordchart.schedule.motion import joint_motion
+from coordchart.schedule.verify import link_surface_distance
+
 from tests.conftest import FEASIBLE, solved
 from tests.independent_check import POSITION_ROUNDING
 
@@ -223,8 +223,8 @@ def test_practice_is_one_interlock_handshake_and_stays_safe_under_a_late_leader(
 
 
 def test_cli_solve_writes_handshakes_and_the_margin(tmp_path, capsys):
-    from chart import bundled_scenario_path
-    from schedule.cli import main
+    from coordchart.chart import bundled_scenario_path
+    from coordchart.schedule.cli import main
 
     assert (
         main(["solve", str(bundled_scenario_path("transit_a")), "--out", str(tmp_path), "--no-figures", "--handshakes"])
@@ -240,9 +240,9 @@ def test_cli_solve_writes_handshakes_and_the_margin(tmp_path, capsys):
 
 
 def test_cli_replay_writes_the_replayed_trajectory(tmp_path, capsys):
-    from chart import bundled_scenario_path
-    from schedule.cli import main
-    from schedule.export import CSV_COLUMNS, read_trajectory
+    from coordchart.chart import bundled_scenario_path
+    from coordchart.schedule.cli import main
+    from coordchart.schedule.export import CSV_COLUMNS, read_trajectory
 
     path = str(bundled_scenario_path("transit_a"))
     assert main(["replay", path, "--out", str(tmp_path), "--delay", "robot1:0.2", "--handshakes"]) == 0
@@ -307,9 +307,9 @@ def test_replayed_trajectories_keep_every_joint_within_its_limits(name):
 
 
 def test_cli_replay_injects_pauses_and_slowed_arms_within_the_limits(tmp_path, capsys):
-    from chart import bundled_scenario_path
-    from schedule.cli import main
-    from schedule.export import read_trajectory
+    from coordchart.chart import bundled_scenario_path
+    from coordchart.schedule.cli import main
+    from coordchart.schedule.export import read_trajectory
 
     path = str(bundled_scenario_path("swap_b"))
     faults = ["--delay", "robot2:0.05", "--pause", "robot1:0.3:0.2", "--pause", "robot1:0.9:0.1"]
@@ -336,7 +336,7 @@ def test_cli_replay_injects_pauses_and_slowed_arms_within_the_limits(tmp_path, c
     ],
 )
 def test_cli_replay_refuses_a_malformed_fault_in_one_sentence(tmp_path, capsys, flag, value):
-    from schedule.cli import main
+    from coordchart.schedule.cli import main
 
     with pytest.raises(SystemExit) as exit_info:
         main(["replay", "--out", str(tmp_path / "out"), flag, value])

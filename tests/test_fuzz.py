@@ -92,7 +92,7 @@ def test_every_run_ends_in_an_outcome_the_contract_allows(tmp_path_factory, data
         [
             sys.executable,
             "-c",
-            "import sys; from schedule.cli import main; sys.exit(main(sys.argv[1:]))",
+            "import sys; from coordchart.schedule.cli import main; sys.exit(main(sys.argv[1:]))",
             "solve",
             str(scenario),
             "--out",

@@ -12,10 +12,18 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from coordchart.chart import (
+    ScenarioError,
+    ScenarioWarning,
+    build_chart,
+    line_path,
+    load_scenario,
+    parse_scenario,
+    polyline_path,
+)
+from coordchart.chart.scenario import MAX_FILE_BYTES
+from coordchart.schedule.cli import main
 
-from chart import ScenarioError, ScenarioWarning, build_chart, line_path, load_scenario, parse_scenario, polyline_path
-from chart.scenario import MAX_FILE_BYTES
-from schedule.cli import main
 from tests.conftest import scenario_data, solved, toml_text
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -145,7 +153,7 @@ def test_an_endless_device_is_refused_after_the_cap(device):
     if not os.path.exists(device):
         pytest.skip(f"{device} is not available")
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])}
-    command = [sys.executable, "-c", "import sys; from schedule.cli import main; sys.exit(main(sys.argv[1:]))"]
+    command = [sys.executable, "-m", "coordchart"]
     done = subprocess.run(
         [*command, "check", device],
         env=env,
@@ -253,7 +261,7 @@ def scaled(name: str, factor: float) -> dict:
 def test_the_corridor_scaled_by_1e_3_plans_the_same_motion():
     """Joint angles do not change with the scale, so neither may the plan: the planning margin shrinks with the
     cell (it used to be 1e-3 length units whatever the size, wider than these links' radii)."""
-    from schedule import solve
+    from coordchart.schedule import solve
 
     small = solve(parse_scenario(scaled("corridor", 1e-3), name="corridor_small"))
     assert small.verification.passed

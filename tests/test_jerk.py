@@ -8,12 +8,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from coordchart.chart import bundled_scenario_path
+from coordchart.schedule.cli import main
+from coordchart.schedule.export import read_trajectory
+from coordchart.schedule.jerk import RAMP_TIME
+from coordchart.schedule.verify import POSITION_ROUNDING
 
-from chart import bundled_scenario_path
-from schedule.cli import main
-from schedule.export import read_trajectory
-from schedule.jerk import RAMP_TIME
-from schedule.verify import POSITION_ROUNDING
 from tests.independent_check import audit
 
 EXAMPLE = Path(__file__).parents[1] / "examples" / "transit_a_jerk.toml"

@@ -4,11 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from coordchart.chart import Arm, JointPath, arc_path, line_path, polyline_path
+from coordchart.chart.arm import wrap_angle
 from hypothesis import given, settings
 from hypothesis import strategies as st
-
-from chart import Arm, JointPath, arc_path, line_path, polyline_path
-from chart.arm import wrap_angle
 
 angles = st.floats(-np.pi + 1e-3, np.pi, allow_nan=False)
 

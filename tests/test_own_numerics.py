@@ -3,13 +3,12 @@
 from __future__ import annotations
 
 import numpy as np
+from coordchart.schedule.motion import Pchip
+from coordchart.schedule.search import label_regions
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy import ndimage
 from scipy.interpolate import PchipInterpolator
-
-from schedule.motion import Pchip
-from schedule.search import label_regions
 
 
 @settings(max_examples=40, deadline=None)

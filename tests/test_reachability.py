@@ -7,10 +7,7 @@ import pytest
 import toppra
 import toppra.algorithm as ta
 import toppra.constraint as constraint
-from hypothesis import given, settings
-from hypothesis import strategies as st
-
-from schedule.reachability import (
+from coordchart.schedule.reachability import (
     _affine_scan,
     _controllable_upper,
     _forward_pass,
@@ -21,6 +18,9 @@ from schedule.reachability import (
     _StageRows,
     piece_grid,
 )
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
 from tests.conftest import scenario
 
 

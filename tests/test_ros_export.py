@@ -5,17 +5,17 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+import coordchart.schedule.solve  # noqa: F401 - the module whose solve() is patched
 import numpy as np
 import pytest
 import yaml
+from coordchart.chart import bundled_scenario_path
+from coordchart.schedule import ros
+from coordchart.schedule.cli import main
+from coordchart.schedule.export import FolderWriter, commit_all, read_trajectory, text_writer
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
 
-import schedule.solve  # noqa: F401 - the module whose solve() is patched
-from chart import bundled_scenario_path
-from schedule import ros
-from schedule.cli import main
-from schedule.export import FolderWriter, commit_all, read_trajectory, text_writer
 from tests.conftest import scenario_data, solved, toml_text
 
 TOPICS = ("/robot1/joint_trajectory", "/robot2/joint_trajectory")
@@ -182,7 +182,7 @@ def test_without_rosbags_ros_is_one_sentence_and_exit_2_before_solving(tmp_path,
     def never(*args, **kwargs):
         raise AssertionError("solved although --ros cannot be written")
 
-    monkeypatch.setattr(sys.modules["schedule.solve"], "solve", never)
+    monkeypatch.setattr(sys.modules["coordchart.schedule.solve"], "solve", never)
     for module in [m for m in sys.modules if m == "rosbags" or m.startswith("rosbags.")]:
         monkeypatch.delitem(sys.modules, module)
     monkeypatch.setitem(sys.modules, "rosbags", None)  # import rosbags raises ImportError

@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import pytest
+from coordchart.chart import ScenarioError, bundled_scenario_path, load_scenario, parse_scenario
+from coordchart.schedule.cli import main
 
-from chart import ScenarioError, bundled_scenario_path, load_scenario, parse_scenario
-from schedule.cli import main
 from tests.conftest import scenario_data, variant
 
 BAD = {

@@ -9,17 +9,17 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from coordchart.chart import NoCoordinationError, build_chart, bundled_scenario_path
+from coordchart.schedule import solve, verify_trajectory
+from coordchart.schedule.best_known import BEST_KNOWN
+from coordchart.schedule.cli import main
+from coordchart.schedule.export import CSV_COLUMNS, read_trajectory
+from coordchart.schedule.motion import time_curve
+from coordchart.schedule.search import cheapest_staircase, smooth_curve
+from coordchart.schedule.timelaw import TimeLaw
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from chart import NoCoordinationError, build_chart, bundled_scenario_path
-from schedule import solve, verify_trajectory
-from schedule.best_known import BEST_KNOWN
-from schedule.cli import main
-from schedule.export import CSV_COLUMNS, read_trajectory
-from schedule.motion import time_curve
-from schedule.search import cheapest_staircase, smooth_curve
-from schedule.timelaw import TimeLaw
 from tests.conftest import FEASIBLE, scenario, solved, variant
 
 CHECK = Path(__file__).with_name("independent_check.py")
@@ -206,7 +206,7 @@ def test_time_law_is_continuous_and_consistent(rates, span):
 @settings(max_examples=60, deadline=None)
 @given(st.lists(st.floats(0.0, 2.0), min_size=4, max_size=20))
 def test_quadratic_curve_is_monotone_consistent_and_finds_its_crossings(raw_slopes):
-    from schedule.motion import QuadraticCurve
+    from coordchart.schedule.motion import QuadraticCurve
 
     sigma = np.linspace(0.0, 1.0, len(raw_slopes))
     slopes = np.column_stack([raw_slopes, 2.0 - np.asarray(raw_slopes)])
@@ -232,7 +232,7 @@ def test_chart_screen_agrees_with_its_columns():
 
 
 def test_animation_writes_a_gif(tmp_path):
-    from schedule.animate import animate
+    from coordchart.schedule.animate import animate
 
     path = animate(solved("transit_b"), tmp_path / "a.gif", frames=4)
     assert path.read_bytes()[:6] in (b"GIF87a", b"GIF89a")
@@ -240,9 +240,8 @@ def test_animation_writes_a_gif(tmp_path):
 
 
 def test_the_gif_plays_in_real_time_and_only_the_arms_move(tmp_path):
+    from coordchart.schedule.animate import FPS, animate, frame_count
     from PIL import Image, ImageChops
-
-    from schedule.animate import FPS, animate, frame_count
 
     result = solved("transit_b")
     with Image.open(animate(result, tmp_path / "a.gif")) as gif:
@@ -255,9 +254,8 @@ def test_the_gif_plays_in_real_time_and_only_the_arms_move(tmp_path):
     first, last = (frame.crop((0, 0, frame.width // 2, frame.height)) for frame, _ in (frames[0], frames[-1]))
     assert ImageChops.difference(first, last).getbbox() is not None  # the arms moved
     # The chart and paths are drawn once; what a frame adds, the next one removes: nothing piles up.
+    from coordchart.schedule.animate import _draw_moving, _draw_still
     from matplotlib.figure import Figure
-
-    from schedule.animate import _draw_moving, _draw_still
 
     axes = Figure().subplots(1, 2)
     _draw_still(result, axes)

@@ -13,9 +13,8 @@ from pathlib import Path
 
 import pyarrow.parquet as pq
 import pytest
-
-from chart import bundled_scenario_path
-from schedule.study import (
+from coordchart.chart import bundled_scenario_path
+from coordchart.schedule.study import (
     RESULT_COLUMNS,
     StudyError,
     StudyResult,
@@ -24,7 +23,7 @@ from schedule.study import (
     read_csv,
     run_study,
 )
-from schedule.study_plots import dimensions, draw_line, write_figures
+from coordchart.schedule.study_plots import dimensions, draw_line, write_figures
 
 ROOT = Path(__file__).resolve().parents[1]
 SWAP_A = bundled_scenario_path("swap_a")
@@ -210,7 +209,7 @@ def test_any_executor_and_no_output_folder(tmp_path):
 def test_a_stopped_run_resumes_with_only_the_missing_cases(tmp_path, how):
     study = write_study(tmp_path, SOLVABLE)
     out = tmp_path / "out"
-    command = [sys.executable, "-m", "schedule.cli", "study", str(study), "--out", str(out), "--workers", "1"]
+    command = [sys.executable, "-m", "coordchart", "study", str(study), "--out", str(out), "--workers", "1"]
     env = {**os.environ, "MPLBACKEND": "Agg", "PYTHONPATH": str(ROOT)}
     run = subprocess.Popen(command, cwd=ROOT, env=env, start_new_session=True, stderr=subprocess.PIPE, text=True)
     try:
@@ -240,7 +239,7 @@ def test_a_stopped_run_resumes_with_only_the_missing_cases(tmp_path, how):
 
 
 def test_the_command_refuses_an_invalid_study(tmp_path):
-    from schedule.cli import main
+    from coordchart.schedule.cli import main
 
     study = write_study(tmp_path, 'scenario = "swap_a.toml"\n[vary]\n"robot1.colour" = [1]\n')
     assert main(["study", str(study), "--out", str(tmp_path / "out")]) == 2
@@ -297,7 +296,7 @@ def test_deep_keys_and_list_items_are_set_in_place(tmp_path):
 
 def test_the_command_runs_on_a_dask_scheduler_address(tmp_path, capsys):
     distributed = pytest.importorskip("distributed")
-    from schedule.cli import main
+    from coordchart.schedule.cli import main
 
     study = write_study(tmp_path, GRID.replace("[62.0, 65.0, 68.0]", "[62.0]"))
     with distributed.LocalCluster(
@@ -312,8 +311,8 @@ def test_the_command_runs_on_a_dask_scheduler_address(tmp_path, capsys):
 
 def test_an_unreachable_scheduler_is_one_sentence_and_exit_1(tmp_path, capsys, monkeypatch):
     pytest.importorskip("distributed")
-    from schedule import study_cli
-    from schedule.cli import main
+    from coordchart.schedule import study_cli
+    from coordchart.schedule.cli import main
 
     monkeypatch.setattr(study_cli, "SCHEDULER_TIMEOUT", "1s")
     study = write_study(tmp_path, GRID.replace("[62.0, 65.0, 68.0]", "[62.0]"))

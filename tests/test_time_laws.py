@@ -7,14 +7,14 @@ import json
 
 import numpy as np
 import pytest
+from coordchart.chart import bundled_scenario_path
+from coordchart.schedule import solve
+from coordchart.schedule.best_known import ARM_OPTIMA, BEST_KNOWN
+from coordchart.schedule.cli import main
+from coordchart.schedule.motion import arm_bound, arm_law
+from coordchart.schedule.reachability import _inner_rows, _maximal_profile, _segment_samples
+from coordchart.schedule.timelaw import TimeLaw
 
-from chart import bundled_scenario_path
-from schedule import solve
-from schedule.best_known import ARM_OPTIMA, BEST_KNOWN
-from schedule.cli import main
-from schedule.motion import arm_bound, arm_law
-from schedule.reachability import _inner_rows, _maximal_profile, _segment_samples
-from schedule.timelaw import TimeLaw
 from tests.conftest import FEASIBLE, scenario, solved
 
 #: (scenario, arm): a sharp corner (swap_c robot 1), blended corners, a plain line.

@@ -4,10 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
-from hypothesis import strategies as st
-
-from chart import (
+from coordchart.chart import (
     Arm,
     VirtualObstacle,
     point_case,
@@ -16,8 +13,10 @@ from chart import (
     polygon_obstacle,
     segment_obstacle,
 )
-from chart.geometry import point_segment_distance
-from chart.virtual import link1_tips, link2_tips
+from coordchart.chart.geometry import point_segment_distance
+from coordchart.chart.virtual import link1_tips, link2_tips
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 
 def polar(r: float, degrees: float) -> np.ndarray:

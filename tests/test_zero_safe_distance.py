@@ -12,14 +12,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from coordchart.chart import build_chart, bundled_scenario_path, parse_scenario
+from coordchart.chart.errors import ScenarioError
+from coordchart.chart.geometry import point_segment_distance, signed_segment_distance
+from coordchart.schedule.cli import main
+from coordchart.schedule.verify import link_surface_distance
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from chart import build_chart, bundled_scenario_path, parse_scenario
-from chart.errors import ScenarioError
-from chart.geometry import point_segment_distance, signed_segment_distance
-from schedule.cli import main
-from schedule.verify import link_surface_distance
 from tests.conftest import scenario_data, toml_text
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -114,7 +114,7 @@ def test_line_link_chart_command_finishes(tmp_path, name):
     """`coordchart chart` on the file with radius 0 and clearance 0, in a subprocess guarded against a hang."""
     path = line_links_toml(name, tmp_path)
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])}
-    command = [sys.executable, "-c", "import sys; from schedule.cli import main; sys.exit(main(sys.argv[1:]))"]
+    command = [sys.executable, "-m", "coordchart"]
     args = ["chart", str(path), "--out", str(tmp_path / "out"), "--no-figures"]
     done = subprocess.run(command + args, env=env, capture_output=True, text=True, timeout=GUARD_SECONDS)
     assert done.returncode == 0, done.stderr
@@ -244,7 +244,7 @@ def test_line_link_solve_finishes_and_passes_the_independent_check(tmp_path):
     path = line_links_toml("transit_a", tmp_path)
     out = tmp_path / "out"
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])}
-    command = [sys.executable, "-c", "import sys; from schedule.cli import main; sys.exit(main(sys.argv[1:]))"]
+    command = [sys.executable, "-m", "coordchart"]
     args = ["solve", str(path), "--out", str(out), "--no-figures"]
     done = subprocess.run(command + args, env=env, capture_output=True, text=True, timeout=GUARD_SECONDS)
     assert done.returncode == 0, done.stderr
