@@ -5,6 +5,7 @@
 >>> result.duration, result.method  # doctest: +SKIP
 """
 
+from coordchart.chart.errors import NoCoordinationError, PlanningError, ScenarioError
 from coordchart.schedule.motion import CurveMotion, IndependentMotion, MonotoneCurve, QuadraticCurve, Trajectory
 from coordchart.schedule.result import Candidate, Result
 from coordchart.schedule.solve import solve
@@ -15,8 +16,11 @@ __all__ = [
     "CurveMotion",
     "IndependentMotion",
     "MonotoneCurve",
+    "NoCoordinationError",
+    "PlanningError",
     "QuadraticCurve",
     "Result",
+    "ScenarioError",
     "Trajectory",
     "Verification",
     "solve",

@@ -26,6 +26,9 @@ if TYPE_CHECKING:
 
 #: Below this ``ds/dsigma`` an arm counts as at rest where it passes a sharp corner.
 CORNER_SLOPE = 1e-9
+#: Progress (units of s) within which an arm of an optimized curve sets off or arrives outright instead of
+#: creeping (:func:`settled`).
+SETTLE_TOLERANCE = 5e-3
 #: Refinement share of the laws along coordination curves: they are candidates, timed to about 0.1 %.
 CURVE_CONVERGENCE = 1e-3
 
@@ -228,6 +231,60 @@ class QuadraticCurve:
             tau = min((r.real for r in roots if abs(r.imag) < 1e-12 and -1e-12 <= r.real <= h + 1e-12), default=h)
             found.append(self.sigma[k] + float(np.clip(tau, 0.0, h)))
         return np.unique(np.asarray(found, dtype=float))
+
+
+def settled(curve: QuadraticCurve, tolerance: float = SETTLE_TOLERANCE) -> QuadraticCurve:
+    """The curve with each arm setting off and arriving outright instead of creeping.
+
+    An optimizer gains nothing by finishing the last ``tolerance`` of the path
+    of an arm that is not on the critical path, so its curves often creep
+    there for a large part of the motion (a thousandth of the arm's speed,
+    with accelerations that chatter around zero). From the last knot short of
+    ``tolerance`` the arm's slope ``ds/dsigma`` now falls linearly to 0 over
+    the span that covers exactly the rest of its path, and it rests at its
+    goal from there; the start is the same, mirrored. Between knots the
+    curve stays quadratic and consistent. The schedule it gives is verified
+    like any other.
+    """
+    points, slopes = curve.points.copy(), curve.slopes.copy()
+    h = np.diff(curve.sigma)
+    for arm in range(2):
+        _settle_end(points[:, arm], slopes[:, arm], h, tolerance)
+        mirrored_points, mirrored_slopes = 1.0 - points[::-1, arm], slopes[::-1, arm].copy()
+        before = mirrored_points.copy()
+        _settle_end(mirrored_points, mirrored_slopes, h[::-1].copy(), tolerance)
+        # Only the settled knots are written back: 1 - (1 - s) is not always s, and a corner's knot must
+        # keep its exact level to be recognised as a rest.
+        changed = (mirrored_points != before)[::-1]
+        points[changed, arm] = 1.0 - mirrored_points[::-1][changed]
+        slopes[:, arm] = mirrored_slopes[::-1]
+    return QuadraticCurve(curve.sigma, points, slopes)
+
+
+def _settle_end(s: FloatArray, d: FloatArray, h: FloatArray, tolerance: float) -> None:
+    """In place: from the last knot ``tolerance`` short of 1, slow linearly to rest exactly at 1 and stay."""
+    short = np.flatnonzero(1.0 - s >= tolerance)
+    if not short.size or d[short[-1]] <= 0.0:
+        return
+    k = int(short[-1])
+    reach = np.cumsum(h[k:])
+    # A slope falling linearly from d_k to 0 over 2 (1 - s_k) / d_k covers the rest of the path.
+    m = int(np.searchsorted(reach, 2.0 * (1.0 - s[k]) / d[k])) + 1
+    if k + m >= len(s) - 1:
+        return
+    x = np.concatenate([[0.0], reach[:m]]) / reach[m - 1]
+    # The knots fall on the span only roughly: a bump x (1 - x) that keeps d_k and the final 0 makes the
+    # trapezoids cover the rest exactly; the slopes (1 - x) (d_k + c x) stay >= 0 while c >= -d_k.
+    fall, bump = d[k] * (1.0 - x), x * (1.0 - x)
+    area = [float(np.sum(h[k : k + m] * (p[:-1] + p[1:]) / 2.0)) for p in (fall, bump)]
+    c = (1.0 - s[k] - area[0]) / area[1]
+    if c < -d[k]:
+        return
+    profile = fall + c * bump
+    d[k : k + m + 1] = profile
+    d[k + m + 1 :] = 0.0
+    s[k + 1 : k + m + 1] = s[k] + np.cumsum(h[k : k + m] * (profile[:-1] + profile[1:]) / 2.0)
+    s[k + m :] = 1.0
 
 
 @dataclass(frozen=True)

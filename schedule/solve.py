@@ -23,7 +23,7 @@ from coordchart.chart.errors import NoCoordinationError, PlanningError, Scenario
 from coordchart.chart.scenario import Scenario, load_scenario
 from coordchart.schedule import baselines
 from coordchart.schedule.bounds import chart_lower_bound
-from coordchart.schedule.motion import Motion, QuadraticCurve, sample, time_curve
+from coordchart.schedule.motion import Motion, QuadraticCurve, sample, settled, time_curve
 from coordchart.schedule.result import Candidate, Result
 from coordchart.schedule.search import Route, find_routes
 from coordchart.schedule.verify import verify_motion, verify_trajectory
@@ -312,7 +312,7 @@ def _run_nlp(
             if solution.curve is None:
                 pool.consider(name, None, f"IPOPT diverged: {solution.status}")
                 continue
-            timed = _attempt(stages, "time laws", partial(time_curve, scenario, solution.curve))
+            timed = _attempt(stages, "time laws", partial(time_curve, scenario, settled(solution.curve)))
             if pool.consider(name, timed):
                 verified = True
                 # The next, smaller margin starts from the fastest schedule verified so far.
@@ -340,10 +340,10 @@ def _run_time_domain_nlp(
     verified: tuple[QuadraticCurve, float] | None = None
     for margin, solution in zip(TIME_DOMAIN_MARGINS, solutions, strict=False):
         name = f"{label} (margin {margin:g})"
-        curve = solution.curve
-        if curve is None:
+        if solution.curve is None:
             pool.consider(name, None, f"IPOPT diverged: {solution.status}")
             break
+        curve = settled(solution.curve)
         motion = _attempt(stages, "time laws", partial(time_curve, scenario, curve))
         if pool.consider(name, motion, "no time law on the NLP's curve"):
             verified = (curve, pool.accepted[-1].duration)
