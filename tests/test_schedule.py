@@ -78,7 +78,7 @@ def test_nlp_curve_stays_off_the_exhaustively_sampled_chart():
 
 def test_time_domain_nlp_refines_its_warm_start_in_the_corridor():
     """A time law per arm beats the path-rate NLP it starts from (1.252 s) and the best known 1.2474 s
-    (BEST_KNOWN.md, itself a time-domain NLP), up to one step: 1.247 s measured, clearance 0.5015 of 0.5."""
+    (BEST_KNOWN.md, itself a time-domain NLP), up to one step: 1.247 s measured, clearance 0.507 of 0.5."""
     result = solved("corridor")
     refined = [c for c in result.candidates if c.name.startswith("time-domain nlp")]
     assert refined, f"no time-domain schedule verified: {result.rejected}"
