@@ -18,6 +18,8 @@ from coordchart.schedule.best_known import BEST_KNOWN
 from coordchart.schedule.result import Result
 from coordchart.schedule.solve import solve
 
+#: The bundled scenarios that have a schedule (``deadlock`` has none by design).
+FEASIBLE = tuple(name for name in bundled_scenarios() if name != "deadlock")
 STAGES = ("chart", "time laws", "baselines", "search", "nlp", "verification")
 #: The jerk-limited cells: a scenario file with ``jerk_limit`` (transit_a with limits on every joint), and a
 #: bundled cell with blends smoothed at the default limits (``--smooth``).
@@ -57,9 +59,8 @@ def main(argv: list[str] | None = None) -> None:
         f"| wall s | cpu s | {' '.join(s[:5] for s in STAGES)} |"
     )
     print("|---" * 12 + "|")
-    for name in bundled_scenarios():
-        if name != "deadlock":
-            print(_row(name, args.runs), flush=True)
+    for name in FEASIBLE:
+        print(_row(name, args.runs), flush=True)
     print(
         "gap %: duration / chart bound - 1, at most what any schedule could gain; vs best: the duration minus "
         "the best known verified schedule (BEST_KNOWN.md), in ms; stage columns: wall seconds per stage"
@@ -133,9 +134,8 @@ def _nlp_table() -> None:
         "| gap closed % |"
     )
     print("|---" * 10 + "|")
-    for name in bundled_scenarios():
-        if name != "deadlock":
-            print(_nlp_row(solve(load_scenario(bundled_scenario_path(name)), nlp="always")), flush=True)
+    for name in FEASIBLE:
+        print(_nlp_row(solve(load_scenario(bundled_scenario_path(name)), nlp="always")), flush=True)
     print(
         "gap closed: the share of the gap between minimum delay and the chart bound that the fastest schedule "
         "closes (0 where minimum delay stays fastest; - where it collides)"
@@ -173,9 +173,8 @@ def _execution_table() -> None:
         "| interlock on time | interlock robot1 +0.1 s | interlock robot2 +0.1 s |"
     )
     print("|---" * 10 + "|")
-    for name in bundled_scenarios():
-        if name != "deadlock":
-            print(execution_row(solve(load_scenario(bundled_scenario_path(name)))), flush=True)
+    for name in FEASIBLE:
+        print(execution_row(solve(load_scenario(bundled_scenario_path(name)))), flush=True)
     print(
         "handshakes: 8 pairs per chart obstacle; interlock: each arm on its own optimal law, the waiting arm stops at "
         "its zone until the other has left (the faster order). On time the handshake schedule costs the braking "
