@@ -7,6 +7,7 @@ on; matplotlib is imported only when a function runs without one.
 from __future__ import annotations
 
 import itertools
+import textwrap
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -19,6 +20,15 @@ if TYPE_CHECKING:
     from matplotlib.axes import Axes
 
 ROBOT_COLOURS = ("tab:blue", "tab:orange")
+
+
+#: Characters per line of a legend entry or title naming a schedule (method names nest and grow long).
+LABEL_WIDTH = 48
+
+
+def wrapped(text: str, width: int = LABEL_WIDTH) -> str:
+    """``text`` broken into lines of at most ``width`` characters, so a long method name keeps a figure narrow."""
+    return textwrap.fill(text, width=width, break_long_words=False)
 
 
 def _axes(ax: Axes | None, equal: bool = True) -> Axes:

@@ -101,14 +101,14 @@ def _draw_still(result: Result, axes) -> None:
     ax_arms.legend(handles=key, fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.2), ncols=4, frameon=False)
     draw_chart(result.chart, ax_chart)
     s = result.trajectory.s
-    ax_chart.plot(s[:, 0], s[:, 1], color="tab:red", lw=2, label=f"schedule ({result.method})")
+    ax_chart.plot(s[:, 0], s[:, 1], color="tab:red", lw=2, label="schedule")
     ax_chart.plot([], [], "o", color="tab:red", ms=9, label="now")
     ax_chart.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncols=4, frameon=False)
 
 
 def _draw_moving(result: Result, axes, share: float) -> list:
     """The arms at ``share`` of the schedule and the cursor on the chart; the artists added."""
-    from coordchart.chart.plot import draw_arms
+    from coordchart.chart.plot import LABEL_WIDTH, draw_arms, wrapped
 
     ax_arms, ax_chart = axes
     trajectory = result.trajectory
@@ -116,7 +116,9 @@ def _draw_moving(result: Result, axes, share: float) -> list:
     s1, s2 = trajectory.s[k]
     before = len(ax_arms.lines), len(ax_arms.patches)
     draw_arms(result.scenario, s1, s2, ax_arms)
-    ax_arms.set_title(f"t = {trajectory.t[k]:.3f} s of {result.duration:.3f} s ({result.method})", fontsize=9)
+    # The method names the schedule once, in the title; the chart's key just says "schedule".
+    title = f"t = {trajectory.t[k]:.3f} s of {result.duration:.3f} s: {result.method}"
+    ax_arms.set_title(wrapped(title, 2 * LABEL_WIDTH), fontsize=9)
     cursor = ax_chart.plot([s1], [s2], "o", color="tab:red", ms=9, zorder=6)
     return [*ax_arms.lines[before[0] :], *ax_arms.patches[before[1] :], *cursor]
 

@@ -248,35 +248,20 @@ class Result:
 
     def plot_chart(self, ax: Axes | None = None, baselines: bool = True) -> Axes:
         """The chart with the chosen curve (thick) and the other verified schedules."""
-        from coordchart.chart.plot import draw_chart, draw_curve
+        from coordchart.chart.plot import draw_chart, draw_curve, wrapped
 
         ax = draw_chart(self.chart, ax)
-        if baselines:
-            for candidate, colour in zip(self.candidates[1:], itertools.cycle(OTHER_COLOURS), strict=False):
-                s = candidate.trajectory.s
-                # Unclipped, dashed and above the chosen curve, so a schedule running along the frame (one arm
-                # waits) or close to the chosen one stays visible.
-                draw_curve(
-                    s[:, 0],
-                    s[:, 1],
-                    ax,
-                    label=f"{candidate.name} ({candidate.duration:.3f} s)",
-                    lw=1.2,
-                    color=colour,
-                    ls="--",
-                    clip_on=False,
-                    zorder=3,
-                )
-        s = self.trajectory.s
-        draw_curve(
-            s[:, 0],
-            s[:, 1],
-            ax,
-            label=f"{self.method} ({self.duration:.3f} s), chosen",
-            lw=3,
-            color="tab:red",
-            clip_on=False,
-        )
+        others = self.candidates[1:] if baselines else ()
+        # The others unclipped, dashed and above the chosen curve, so a schedule running along the frame (one
+        # arm waits) or close to the chosen one stays visible.
+        curves = [
+            (c, f"{c.name} ({c.duration:.3f} s)", {"lw": 1.2, "color": colour, "ls": "--", "zorder": 3})
+            for c, colour in zip(others, itertools.cycle(OTHER_COLOURS))
+        ]
+        curves.append((self.best, f"{self.method} ({self.duration:.3f} s), chosen", {"lw": 3, "color": "tab:red"}))
+        for candidate, label, style in curves:
+            s = candidate.trajectory.s
+            draw_curve(s[:, 0], s[:, 1], ax, label=wrapped(label), clip_on=False, **style)
         # The bounds are durations, not curves: legend entries without a line, so the chart says what nothing beats.
         for text in (
             f"chart lower bound {self.chart_bound:.3f} s: no schedule is faster",
