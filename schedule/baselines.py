@@ -63,11 +63,6 @@ class ArmProfiles:
         """``(T1*, T2*)``, s."""
         return self.laws[0].duration, self.laws[1].duration
 
-    @property
-    def lower_bound(self) -> float:
-        """``max(T1*, T2*)``, s."""
-        return max(self.durations)
-
 
 def arm_profiles(scenario: Scenario) -> ArmProfiles:
     """Per-arm time-optimal laws and their lower bounds."""

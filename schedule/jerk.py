@@ -62,7 +62,7 @@ from coordchart.chart.errors import PlanningError
 from coordchart.chart.paths import JointPath
 from coordchart.chart.scenario import Scenario
 from coordchart.chart.types import FloatArray
-from coordchart.schedule.motion import Motion
+from coordchart.schedule.motion import Motion, joint_limits
 from coordchart.schedule.result import Candidate
 from coordchart.schedule.verify import MOTION_CHECK_RATE, MOTION_CHECK_SAMPLES, jerk_ratio
 
@@ -85,6 +85,9 @@ MIN_SLOPE = 1e-6
 #: Nodes of the time law per NLP step, and Gauss-Legendre nodes per node step for its times.
 SUBNODES = 8
 GAUSS_NODES = 12
+_NODES, _WEIGHTS = np.polynomial.legendre.leggauss(GAUSS_NODES)
+#: The rule's nodes and weights on [0, 1], built once (every step of every law uses them).
+_GAUSS = ((_NODES + 1.0) / 2.0, _WEIGHTS / 2.0)
 #: Quintic B-spline degree (C4: the joint jerk is continuous, its derivative bounded).
 DEGREE = 5
 
@@ -341,11 +344,7 @@ def jerk_limits(scenario: Scenario) -> tuple[FloatArray, str]:
 
 def scenario_limits(scenario: Scenario) -> Limits:
     """Velocity, acceleration and jerk limits of the four joints."""
-    joined = [
-        np.concatenate([np.asarray(getattr(arm, k), dtype=float) for arm in scenario.arms])
-        for k in ("velocity_limit", "acceleration_limit")
-    ]
-    return Limits(joined[0], joined[1], jerk_limits(scenario)[0])
+    return Limits(*joint_limits(scenario), jerk_limits(scenario)[0])
 
 
 def rest_points(scenario: Scenario, curve: SmoothCurve) -> FloatArray:
@@ -513,8 +512,7 @@ def _step_time(
 ) -> float:
     """``int z^(-2/3) du`` from ``lo`` to ``hi``, s; at a rest end (``z = 0``) ``u = end +- (hi - lo) r^3`` makes
     the integrand regular."""
-    nodes, weights = np.polynomial.legendre.leggauss(GAUSS_NODES)
-    r, w = (nodes + 1.0) / 2.0, weights / 2.0
+    r, w = _GAUSS
     width = hi - lo
     if rest[0]:
         u, jacobian = lo + width * r**3, 3.0 * width * r**2
@@ -686,14 +684,14 @@ def _verified(
     scenario: Scenario, unlimited: Candidate, motion: RetimedMotion, dt: float, limits: Limits
 ) -> tuple[Candidate, float] | str:
     """The sampled, verified candidate and its third-difference jerk ratio, or why it failed."""
-    from coordchart.schedule.solve import kept_margin, realize
+    from coordchart.schedule.solve import realize, short_of_margin
 
     candidate = realize(scenario, f"jerk-limited {unlimited.name}", motion, dt)
     if isinstance(candidate, str):
         return candidate
-    slack = candidate.verification.min_clearance - scenario.clearance
-    if slack < kept_margin(scenario):
-        return f"keeps only {slack:.3g} beyond the clearance, less than {kept_margin(scenario):g}"
+    shortfall = short_of_margin(scenario, candidate.verification)
+    if shortfall is not None:
+        return shortfall
     third = jerk_ratio(candidate.trajectory, limits.jerk)
     if third > 1.0:
         return f"a third difference of the exported positions reaches {third:.9f} of the jerk limit"

@@ -321,6 +321,14 @@ class CurveMotion:
 Motion = Union[IndependentMotion, CurveMotion, "RetimedMotion"]  # a forward reference: no `|` with a string
 
 
+def joint_limits(scenario: Scenario) -> tuple[FloatArray, FloatArray]:
+    """Velocity and acceleration limits of the four joints (robot 1's two, then robot 2's), each shape (4,)."""
+    return tuple(  # type: ignore[return-value]
+        np.concatenate([np.asarray(getattr(arm, key), dtype=float) for arm in scenario.arms])
+        for key in ("velocity_limit", "acceleration_limit")
+    )
+
+
 def combined_path(scenario: Scenario, curve: MonotoneCurve | QuadraticCurve):
     """The four-joint path ``sigma -> (q1(s1(sigma)), q2(s2(sigma)))`` with exact chain-rule derivatives."""
     robots = scenario.robots
@@ -353,10 +361,7 @@ def time_curve(scenario: Scenario, curve: MonotoneCurve | QuadraticCurve) -> Cur
             stops.extend(crossing[moving])
             joints.append(crossing[~moving])
         joints.append(curve.crossings(i, robot.path.joints))
-    limits = [
-        np.concatenate([np.asarray(getattr(arm, key)) for arm in scenario.arms])
-        for key in ("velocity_limit", "acceleration_limit")
-    ]
+    limits = joint_limits(scenario)
     law = rest_to_rest_law(
         combined_path(scenario, curve),
         np.unique(stops),

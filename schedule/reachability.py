@@ -487,7 +487,6 @@ def time_optimal_law(
     velocity_limit: ArrayLike,
     acceleration_limit: ArrayLike,
     joints: FloatArray = NO_JOINTS,
-    start_time: float = 0.0,
     convergence: float = CONVERGENCE,
     knots: FloatArray = NO_JOINTS,
 ) -> TimeLaw:
@@ -509,8 +508,6 @@ def time_optimal_law(
         Path parameter values where ``d2q/dx2`` may jump (the grid is refined around them).
     knots : ndarray
         Where it may jump mildly (a coordination curve's knots: only bracketed).
-    start_time : float
-        Time of the law's first knot, s.
     convergence : float
         Relative change of the duration between two levels that ends the refinement.
 
@@ -537,7 +534,7 @@ def time_optimal_law(
         duration = _duration(grid, x)
         if abs(previous - duration) <= convergence * duration or segments >= MAX_DENSITY * max(b - a, 1.0):
             law = feasible_law(grid, *_segment_samples(evaluate, grid), vlim, alim, (controllable, x))
-            return TimeLaw.from_grid(grid, np.sqrt(law), start_time)
+            return TimeLaw.from_grid(grid, np.sqrt(law))
         previous, segments, coarse = duration, 2 * segments, (grid, controllable, x)
 
 
@@ -692,7 +689,6 @@ def law_bound(
     velocity_limit: ArrayLike,
     acceleration_limit: ArrayLike,
     joints: FloatArray = NO_JOINTS,
-    segments: int | None = None,
 ) -> TimeBound:
     """Provable lower bounds on the time of every feasible rest-to-rest law over ``interval``.
 
@@ -707,17 +703,11 @@ def law_bound(
     (:func:`_segment_time_bounds`). The bound on ``x`` over a segment starts
     as the velocity cap and is tightened to the tent's top in
     :data:`BOUND_ROUNDS` rounds, each of them valid on its own.
-
-    Parameters
-    ----------
-    segments : int, optional
-        Grid segments; by default :data:`BOUND_DENSITY` per unit of path parameter.
+    The grid has :data:`BOUND_DENSITY` segments per unit of path parameter.
     """
     a, b = interval
     vlim, alim = np.asarray(velocity_limit, dtype=float), np.asarray(acceleration_limit, dtype=float)
-    if segments is None:
-        segments = max(int(BOUND_DENSITY * (b - a)), MIN_SEGMENTS)
-    grid = piece_grid(a, b, segments, joints)
+    grid = piece_grid(a, b, max(int(BOUND_DENSITY * (b - a)), MIN_SEGMENTS), joints)
     dq, ddq = _segment_samples(evaluate, grid)
     delta = np.diff(grid)
     caps = _velocity_cap(dq.reshape(-1, dq.shape[2]), vlim).reshape(len(delta), -1)

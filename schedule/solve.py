@@ -26,7 +26,7 @@ from coordchart.schedule.bounds import chart_lower_bound
 from coordchart.schedule.motion import Motion, QuadraticCurve, sample, settled, time_curve
 from coordchart.schedule.result import Candidate, Result
 from coordchart.schedule.search import Route, find_routes
-from coordchart.schedule.verify import verify_motion, verify_trajectory
+from coordchart.schedule.verify import Verification, verify_motion, verify_trajectory
 
 if TYPE_CHECKING:
     import casadi as ca
@@ -108,11 +108,9 @@ class CandidatePool:
         if isinstance(candidate, str):
             self.rejected[name] = candidate
             return False
-        slack = candidate.verification.min_clearance - self.scenario.clearance
-        kept = kept_margin(self.scenario)
-        if slack < kept:
-            # Verified, but touching: the slightest timing error or rounding downstream would collide.
-            self.rejected[name] = f"keeps only {slack:.3g} beyond the clearance, less than {kept:.3g}"
+        shortfall = short_of_margin(self.scenario, candidate.verification)
+        if shortfall is not None:
+            self.rejected[name] = shortfall
             return False
         self.accepted.append(candidate)
         return True
@@ -381,7 +379,16 @@ def _bisect_blends(
 def _clear_enough(scenario: Scenario, stages: _Stages, motion: Motion) -> bool:
     """Whether a planned motion verifies and keeps :func:`kept_margin` beyond the clearance."""
     check = stages.timed("verification", lambda: verify_motion(scenario, motion))
-    return check.passed and check.min_clearance - scenario.clearance >= kept_margin(scenario)
+    return check.passed and short_of_margin(scenario, check) is None
+
+
+def short_of_margin(scenario: Scenario, verification: Verification) -> str | None:
+    """Why a verified schedule keeps too little beyond the clearance (:func:`kept_margin`), or ``None``.
+
+    Verified but touching is not enough: the slightest timing error or rounding downstream would collide.
+    """
+    slack, kept = verification.min_clearance - scenario.clearance, kept_margin(scenario)
+    return f"keeps only {slack:.3g} beyond the clearance, less than {kept:.3g}" if slack < kept else None
 
 
 def realize(scenario: Scenario, name: str, motion: Motion, dt: float) -> Candidate | str:

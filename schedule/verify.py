@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from coordchart.chart.scenario import Scenario
 from coordchart.chart.types import FloatArray
-from coordchart.schedule.motion import Motion, Trajectory, joint_motion
+from coordchart.schedule.motion import Motion, Trajectory, joint_limits, joint_motion
 
 #: Largest allowed distance between the forward-kinematics tip and the designated path, relative to its length.
 PATH_TOLERANCE = 1e-7
@@ -137,14 +137,6 @@ def link_surface_distance(scenario: Scenario, q: FloatArray) -> FloatArray:
     return np.min(gaps, axis=0) - scenario.arms[0].radius - scenario.arms[1].radius
 
 
-def _limits(scenario: Scenario) -> tuple[FloatArray, FloatArray]:
-    """Velocity and acceleration limits of the four joints, each shape (4,)."""
-    return tuple(  # type: ignore[return-value]
-        np.concatenate([np.asarray(getattr(arm, key), dtype=float) for arm in scenario.arms])
-        for key in ("velocity_limit", "acceleration_limit")
-    )
-
-
 def _gap_speed(scenario: Scenario) -> float:
     """Fastest the gap between the arms can change, length unit / s: no link point outruns its tip's bound."""
     return float(
@@ -169,7 +161,7 @@ def verify_motion(scenario: Scenario, motion: Motion) -> Verification:
     s, sd, sdd = motion.progress(times)
     q, qd, qdd = joint_motion(scenario, s, sd, sdd)
     failures = _progress_failures(s, qd)
-    vlim, alim = _limits(scenario)
+    vlim, alim = joint_limits(scenario)
     ratios = (float(np.max(np.abs(qd) / vlim)), float(np.max(np.abs(qdd) / alim)))
     for name, ratio in zip(("velocity", "acceleration"), ratios, strict=True):
         if ratio > 1.0:
@@ -264,7 +256,7 @@ def verify_trajectory(scenario: Scenario, trajectory: Trajectory) -> Verificatio
     path_error = _path_error(scenario, s, q)
     if path_error > _path_tolerance(scenario):
         failures.append(f"a tip leaves its designated path by {path_error:.3g}")
-    vlim, alim = _limits(scenario)
+    vlim, alim = joint_limits(scenario)
     difference_v = np.abs(np.diff(q, axis=0)) / dt
     difference_a = np.abs(np.diff(q, 2, axis=0)) / dt**2
     noise_v, noise_a = 2.0 * POSITION_ROUNDING / dt, 4.0 * POSITION_ROUNDING / dt**2

@@ -18,7 +18,6 @@ from coordchart.schedule.execution import (
     handshakes,
     practice,
     replay,
-    timing_margin,
     write_handshakes,
 )
 from coordchart.schedule.export import commit_all, json_writer
@@ -34,8 +33,7 @@ DRAWS = 143
 
 @functools.cache
 def margin_of(name: str) -> float:
-    result = solved(name)
-    return timing_margin(result.scenario, result.chart, result.best.motion)
+    return solved(name).timing_margin
 
 
 @functools.cache

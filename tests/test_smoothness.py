@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from coordchart.schedule.motion import joint_limits
 
 from tests.conftest import FEASIBLE, solved
 
@@ -51,7 +52,7 @@ def test_sign_changes_count_a_sawtooth_and_ignore_noise():
 def test_accelerations_do_not_chatter(name):
     result = solved(name)
     trajectory = result.trajectory
-    limits = np.concatenate([np.asarray(arm.acceleration_limit) for arm in result.scenario.arms])
+    limits = joint_limits(result.scenario)[1]
     rates = [sign_changes(trajectory.qdd[:, j] / limits[j], HYSTERESIS) / trajectory.duration for j in range(4)]
     assert max(rates) <= MOST_CHANGES_PER_SECOND, (result.method, rates)
 

@@ -93,7 +93,7 @@ def test_one_plan_at_every_controller_rate(name):
     """1 kHz to 20 Hz: the same plan, stretched by less than one step onto the sample grid, every check passing."""
     plans = {}
     for dt in (0.001, 0.004, 0.008, 0.02, 0.05):
-        result = solve(scenario(name), dt=dt)
+        result = solved(name) if dt == 1e-3 else solve(scenario(name), dt=dt)
         assert result.verification.passed, result.verification.failures
         assert 0.0 <= result.duration - result.best.planned_duration < dt + 1e-12
         assert result.trajectory.t[-1] == result.duration
