@@ -146,33 +146,49 @@ def load_scenario(path: str | Path) -> Scenario:
         If the file is missing, is not TOML, or is invalid (see SCENARIO.md).
     """
     path = Path(path)
-    try:
-        text = _read_text(path)
-    except FileNotFoundError:
-        raise ScenarioError(f"scenario file {str(path)!r} does not exist") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ScenarioError(f"scenario file {str(path)!r} cannot be read: {exc}") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"scenario file {str(path)!r} is not valid TOML: {exc}") from None
-    except RecursionError:
-        reason = "its arrays or tables nest too deep"
-        raise ScenarioError(f"scenario file {str(path)!r} is not valid TOML: {reason}") from None
-    except ValueError as exc:
-        # tomllib lets int() refuse an integer of more than 4300 digits with a plain ValueError.
-        reason = str(exc).split(";")[0]
-        raise ScenarioError(f"scenario file {str(path)!r} is not valid TOML: {reason}") from None
+    data = read_toml(path)
     return replace(parse_scenario(data, name=path.stem), source=path.resolve())
 
 
-def _read_text(path: Path) -> str:
+def read_toml(path: Path, what: str = "scenario") -> dict[str, Any]:
+    """A TOML file's tables, every way a hostile file can fail turned into one sentence.
+
+    Parameters
+    ----------
+    path : Path
+    what : str
+        What the file is, for the messages (``"scenario"``, ``"study"``).
+
+    Raises
+    ------
+    ScenarioError
+        Missing, unreadable, over :data:`MAX_FILE_BYTES`, or not TOML (nested too deep, an integer too long).
+    """
+    try:
+        text = _read_text(path, what)
+    except FileNotFoundError:
+        raise ScenarioError(f"{what} file {str(path)!r} does not exist") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ScenarioError(f"{what} file {str(path)!r} cannot be read: {exc}") from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        reason = str(exc)
+    except RecursionError:
+        reason = "its arrays or tables nest too deep"
+    except ValueError as exc:
+        # tomllib lets int() refuse an integer of more than 4300 digits with a plain ValueError.
+        reason = str(exc).split(";")[0]
+    raise ScenarioError(f"{what} file {str(path)!r} is not valid TOML: {reason}")
+
+
+def _read_text(path: Path, what: str) -> str:
     """The file's text, read no further than :data:`MAX_FILE_BYTES` (UTF-8)."""
     with path.open("rb") as stream:
         raw = stream.read(MAX_FILE_BYTES + 1)
     if len(raw) > MAX_FILE_BYTES:
         raise ScenarioError(
-            f"scenario file {str(path)!r} is larger than {MAX_FILE_BYTES} bytes (1 MiB), the most a scenario may take"
+            f"{what} file {str(path)!r} is larger than {MAX_FILE_BYTES} bytes (1 MiB), the most a {what} may take"
         )
     return raw.decode("utf-8")
 

@@ -30,7 +30,6 @@ import os
 import signal
 import sys
 import time
-import tomllib
 import zlib
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from concurrent.futures import Executor, Future, ProcessPoolExecutor, as_completed
@@ -40,7 +39,7 @@ from typing import IO, Any
 
 import numpy as np
 from coordchart.chart.errors import NoCoordinationError, PlanningError, ScenarioError
-from coordchart.chart.scenario import ROBOT_KEYS, parse_scenario
+from coordchart.chart.scenario import ROBOT_KEYS, parse_scenario, read_toml
 from coordchart.schedule.export import Writer, commit_all, json_writer, text_writer
 
 #: Result columns after the varied keys, in this order (the file contract; more may follow).
@@ -224,12 +223,11 @@ def parse_study(data: Mapping[str, Any], folder: str | Path = ".") -> Study:
 
 
 def _read_toml(path: Path, what: str) -> dict[str, Any]:
+    """The file's tables (:func:`~coordchart.chart.scenario.read_toml`: size cap, hostile TOML), or a StudyError."""
     try:
-        return tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise StudyError(f"{what} file {str(path)!r} does not exist") from None
-    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
-        raise StudyError(f"{what} file {str(path)!r} cannot be read as TOML: {exc}") from None
+        return read_toml(path, what)
+    except ScenarioError as exc:
+        raise StudyError(str(exc)) from None
 
 
 def _axis(key: str, spec: Any, base: Mapping[str, Any]) -> Axis:
@@ -591,11 +589,6 @@ class CaseStore:
 
 
 # ---------------------------------------------------------------------------------------------------- the table
-
-
-def write_tables(result: StudyResult, out: Path) -> list[Path]:
-    """Write ``results.parquet`` and ``results.csv`` (the same rows) atomically into ``out``."""
-    return commit_all(table_outputs(result, out))
 
 
 def table_outputs(result: StudyResult, out: Path) -> list[tuple[Path, Writer]]:

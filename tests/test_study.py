@@ -138,6 +138,18 @@ def test_missing_scenario_file_is_a_study_error(tmp_path):
         parse_study({"scenario": "nowhere.toml", "vary": {"schedule.clearance": [0.0]}}, tmp_path)
 
 
+@pytest.mark.parametrize(
+    ("text", "words"),
+    [("n = " + "9" * 5000, "Exceeds the limit"), ("x = " + "[" * 1000, "nest too deep"), ("x = = 1", "not valid TOML")],
+)
+def test_a_hostile_study_file_is_one_sentence(tmp_path, text, words):
+    """The study file is read like a scenario file (size cap, hostile TOML), as a StudyError."""
+    path = tmp_path / "hostile.toml"
+    path.write_text(text)
+    with pytest.raises(StudyError, match=words):
+        load_study(path)
+
+
 # ---------------------------------------------------------------------------------------- the table and runs
 
 
