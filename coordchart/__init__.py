@@ -14,13 +14,7 @@ below are loaded on first use, so ``import coordchart`` (and the command line's
 from __future__ import annotations
 
 from importlib import import_module
-from importlib.metadata import PackageNotFoundError, version
 from typing import TYPE_CHECKING, Any
-
-try:
-    __version__ = version("coordchart")
-except PackageNotFoundError:  # pragma: no cover - a source tree without an install
-    __version__ = "unknown"
 
 #: Public name -> the module that defines it.
 _EXPORTS = {
@@ -55,6 +49,8 @@ __all__ = [
 ]
 
 if TYPE_CHECKING:
+    __version__: str
+
     from coordchart.chart.errors import (
         CoordChartError,
         NoCoordinationError,
@@ -73,7 +69,20 @@ if TYPE_CHECKING:
     from coordchart.schedule.solve import solve
 
 
+def _installed_version() -> str:
+    """The installed distribution's version (importlib.metadata costs start-up, so only when asked)."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("coordchart")
+    except PackageNotFoundError:  # pragma: no cover - a source tree without an install
+        return "unknown"
+
+
 def __getattr__(name: str) -> Any:
+    if name == "__version__":
+        globals()[name] = _installed_version()
+        return globals()[name]
     if name in _EXPORTS:
         value = getattr(import_module(_EXPORTS[name]), name)
         globals()[name] = value

@@ -13,11 +13,10 @@ import math
 import sys
 import warnings
 from pathlib import Path
+from typing import Any
 
 from coordchart.chart.errors import CoordChartError, NoCoordinationError, ScenarioError
 from coordchart.chart.scenario import Scenario, default_scenario_path, load_scenario
-
-from coordchart import __version__
 
 EXIT_INVALID = 2
 EXIT_NO_COORDINATION = 3
@@ -27,9 +26,22 @@ EXIT_INTERRUPTED = 130
 OPTIONAL_OUTPUTS = ("chart.png", "joints.png", "animation.gif", "handshakes.json", "trajectory_smooth.csv")
 
 
+class _Version(argparse.Action):
+    """``--version``: the installed version, looked up only when asked (it costs start-up)."""
+
+    def __init__(self, option_strings: list[str], dest: str, **kwargs: Any) -> None:
+        super().__init__(option_strings, dest, nargs=0, help="show the version and exit")
+
+    def __call__(self, parser: argparse.ArgumentParser, *args: Any) -> None:
+        from coordchart import __version__
+
+        print(f"coordchart {__version__}")
+        parser.exit()
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="coordchart", description=__doc__.splitlines()[0])
-    parser.add_argument("--version", action="version", version=f"coordchart {__version__}")
+    parser.add_argument("--version", action=_Version)
     commands = parser.add_subparsers(dest="command", required=True)
     for name, text in (
         ("solve", "plan the minimum-time collision-free coordination"),
