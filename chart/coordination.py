@@ -402,7 +402,7 @@ class _LinkGap:
         cores = links_obstacle(arm1, scenario.robots[0].positions(s1), grow).cores
         # Rounding in the distances grows with the coordinates' magnitude, not with the links alone.
         size = max(float(np.abs(arm.base_array).max()) + sum(arm.links) for arm in (arm1, arm2))
-        return cls(scenario, cores, grow, _speed_bound(scenario), TOUCH_RELATIVE * size)
+        return cls(scenario, cores, grow, link_speed_bound(scenario), TOUCH_RELATIVE * size)
 
     def __call__(self, column: NDArray[np.intp], s2: FloatArray) -> FloatArray:
         """Gap at pairs ``(s1[column], s2)`` (both shape (n,)), length unit."""
@@ -454,7 +454,7 @@ def _margin_lower_bound(cores1: FloatArray, cores2: FloatArray, grow: float) -> 
     return bound.reshape(*bound.shape[:2], -1).min(axis=-1) - grow
 
 
-def _speed_bound(scenario: Scenario) -> float:
+def link_speed_bound(scenario: Scenario) -> float:
     """Upper bound of how fast any point of robot 2's links moves per unit ``s2`` (length unit)."""
     robot2 = scenario.robots[1]
     s = np.linspace(0.0, 1.0, 4097)

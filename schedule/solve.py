@@ -171,7 +171,7 @@ def solve(
     if connectivity.blocked:
         raise NoCoordinationError(connectivity.message)
     profiles = stages.timed("time laws", lambda: baselines.arm_profiles(scenario))
-    chart_bound = stages.timed("search", lambda: chart_lower_bound(chart, profiles.bounds))
+    chart_bound = stages.timed("search", lambda: chart_lower_bound(scenario, chart, profiles.bounds))
     pool = CandidatePool(scenario, dt, stages)
     for name, rule in baselines.BASELINES.items():
         pool.consider(name, _attempt(stages, "baselines", partial(rule, scenario, chart, profiles)))
