@@ -171,19 +171,41 @@ def _static_cap(
 
     ``x = 0`` meets every condition (all limits bracket zero), and each is
     linear in ``x``, so each caps ``x`` from above or not at all.
+
+    Parameters
+    ----------
+    rows : _Rows
+    nu, top, bottom : ndarray, shape (N + 1, r)
+        As in :class:`_StageRows`.
+    twice_delta : ndarray, shape (N,)
+
+    Returns
+    -------
+    ndarray, shape (N + 1,)
     """
+    caps = rows.x_max.copy()
     with np.errstate(invalid="ignore", divide="ignore"):
-        # lowest_r(x) <= highest_s(x):  x (nu_s - nu_r) <= top_s - bottom_r.
-        growth = nu[:, None, :] - nu[:, :, None]
-        pair_caps = np.full_like(growth, np.inf)
-        np.divide(top[:, None, :] - bottom[:, :, None], growth, out=pair_caps, where=growth > 0.0)
+        # lowest_r(x) <= highest_s(x):  x (nu_s - nu_r) <= top_s - bottom_r. Of the pair (r, s) and (s, r) only
+        # the one whose growth is positive can bind, and a row with itself never does (top >= bottom): one
+        # pass per row over the rows after it, the numerator chosen by the sign of the growth.
+        for r in range(nu.shape[1] - 1):
+            growth = nu[:, r + 1 :] - nu[:, r : r + 1]
+            room = np.where(
+                growth > 0.0, top[:, r + 1 :] - bottom[:, r : r + 1], top[:, r : r + 1] - bottom[:, r + 1 :]
+            )
+            np.minimum(caps, np.min(np.where(growth != 0.0, room / np.abs(growth), np.inf), axis=1), out=caps)
         # highest_r(x) >= -x / (2 Delta):  x (nu_r - 1 / (2 Delta)) <= top_r.
         steep = nu - 1.0 / np.append(twice_delta, np.inf)[:, None]
-        stop_caps = np.where(steep > 0.0, top / np.where(steep > 0.0, steep, 1.0), np.inf)
+        np.minimum(
+            caps, np.min(np.where(steep > 0.0, top / np.where(steep > 0.0, steep, 1.0), np.inf), axis=1), out=caps
+        )
         # Rows with a = 0 bound b x directly.
         flat = (rows.a == 0.0) & (rows.b != 0.0)
-        flat_caps = np.where(flat, np.where(rows.b > 0.0, rows.upper, rows.lower) / np.where(flat, rows.b, 1.0), np.inf)
-    caps = np.minimum.reduce([pair_caps.min(axis=(1, 2)), stop_caps.min(axis=1), flat_caps.min(axis=1), rows.x_max])
+        if flat.any():
+            flat_caps = np.where(
+                flat, np.where(rows.b > 0.0, rows.upper, rows.lower) / np.where(flat, rows.b, 1.0), np.inf
+            )
+            np.minimum(caps, flat_caps.min(axis=1), out=caps)
     return np.clip(caps, 0.0, LARGEST_X)
 
 
