@@ -63,8 +63,11 @@ MIN_SEGMENTS = 64
 CONVERGENCE = 1e-4
 #: Finest grid tried, segments per unit of path parameter.
 MAX_DENSITY = 32768
-#: Interior points per segment of the dense check between grid points (odd: one is the midpoint).
-CHECK_POINTS = 3
+#: Interior points per segment of the samples of each grid level: the midpoint.
+LEVEL_POINTS = 1
+#: Interior points per segment of the dense check between grid points: the level's samples and the
+#: points halfway between them (:func:`_halved_samples`).
+CHECK_POINTS = 2 * LEVEL_POINTS + 1
 #: Share of each limit the rows use.
 LIMIT_TARGET = 1.0 - 1e-5
 #: Share of each limit the dense check accepts, between the rows' share and 1: round-off at the rows
@@ -357,9 +360,49 @@ def _segment_samples(
     nudge = 1e-12 * max(1.0, abs(grid[-1]))
     positions[0, 0] += nudge
     positions[-1, -1] -= nudge
-    _, dq, ddq = evaluate(positions.ravel())
-    shape = (*positions.shape, -1)
-    return dq.reshape(shape), ddq.reshape(shape)
+    # A segment's end is the next one's start (to the bit, nearly always): the path is evaluated there once.
+    shared = np.append(positions[:-1, -1] == positions[1:, 0], False)
+    fresh = np.ones(positions.shape, dtype=bool)
+    fresh[:, -1] = ~shared
+    _, dq_fresh, ddq_fresh = evaluate(positions[fresh])
+    samples = []
+    for values in (dq_fresh, ddq_fresh):
+        full = np.empty((*positions.shape, values.shape[1]))
+        full[fresh] = values
+        full[shared, -1] = full[1:, 0][shared[:-1]]
+        samples.append(full)
+    return samples[0], samples[1]
+
+
+def _halved_samples(
+    evaluate: PathFunction, grid: FloatArray, dq: FloatArray, ddq: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """:func:`_segment_samples` with ``2 interior + 1`` inner points from those with ``interior``.
+
+    The samples already taken are every other one of the finer set (their
+    positions agree to the bit, the fractions being multiples of a power of
+    two), so only the points halfway between them are evaluated.
+
+    Parameters
+    ----------
+    dq, ddq : ndarray, shape (N, P, dof)
+        From :func:`_segment_samples` on ``grid``, with ``P - 1`` a power of two.
+
+    Returns
+    -------
+    dq, ddq : ndarray, shape (N, 2 P - 1, dof)
+    """
+    count = 2 * dq.shape[1] - 1
+    fractions = np.linspace(0.0, 1.0, count)[1::2]
+    positions = grid[:-1, None] + np.diff(grid)[:, None] * fractions[None, :]
+    _, dq_new, ddq_new = evaluate(positions.ravel())
+    samples = []
+    for old, new in ((dq, dq_new), (ddq, ddq_new)):
+        full = np.empty((len(old), count, old.shape[2]))
+        full[:, ::2] = old
+        full[:, 1::2] = new.reshape((*positions.shape, -1))
+        samples.append(full)
+    return samples[0], samples[1]
 
 
 def _sample_offsets(grid: FloatArray, count: int) -> FloatArray:
@@ -548,14 +591,14 @@ def time_optimal_law(
     previous, coarse = np.inf, None
     while True:
         grid = piece_grid(a, b, segments, joints, knots)
-        dq, ddq = _segment_samples(evaluate, grid, interior=1)
+        dq, ddq = _segment_samples(evaluate, grid, interior=LEVEL_POINTS)
         guess = None if coarse is None else tuple(np.interp(grid, coarse[0], values) for values in coarse[1:])
         # The levels compare the rows' own laws; only the last is checked and tightened between samples
         # (that moves its duration by far less than the convergence share).
         x, controllable = _maximal_profile(_inner_rows(grid, dq, ddq, vlim, alim), guess)
         duration = _duration(grid, x)
         if abs(previous - duration) <= convergence * duration or segments >= MAX_DENSITY * max(b - a, 1.0):
-            law = feasible_law(grid, *_segment_samples(evaluate, grid), vlim, alim, (controllable, x))
+            law = feasible_law(grid, *_halved_samples(evaluate, grid, dq, ddq), vlim, alim, (controllable, x))
             return TimeLaw.from_grid(grid, np.sqrt(law))
         previous, segments, coarse = duration, 2 * segments, (grid, controllable, x)
 
