@@ -35,6 +35,7 @@ accelerating stretches).
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import itertools
 from collections.abc import Callable
@@ -129,7 +130,13 @@ def _maximal_profile(rows: _Rows, guess: tuple[FloatArray, FloatArray] | None = 
     x, controllable : ndarray, shape (N + 1,)
         The law and the upper ends of the controllable sets (their lower ends are 0).
     """
-    stage = _StageRows.of(rows)
+    return _stage_profile(_StageRows.of(rows), guess)
+
+
+def _stage_profile(
+    stage: _StageRows, guess: tuple[FloatArray, FloatArray] | None = None
+) -> tuple[FloatArray, FloatArray]:
+    """:func:`_maximal_profile` of rows already solved for ``u``."""
     controllable = _controllable_upper(stage, None if guess is None else guess[0])
     return _forward_pass(stage, controllable, None if guess is None else guess[1]), controllable
 
@@ -165,6 +172,14 @@ class _StageRows:
         bottom = np.where(active, np.where(a > 0.0, rows.lower, rows.upper) / safe_a, -np.inf)
         twice_delta = 2.0 * np.diff(rows.grid)
         return cls(nu, top, bottom, twice_delta, _static_cap(rows, nu, top, bottom, twice_delta))
+
+    def capped(self, x_max: FloatArray) -> _StageRows:
+        """The same rows with their ``x_max`` lowered to ``x_max`` (shape (N + 1,), at most the old one).
+
+        The static cap is the clipped least of the rows' caps and ``x_max``; with
+        ``x_max >= 0`` taking the least with the lower one commutes with the clip.
+        """
+        return dataclasses.replace(self, static_cap=np.minimum(self.static_cap, x_max))
 
 
 def _static_cap(
@@ -434,12 +449,33 @@ def _inner_rows(
     a, b = a.reshape(len(a), count), b.reshape(len(b), count)
     share = np.broadcast_to(shrink, (len(dq),))
     upper = share[:, None] * np.tile(alim, len(chosen))[None, :]
-    segment_cap = np.min(_velocity_cap(dq, share[:, None, None] * vlim), axis=1)
-    x_max = np.minimum(np.append(segment_cap, np.inf), np.insert(segment_cap, 0, np.inf))
     pad = np.zeros((1, count))
     return _Rows(
-        grid, np.vstack([a, pad]), np.vstack([b, pad]), np.vstack([-upper, pad]), np.vstack([upper, pad]), x_max
+        grid,
+        np.vstack([a, pad]),
+        np.vstack([b, pad]),
+        np.vstack([-upper, pad]),
+        np.vstack([upper, pad]),
+        _grid_velocity_cap(dq, vlim, share),
     )
+
+
+def _grid_velocity_cap(dq: FloatArray, vlim: FloatArray, share: FloatArray) -> FloatArray:
+    """The feasible rows' ``x_max``: the least velocity cap at the samples of both segments at each grid point.
+
+    Parameters
+    ----------
+    dq : ndarray, shape (N, P, dof)
+    vlim : ndarray, shape (dof,)
+    share : ndarray, shape (N,)
+        Each segment's share of the limits.
+
+    Returns
+    -------
+    ndarray, shape (N + 1,)
+    """
+    segment_cap = np.min(_velocity_cap(dq, share[:, None, None] * vlim), axis=1)
+    return np.minimum(np.append(segment_cap, np.inf), np.insert(segment_cap, 0, np.inf))
 
 
 def _velocity_cap(dq: FloatArray, vlim: FloatArray) -> FloatArray:
@@ -459,6 +495,35 @@ def _excess(
     return velocity.max(axis=(1, 2)), accel.max(axis=(1, 2))
 
 
+@dataclass(frozen=True)
+class _Level:
+    """A grid level's maximal profile of the feasible rows, shrunk by :data:`LIMIT_TARGET` everywhere.
+
+    Parameters
+    ----------
+    stage : _StageRows
+        The rows solved for ``u``.
+    x, controllable : ndarray, shape (N + 1,)
+        From :func:`_maximal_profile`.
+    """
+
+    stage: _StageRows
+    x: FloatArray
+    controllable: FloatArray
+
+    def first_round(self, x_max: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """The profile of :func:`feasible_law`'s first round on the level's grid, ``x`` and controllable.
+
+        Its rows pick the same start, middle and end of every segment, so they
+        are the level's but for ``x_max`` (shape (N + 1,)), which also sees the
+        velocity at the quarter points: only the passes run again, from the
+        level's profile. (They run even where no cap moved, so that the law is
+        the passes' to the bit: the search downstream takes discrete decisions
+        on the laws' durations.)
+        """
+        return _stage_profile(self.stage.capped(x_max), (self.controllable, self.x))
+
+
 def feasible_law(
     grid: FloatArray,
     dq: FloatArray,
@@ -466,6 +531,7 @@ def feasible_law(
     velocity_limit: ArrayLike,
     acceleration_limit: ArrayLike,
     guess: tuple[FloatArray, FloatArray] | None = None,
+    level: _Level | None = None,
 ) -> FloatArray:
     """The feasible rows' maximal law on ``grid``, tightened locally until it holds at every sample.
 
@@ -477,6 +543,9 @@ def feasible_law(
     velocity_limit, acceleration_limit : ndarray, shape (dof,)
     guess : (ndarray, ndarray), optional
         As for :func:`_maximal_profile`.
+    level : _Level, optional
+        The profile of a grid level on the same grid (its samples every other one of ``dq``), from
+        which the first round's is solved (:meth:`_Level.first_round`).
 
     Returns
     -------
@@ -490,8 +559,11 @@ def feasible_law(
     """
     vlim, alim = np.asarray(velocity_limit, dtype=float), np.asarray(acceleration_limit, dtype=float)
     shrink = np.full(len(grid) - 1, LIMIT_TARGET)
-    for _ in range(CORRECTION_ROUNDS):
-        x, controllable = _maximal_profile(_inner_rows(grid, dq, ddq, vlim, alim, shrink), guess)
+    for round_ in range(CORRECTION_ROUNDS):
+        if round_ == 0 and level is not None:
+            x, controllable = level.first_round(_grid_velocity_cap(dq, vlim, shrink))
+        else:
+            x, controllable = _maximal_profile(_inner_rows(grid, dq, ddq, vlim, alim, shrink), guess)
         guess = controllable, x
         ratio = np.maximum(*_excess(grid, x, dq, ddq, vlim, alim))
         over = ratio > CHECK_SHARE
@@ -595,10 +667,12 @@ def time_optimal_law(
         guess = None if coarse is None else tuple(np.interp(grid, coarse[0], values) for values in coarse[1:])
         # The levels compare the rows' own laws; only the last is checked and tightened between samples
         # (that moves its duration by far less than the convergence share).
-        x, controllable = _maximal_profile(_inner_rows(grid, dq, ddq, vlim, alim), guess)
+        stage = _StageRows.of(_inner_rows(grid, dq, ddq, vlim, alim))
+        x, controllable = _stage_profile(stage, guess)
         duration = _duration(grid, x)
         if abs(previous - duration) <= convergence * duration or segments >= MAX_DENSITY * max(b - a, 1.0):
-            law = feasible_law(grid, *_halved_samples(evaluate, grid, dq, ddq), vlim, alim, (controllable, x))
+            level = _Level(stage, x, controllable)
+            law = feasible_law(grid, *_halved_samples(evaluate, grid, dq, ddq), vlim, alim, level=level)
             return TimeLaw.from_grid(grid, np.sqrt(law))
         previous, segments, coarse = duration, 2 * segments, (grid, controllable, x)
 
