@@ -202,21 +202,22 @@ def _static_cap(
     ndarray, shape (N + 1,)
     """
     caps = rows.x_max.copy()
+    # Rows first: numpy reduces along a short last axis slowly, and elementwise across rows fast.
+    nu_rows, top_rows, bottom_rows = nu.T.copy(), top.T.copy(), bottom.T.copy()
+    first, second = np.triu_indices(len(nu_rows), 1)
     with np.errstate(invalid="ignore", divide="ignore"):
-        # lowest_r(x) <= highest_s(x):  x (nu_s - nu_r) <= top_s - bottom_r. Of the pair (r, s) and (s, r) only
-        # the one whose growth is positive can bind, and a row with itself never does (top >= bottom): one
-        # pass per row over the rows after it, the numerator chosen by the sign of the growth.
-        for r in range(nu.shape[1] - 1):
-            growth = nu[:, r + 1 :] - nu[:, r : r + 1]
-            room = np.where(
-                growth > 0.0, top[:, r + 1 :] - bottom[:, r : r + 1], top[:, r : r + 1] - bottom[:, r + 1 :]
-            )
-            np.minimum(caps, np.min(np.where(growth != 0.0, room / np.abs(growth), np.inf), axis=1), out=caps)
+        # lowest_r(x) <= highest_s(x):  x (nu_s - nu_r) <= top_s - bottom_r. Of the pairs (r, s) and (s, r)
+        # only the one with positive growth can bind, and a row with itself never does (top >= bottom).
+        growth = nu_rows[second] - nu_rows[first]
+        room = np.where(growth > 0.0, top_rows[second] - bottom_rows[first], top_rows[first] - bottom_rows[second])
+        room /= np.abs(growth)
+        room[growth == 0.0] = np.inf
+        np.minimum(caps, np.min(room, axis=0), out=caps)
         # highest_r(x) >= -x / (2 Delta):  x (nu_r - 1 / (2 Delta)) <= top_r.
-        steep = nu - 1.0 / np.append(twice_delta, np.inf)[:, None]
-        np.minimum(
-            caps, np.min(np.where(steep > 0.0, top / np.where(steep > 0.0, steep, 1.0), np.inf), axis=1), out=caps
-        )
+        steep = nu_rows - 1.0 / np.append(twice_delta, np.inf)
+        stop_caps = top_rows / steep
+        stop_caps[~(steep > 0.0)] = np.inf
+        np.minimum(caps, np.min(stop_caps, axis=0), out=caps)
         # Rows with a = 0 bound b x directly.
         flat = (rows.a == 0.0) & (rows.b != 0.0)
         if flat.any():
