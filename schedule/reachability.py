@@ -224,8 +224,30 @@ def _static_cap(
             flat_caps = np.where(
                 flat, np.where(rows.b > 0.0, rows.upper, rows.lower) / np.where(flat, rows.b, 1.0), np.inf
             )
-            np.minimum(caps, flat_caps.min(axis=1), out=caps)
+            np.minimum(caps, _least(flat_caps), out=caps)
     return np.clip(caps, 0.0, LARGEST_X)
+
+
+def _least(values: FloatArray, axis: int = -1) -> FloatArray:
+    """``np.min(values, axis)`` for a short axis, as an elementwise minimum across its slices.
+
+    numpy reduces along a short axis one tiny row at a time, many times slower
+    than an elementwise minimum over a few whole arrays; the values are the same.
+    """
+    slices = np.moveaxis(values, axis, 0)
+    least = slices[0].copy()
+    for other in slices[1:]:
+        np.minimum(least, other, out=least)
+    return least
+
+
+def _greatest(values: FloatArray, axis: int = -1) -> FloatArray:
+    """``np.max(values, axis)`` for a short axis (:func:`_least`)."""
+    slices = np.moveaxis(values, axis, 0)
+    greatest = slices[0].copy()
+    for other in slices[1:]:
+        np.maximum(greatest, other, out=greatest)
+    return greatest
 
 
 def _controllable_upper(stage: _StageRows, guess: FloatArray | None = None) -> FloatArray:
@@ -308,7 +330,7 @@ def _recursion(slope: FloatArray, offset: FloatArray, cap: FloatArray, guess: Fl
 
 def _step(slope: FloatArray, offset: FloatArray, cap: FloatArray, z: FloatArray) -> FloatArray:
     """One step of :func:`_recursion` from every ``z_j`` (shape (M,))."""
-    return np.maximum(np.minimum(cap, np.min(slope * z[:, None] + offset, axis=1)), 0.0)
+    return np.maximum(np.minimum(cap, _least(slope * z[:, None] + offset)), 0.0)
 
 
 def _scan_from(slope: FloatArray, offset: FloatArray, cap: FloatArray, start: float, guess: FloatArray) -> FloatArray:
@@ -475,14 +497,14 @@ def _grid_velocity_cap(dq: FloatArray, vlim: FloatArray, share: FloatArray) -> F
     -------
     ndarray, shape (N + 1,)
     """
-    segment_cap = np.min(_velocity_cap(dq, share[:, None, None] * vlim), axis=1)
+    segment_cap = _least(_velocity_cap(dq, share[:, None, None] * vlim))
     return np.minimum(np.append(segment_cap, np.inf), np.insert(segment_cap, 0, np.inf))
 
 
 def _velocity_cap(dq: FloatArray, vlim: FloatArray) -> FloatArray:
     """Largest ``x`` with every ``|q_j' sqrt(x)| <= vlim_j``; ``dq`` (..., dof), ``vlim`` broadcastable; shape (...)."""
     with np.errstate(divide="ignore"):
-        return np.min((vlim / np.abs(dq)) ** 2, axis=-1)
+        return _least((vlim / np.abs(dq)) ** 2)
 
 
 def _excess(
@@ -493,7 +515,7 @@ def _excess(
     x_inside = np.maximum(x[:-1, None] + 2.0 * u[:, None] * _sample_offsets(grid, dq.shape[1]), 0.0)
     velocity = np.abs(dq) * np.sqrt(x_inside)[:, :, None] / vlim
     accel = np.abs(dq * u[:, None, None] + ddq * x_inside[:, :, None]) / alim
-    return velocity.max(axis=(1, 2)), accel.max(axis=(1, 2))
+    return _greatest(_greatest(velocity)), _greatest(_greatest(accel))
 
 
 @dataclass(frozen=True)
@@ -771,9 +793,9 @@ def _outer_rows(
     spacing = (delta / (dq.shape[1] - 1))[:, None, None]
     # The average of q_j'' x over a segment is within L delta / 4 of its trapezoid, where
     # L >= |(q_j'' x)'| = |q_j''' x + 2 q_j'' u|; q''' comes from differences of the dense samples.
-    third = np.max(np.abs(np.diff(ddq, axis=1)) / spacing, axis=1)
+    third = _greatest(np.abs(np.diff(ddq, axis=1)) / spacing, axis=1)
     steepest = np.maximum(rising, falling)[:, None]
-    lipschitz = third * x_segment[:, None] + 2.0 * np.max(np.abs(ddq), axis=1) * steepest
+    lipschitz = third * x_segment[:, None] + 2.0 * _greatest(np.abs(ddq), axis=1) * steepest
     slack = np.vstack([SAMPLING_SAFETY * lipschitz * delta[:, None] / 4.0, np.zeros((1, dq.shape[2]))])
     start_dq, start_ddq = np.vstack([dq[:, 0], dq[-1:, -1]]), np.vstack([ddq[:, 0], ddq[-1:, -1]])
     end_dq, end_ddq = np.vstack([dq[:, -1], dq[-1:, -1]]), np.vstack([ddq[:, -1], ddq[-1:, -1]])
@@ -795,9 +817,9 @@ def _rate_bounds(
     toward = np.sign(dq) * ddq
     x = x_segment[:, None, None]
     with np.errstate(divide="ignore", invalid="ignore"):
-        up = np.min((alim + np.maximum(-toward, 0.0) * x) / np.abs(dq), axis=2)
-        down = np.min((alim + np.maximum(toward, 0.0) * x) / np.abs(dq), axis=2)
-    return SAMPLING_SAFETY * np.max(up, axis=1), SAMPLING_SAFETY * np.max(down, axis=1)
+        up = _least((alim + np.maximum(-toward, 0.0) * x) / np.abs(dq))
+        down = _least((alim + np.maximum(toward, 0.0) * x) / np.abs(dq))
+    return SAMPLING_SAFETY * _greatest(up), SAMPLING_SAFETY * _greatest(down)
 
 
 def _segment_time_bounds(
@@ -851,7 +873,7 @@ def law_bound(
     dq, ddq = _segment_samples(evaluate, grid)
     delta = np.diff(grid)
     caps = _velocity_cap(dq.reshape(-1, dq.shape[2]), vlim).reshape(len(delta), -1)
-    x_segment = SAMPLING_SAFETY * np.max(caps, axis=1)
+    x_segment = SAMPLING_SAFETY * _greatest(caps)
     guess = None
     for _ in range(BOUND_ROUNDS):
         rows, rates = _outer_rows(grid, dq, ddq, vlim, alim, x_segment)
