@@ -35,6 +35,7 @@ accelerating stretches).
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import itertools
 from collections.abc import Callable
@@ -63,8 +64,11 @@ MIN_SEGMENTS = 64
 CONVERGENCE = 1e-4
 #: Finest grid tried, segments per unit of path parameter.
 MAX_DENSITY = 32768
-#: Interior points per segment of the dense check between grid points (odd: one is the midpoint).
-CHECK_POINTS = 3
+#: Interior points per segment of the samples of each grid level: the midpoint.
+LEVEL_POINTS = 1
+#: Interior points per segment of the dense check between grid points: the level's samples and the
+#: points halfway between them (:func:`_halved_samples`).
+CHECK_POINTS = 2 * LEVEL_POINTS + 1
 #: Share of each limit the rows use.
 LIMIT_TARGET = 1.0 - 1e-5
 #: Share of each limit the dense check accepts, between the rows' share and 1: round-off at the rows
@@ -126,7 +130,13 @@ def _maximal_profile(rows: _Rows, guess: tuple[FloatArray, FloatArray] | None = 
     x, controllable : ndarray, shape (N + 1,)
         The law and the upper ends of the controllable sets (their lower ends are 0).
     """
-    stage = _StageRows.of(rows)
+    return _stage_profile(_StageRows.of(rows), guess)
+
+
+def _stage_profile(
+    stage: _StageRows, guess: tuple[FloatArray, FloatArray] | None = None
+) -> tuple[FloatArray, FloatArray]:
+    """:func:`_maximal_profile` of rows already solved for ``u``."""
     controllable = _controllable_upper(stage, None if guess is None else guess[0])
     return _forward_pass(stage, controllable, None if guess is None else guess[1]), controllable
 
@@ -163,6 +173,14 @@ class _StageRows:
         twice_delta = 2.0 * np.diff(rows.grid)
         return cls(nu, top, bottom, twice_delta, _static_cap(rows, nu, top, bottom, twice_delta))
 
+    def capped(self, x_max: FloatArray) -> _StageRows:
+        """The same rows with their ``x_max`` lowered to ``x_max`` (shape (N + 1,), at most the old one).
+
+        The static cap is the clipped least of the rows' caps and ``x_max``; with
+        ``x_max >= 0`` taking the least with the lower one commutes with the clip.
+        """
+        return dataclasses.replace(self, static_cap=np.minimum(self.static_cap, x_max))
+
 
 def _static_cap(
     rows: _Rows, nu: FloatArray, top: FloatArray, bottom: FloatArray, twice_delta: FloatArray
@@ -171,20 +189,65 @@ def _static_cap(
 
     ``x = 0`` meets every condition (all limits bracket zero), and each is
     linear in ``x``, so each caps ``x`` from above or not at all.
+
+    Parameters
+    ----------
+    rows : _Rows
+    nu, top, bottom : ndarray, shape (N + 1, r)
+        As in :class:`_StageRows`.
+    twice_delta : ndarray, shape (N,)
+
+    Returns
+    -------
+    ndarray, shape (N + 1,)
     """
+    caps = rows.x_max.copy()
+    # Rows first: numpy reduces along a short last axis slowly, and elementwise across rows fast.
+    nu_rows, top_rows, bottom_rows = nu.T.copy(), top.T.copy(), bottom.T.copy()
+    first, second = np.triu_indices(len(nu_rows), 1)
     with np.errstate(invalid="ignore", divide="ignore"):
-        # lowest_r(x) <= highest_s(x):  x (nu_s - nu_r) <= top_s - bottom_r.
-        growth = nu[:, None, :] - nu[:, :, None]
-        pair_caps = np.full_like(growth, np.inf)
-        np.divide(top[:, None, :] - bottom[:, :, None], growth, out=pair_caps, where=growth > 0.0)
+        # lowest_r(x) <= highest_s(x):  x (nu_s - nu_r) <= top_s - bottom_r. Of the pairs (r, s) and (s, r)
+        # only the one with positive growth can bind, and a row with itself never does (top >= bottom).
+        growth = nu_rows[second] - nu_rows[first]
+        room = np.where(growth > 0.0, top_rows[second] - bottom_rows[first], top_rows[first] - bottom_rows[second])
+        room /= np.abs(growth)
+        room[growth == 0.0] = np.inf
+        np.minimum(caps, np.min(room, axis=0), out=caps)
         # highest_r(x) >= -x / (2 Delta):  x (nu_r - 1 / (2 Delta)) <= top_r.
-        steep = nu - 1.0 / np.append(twice_delta, np.inf)[:, None]
-        stop_caps = np.where(steep > 0.0, top / np.where(steep > 0.0, steep, 1.0), np.inf)
+        steep = nu_rows - 1.0 / np.append(twice_delta, np.inf)
+        stop_caps = top_rows / steep
+        stop_caps[~(steep > 0.0)] = np.inf
+        np.minimum(caps, np.min(stop_caps, axis=0), out=caps)
         # Rows with a = 0 bound b x directly.
         flat = (rows.a == 0.0) & (rows.b != 0.0)
-        flat_caps = np.where(flat, np.where(rows.b > 0.0, rows.upper, rows.lower) / np.where(flat, rows.b, 1.0), np.inf)
-    caps = np.minimum.reduce([pair_caps.min(axis=(1, 2)), stop_caps.min(axis=1), flat_caps.min(axis=1), rows.x_max])
+        if flat.any():
+            flat_caps = np.where(
+                flat, np.where(rows.b > 0.0, rows.upper, rows.lower) / np.where(flat, rows.b, 1.0), np.inf
+            )
+            np.minimum(caps, _least(flat_caps), out=caps)
     return np.clip(caps, 0.0, LARGEST_X)
+
+
+def _least(values: FloatArray, axis: int = -1) -> FloatArray:
+    """``np.min(values, axis)`` for a short axis, as an elementwise minimum across its slices.
+
+    numpy reduces along a short axis one tiny row at a time, many times slower
+    than an elementwise minimum over a few whole arrays; the values are the same.
+    """
+    slices = np.moveaxis(values, axis, 0)
+    least = slices[0].copy()
+    for other in slices[1:]:
+        np.minimum(least, other, out=least)
+    return least
+
+
+def _greatest(values: FloatArray, axis: int = -1) -> FloatArray:
+    """``np.max(values, axis)`` for a short axis (:func:`_least`)."""
+    slices = np.moveaxis(values, axis, 0)
+    greatest = slices[0].copy()
+    for other in slices[1:]:
+        np.maximum(greatest, other, out=greatest)
+    return greatest
 
 
 def _controllable_upper(stage: _StageRows, guess: FloatArray | None = None) -> FloatArray:
@@ -267,7 +330,7 @@ def _recursion(slope: FloatArray, offset: FloatArray, cap: FloatArray, guess: Fl
 
 def _step(slope: FloatArray, offset: FloatArray, cap: FloatArray, z: FloatArray) -> FloatArray:
     """One step of :func:`_recursion` from every ``z_j`` (shape (M,))."""
-    return np.maximum(np.minimum(cap, np.min(slope * z[:, None] + offset, axis=1)), 0.0)
+    return np.maximum(np.minimum(cap, _least(slope * z[:, None] + offset)), 0.0)
 
 
 def _scan_from(slope: FloatArray, offset: FloatArray, cap: FloatArray, start: float, guess: FloatArray) -> FloatArray:
@@ -335,9 +398,49 @@ def _segment_samples(
     nudge = 1e-12 * max(1.0, abs(grid[-1]))
     positions[0, 0] += nudge
     positions[-1, -1] -= nudge
-    _, dq, ddq = evaluate(positions.ravel())
-    shape = (*positions.shape, -1)
-    return dq.reshape(shape), ddq.reshape(shape)
+    # A segment's end is the next one's start (to the bit, nearly always): the path is evaluated there once.
+    shared = np.append(positions[:-1, -1] == positions[1:, 0], False)
+    fresh = np.ones(positions.shape, dtype=bool)
+    fresh[:, -1] = ~shared
+    _, dq_fresh, ddq_fresh = evaluate(positions[fresh])
+    samples = []
+    for values in (dq_fresh, ddq_fresh):
+        full = np.empty((*positions.shape, values.shape[1]))
+        full[fresh] = values
+        full[shared, -1] = full[1:, 0][shared[:-1]]
+        samples.append(full)
+    return samples[0], samples[1]
+
+
+def _halved_samples(
+    evaluate: PathFunction, grid: FloatArray, dq: FloatArray, ddq: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """:func:`_segment_samples` with ``2 interior + 1`` inner points from those with ``interior``.
+
+    The samples already taken are every other one of the finer set (their
+    positions agree to the bit, the fractions being multiples of a power of
+    two), so only the points halfway between them are evaluated.
+
+    Parameters
+    ----------
+    dq, ddq : ndarray, shape (N, P, dof)
+        From :func:`_segment_samples` on ``grid``, with ``P - 1`` a power of two.
+
+    Returns
+    -------
+    dq, ddq : ndarray, shape (N, 2 P - 1, dof)
+    """
+    count = 2 * dq.shape[1] - 1
+    fractions = np.linspace(0.0, 1.0, count)[1::2]
+    positions = grid[:-1, None] + np.diff(grid)[:, None] * fractions[None, :]
+    _, dq_new, ddq_new = evaluate(positions.ravel())
+    samples = []
+    for old, new in ((dq, dq_new), (ddq, ddq_new)):
+        full = np.empty((len(old), count, old.shape[2]))
+        full[:, ::2] = old
+        full[:, 1::2] = new.reshape((*positions.shape, -1))
+        samples.append(full)
+    return samples[0], samples[1]
 
 
 def _sample_offsets(grid: FloatArray, count: int) -> FloatArray:
@@ -369,18 +472,39 @@ def _inner_rows(
     a, b = a.reshape(len(a), count), b.reshape(len(b), count)
     share = np.broadcast_to(shrink, (len(dq),))
     upper = share[:, None] * np.tile(alim, len(chosen))[None, :]
-    segment_cap = np.min(_velocity_cap(dq, share[:, None, None] * vlim), axis=1)
-    x_max = np.minimum(np.append(segment_cap, np.inf), np.insert(segment_cap, 0, np.inf))
     pad = np.zeros((1, count))
     return _Rows(
-        grid, np.vstack([a, pad]), np.vstack([b, pad]), np.vstack([-upper, pad]), np.vstack([upper, pad]), x_max
+        grid,
+        np.vstack([a, pad]),
+        np.vstack([b, pad]),
+        np.vstack([-upper, pad]),
+        np.vstack([upper, pad]),
+        _grid_velocity_cap(dq, vlim, share),
     )
+
+
+def _grid_velocity_cap(dq: FloatArray, vlim: FloatArray, share: FloatArray) -> FloatArray:
+    """The feasible rows' ``x_max``: the least velocity cap at the samples of both segments at each grid point.
+
+    Parameters
+    ----------
+    dq : ndarray, shape (N, P, dof)
+    vlim : ndarray, shape (dof,)
+    share : ndarray, shape (N,)
+        Each segment's share of the limits.
+
+    Returns
+    -------
+    ndarray, shape (N + 1,)
+    """
+    segment_cap = _least(_velocity_cap(dq, share[:, None, None] * vlim))
+    return np.minimum(np.append(segment_cap, np.inf), np.insert(segment_cap, 0, np.inf))
 
 
 def _velocity_cap(dq: FloatArray, vlim: FloatArray) -> FloatArray:
     """Largest ``x`` with every ``|q_j' sqrt(x)| <= vlim_j``; ``dq`` (..., dof), ``vlim`` broadcastable; shape (...)."""
     with np.errstate(divide="ignore"):
-        return np.min((vlim / np.abs(dq)) ** 2, axis=-1)
+        return _least((vlim / np.abs(dq)) ** 2)
 
 
 def _excess(
@@ -391,7 +515,36 @@ def _excess(
     x_inside = np.maximum(x[:-1, None] + 2.0 * u[:, None] * _sample_offsets(grid, dq.shape[1]), 0.0)
     velocity = np.abs(dq) * np.sqrt(x_inside)[:, :, None] / vlim
     accel = np.abs(dq * u[:, None, None] + ddq * x_inside[:, :, None]) / alim
-    return velocity.max(axis=(1, 2)), accel.max(axis=(1, 2))
+    return _greatest(_greatest(velocity)), _greatest(_greatest(accel))
+
+
+@dataclass(frozen=True)
+class _Level:
+    """A grid level's maximal profile of the feasible rows, shrunk by :data:`LIMIT_TARGET` everywhere.
+
+    Parameters
+    ----------
+    stage : _StageRows
+        The rows solved for ``u``.
+    x, controllable : ndarray, shape (N + 1,)
+        From :func:`_maximal_profile`.
+    """
+
+    stage: _StageRows
+    x: FloatArray
+    controllable: FloatArray
+
+    def first_round(self, x_max: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """The profile of :func:`feasible_law`'s first round on the level's grid, ``x`` and controllable.
+
+        Its rows pick the same start, middle and end of every segment, so they
+        are the level's but for ``x_max`` (shape (N + 1,)), which also sees the
+        velocity at the quarter points: only the passes run again, from the
+        level's profile. (They run even where no cap moved, so that the law is
+        the passes' to the bit: the search downstream takes discrete decisions
+        on the laws' durations.)
+        """
+        return _stage_profile(self.stage.capped(x_max), (self.controllable, self.x))
 
 
 def feasible_law(
@@ -401,6 +554,7 @@ def feasible_law(
     velocity_limit: ArrayLike,
     acceleration_limit: ArrayLike,
     guess: tuple[FloatArray, FloatArray] | None = None,
+    level: _Level | None = None,
 ) -> FloatArray:
     """The feasible rows' maximal law on ``grid``, tightened locally until it holds at every sample.
 
@@ -412,6 +566,9 @@ def feasible_law(
     velocity_limit, acceleration_limit : ndarray, shape (dof,)
     guess : (ndarray, ndarray), optional
         As for :func:`_maximal_profile`.
+    level : _Level, optional
+        The profile of a grid level on the same grid (its samples every other one of ``dq``), from
+        which the first round's is solved (:meth:`_Level.first_round`).
 
     Returns
     -------
@@ -425,8 +582,11 @@ def feasible_law(
     """
     vlim, alim = np.asarray(velocity_limit, dtype=float), np.asarray(acceleration_limit, dtype=float)
     shrink = np.full(len(grid) - 1, LIMIT_TARGET)
-    for _ in range(CORRECTION_ROUNDS):
-        x, controllable = _maximal_profile(_inner_rows(grid, dq, ddq, vlim, alim, shrink), guess)
+    for round_ in range(CORRECTION_ROUNDS):
+        if round_ == 0 and level is not None:
+            x, controllable = level.first_round(_grid_velocity_cap(dq, vlim, shrink))
+        else:
+            x, controllable = _maximal_profile(_inner_rows(grid, dq, ddq, vlim, alim, shrink), guess)
         guess = controllable, x
         ratio = np.maximum(*_excess(grid, x, dq, ddq, vlim, alim))
         over = ratio > CHECK_SHARE
@@ -526,14 +686,16 @@ def time_optimal_law(
     previous, coarse = np.inf, None
     while True:
         grid = piece_grid(a, b, segments, joints, knots)
-        dq, ddq = _segment_samples(evaluate, grid, interior=1)
+        dq, ddq = _segment_samples(evaluate, grid, interior=LEVEL_POINTS)
         guess = None if coarse is None else tuple(np.interp(grid, coarse[0], values) for values in coarse[1:])
         # The levels compare the rows' own laws; only the last is checked and tightened between samples
         # (that moves its duration by far less than the convergence share).
-        x, controllable = _maximal_profile(_inner_rows(grid, dq, ddq, vlim, alim), guess)
+        stage = _StageRows.of(_inner_rows(grid, dq, ddq, vlim, alim))
+        x, controllable = _stage_profile(stage, guess)
         duration = _duration(grid, x)
         if abs(previous - duration) <= convergence * duration or segments >= MAX_DENSITY * max(b - a, 1.0):
-            law = feasible_law(grid, *_segment_samples(evaluate, grid), vlim, alim, (controllable, x))
+            level = _Level(stage, x, controllable)
+            law = feasible_law(grid, *_halved_samples(evaluate, grid, dq, ddq), vlim, alim, level=level)
             return TimeLaw.from_grid(grid, np.sqrt(law))
         previous, segments, coarse = duration, 2 * segments, (grid, controllable, x)
 
@@ -631,9 +793,9 @@ def _outer_rows(
     spacing = (delta / (dq.shape[1] - 1))[:, None, None]
     # The average of q_j'' x over a segment is within L delta / 4 of its trapezoid, where
     # L >= |(q_j'' x)'| = |q_j''' x + 2 q_j'' u|; q''' comes from differences of the dense samples.
-    third = np.max(np.abs(np.diff(ddq, axis=1)) / spacing, axis=1)
+    third = _greatest(np.abs(np.diff(ddq, axis=1)) / spacing, axis=1)
     steepest = np.maximum(rising, falling)[:, None]
-    lipschitz = third * x_segment[:, None] + 2.0 * np.max(np.abs(ddq), axis=1) * steepest
+    lipschitz = third * x_segment[:, None] + 2.0 * _greatest(np.abs(ddq), axis=1) * steepest
     slack = np.vstack([SAMPLING_SAFETY * lipschitz * delta[:, None] / 4.0, np.zeros((1, dq.shape[2]))])
     start_dq, start_ddq = np.vstack([dq[:, 0], dq[-1:, -1]]), np.vstack([ddq[:, 0], ddq[-1:, -1]])
     end_dq, end_ddq = np.vstack([dq[:, -1], dq[-1:, -1]]), np.vstack([ddq[:, -1], ddq[-1:, -1]])
@@ -655,9 +817,9 @@ def _rate_bounds(
     toward = np.sign(dq) * ddq
     x = x_segment[:, None, None]
     with np.errstate(divide="ignore", invalid="ignore"):
-        up = np.min((alim + np.maximum(-toward, 0.0) * x) / np.abs(dq), axis=2)
-        down = np.min((alim + np.maximum(toward, 0.0) * x) / np.abs(dq), axis=2)
-    return SAMPLING_SAFETY * np.max(up, axis=1), SAMPLING_SAFETY * np.max(down, axis=1)
+        up = _least((alim + np.maximum(-toward, 0.0) * x) / np.abs(dq))
+        down = _least((alim + np.maximum(toward, 0.0) * x) / np.abs(dq))
+    return SAMPLING_SAFETY * _greatest(up), SAMPLING_SAFETY * _greatest(down)
 
 
 def _segment_time_bounds(
@@ -711,7 +873,7 @@ def law_bound(
     dq, ddq = _segment_samples(evaluate, grid)
     delta = np.diff(grid)
     caps = _velocity_cap(dq.reshape(-1, dq.shape[2]), vlim).reshape(len(delta), -1)
-    x_segment = SAMPLING_SAFETY * np.max(caps, axis=1)
+    x_segment = SAMPLING_SAFETY * _greatest(caps)
     guess = None
     for _ in range(BOUND_ROUNDS):
         rows, rates = _outer_rows(grid, dq, ddq, vlim, alim, x_segment)
