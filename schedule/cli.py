@@ -59,6 +59,7 @@ def _parser() -> argparse.ArgumentParser:
             command.add_argument("--dt", type=float, default=1e-3, help="sample step of trajectory.csv, s")
             command.add_argument("--animate", action="store_true", help="also write animation.gif")
             command.add_argument("--handshakes", action="store_true", help="also write handshakes.json")
+            command.add_argument("--handshake-plan", action="store_true", help=HANDSHAKE_PLAN_HELP)
             command.add_argument(
                 "--smooth",
                 action="store_true",
@@ -120,6 +121,12 @@ def _fault(flag: str):
     return parse
 
 
+HANDSHAKE_PLAN_HELP = (
+    "plan for handshakes: trajectory.csv is the fastest schedule as run with its handshakes on time "
+    "(safe whatever the timing, it never waits for one on time); implies --handshakes"
+)
+
+
 def _add_replay(commands) -> None:
     """``replay``: solve, then run the schedule under timing faults (timed, or with handshakes)."""
     text = "replay the solved schedule under timing faults and write the replayed trajectory.csv"
@@ -139,6 +146,7 @@ def _add_replay(commands) -> None:
             help=f"{meaning}, e.g. {examples[flag]}; repeatable",
         )
     command.add_argument("--handshakes", action="store_true", help="stop at the handshakes' wait points when needed")
+    command.add_argument("--handshake-plan", action="store_true", help="replay the handshake plan (see solve)")
 
 
 def _add_study_parser(commands) -> None:
@@ -242,8 +250,9 @@ def _solve(scenario: Scenario, args: argparse.Namespace) -> int:
     from coordchart.schedule.export import commit_all, figure_writer
     from coordchart.schedule.solve import solve
 
-    result = solve(scenario, dt=args.dt, smooth=args.smooth)
-    files = result.outputs(args.out, handshakes=args.handshakes, ros=args.ros, smooth=args.smooth)
+    result = solve(scenario, dt=args.dt, smooth=args.smooth, handshake_plan=args.handshake_plan)
+    with_handshakes = args.handshakes or args.handshake_plan
+    files = result.outputs(args.out, handshakes=with_handshakes, ros=args.ros, smooth=args.smooth)
     if not args.no_figures:
         files.append((args.out / "chart.png", figure_writer(result.plot_chart, size=(9.5, 6))))
         files.append((args.out / "joints.png", figure_writer(result.plot_joints, shape=(3, 2), size=(11, 8.5))))
@@ -276,7 +285,7 @@ def _replay(scenario: Scenario, args: argparse.Namespace) -> int:
 
     faults = command_faults(args.delay, args.pause, args.slow)
     described = describe_faults(args.delay, args.pause, args.slow)
-    message, written = replay_command(scenario, args.out, faults, described, args.handshakes)
+    message, written = replay_command(scenario, args.out, faults, described, args.handshakes, args.handshake_plan)
     print(message)
     _report(written)
     return 0

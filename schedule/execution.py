@@ -8,7 +8,9 @@ A timed schedule is safe only while both arms run on time. Three tools:
   ``s2 = b`` until robot 1 has reached ``s1 >= a``") that make *every*
   monotone execution respecting them collision-free, whatever the timing;
 - :func:`replay`: a simulator of both arms under injected faults (late start,
-  pauses, an arm slowed to a share of its speed), timed or with handshakes.
+  pauses, an arm slowed to a share of its speed), timed or with handshakes;
+- :func:`handshake_plan`: the plan to run with handshakes, which on time
+  never waits for one.
 
 Handshakes cannot be free on time for a minimum-time plan. A waiting arm
 knows only whether the other arm has passed its position, so it cannot tell
@@ -20,7 +22,9 @@ critical passages: its timing margin is a few microseconds), it must
 therefore brake on time too: no set of position conditions is both safe for
 every timing and free on time there. :func:`replay` measures what the
 braking costs (tests/test_execution.py shows such an instant on every
-bundled cell).
+bundled cell). :func:`handshake_plan` puts that braking into the plan
+itself: run with its handshakes it never waits on time, and its duration
+over the minimum-time plan's is the price of safety under any timing.
 
 Replayed arms stay within their joint limits: each runs its planned law on
 its own clock, whose rate changes only as fast as the limits allow
@@ -36,10 +40,11 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 from coordchart.chart.coordination import CoordinationChart
+from coordchart.chart.errors import PlanningError
 from coordchart.chart.scenario import Scenario, load_scenario
 from coordchart.chart.types import FloatArray
 from coordchart.schedule.baselines import arm_profiles, shared_zones
-from coordchart.schedule.motion import IndependentMotion, Motion, Trajectory, joint_motion
+from coordchart.schedule.motion import ClockedMotion, IndependentMotion, Motion, Trajectory, joint_motion
 from numpy.typing import NDArray
 
 if TYPE_CHECKING:
@@ -395,6 +400,55 @@ def write_handshakes(scenario: Scenario, margin: float, found: list[Handshake]) 
     return {"timing_margin": margin, "handshakes": [h.as_dict(scenario) for h in found]}
 
 
+#: Share of the limits the stopping curves of :func:`handshake_plan` assume: below :data:`CURVE_SHARE`, so a
+#: replay of the plan with its handshakes, braking on the usual curves, finds it already slow enough.
+PLAN_CURVE_SHARE = 0.75
+
+
+@dataclass(frozen=True)
+class HandshakePlan:
+    """A plan whose arms meet every handshake on time without having to brake for it.
+
+    Parameters
+    ----------
+    motion : ClockedMotion
+        The chosen plan as run with handshakes on time.
+    conditions : list of Handshake
+        The chosen plan's handshakes (same positions), timed on this plan.
+    """
+
+    motion: ClockedMotion
+    conditions: list[Handshake]
+
+
+def handshake_plan(scenario: Scenario, chart: CoordinationChart, motion: Motion, pairs: int = PAIRS) -> HandshakePlan:
+    """The plan as its arms run it on time with its handshakes: slowed only where a wait point needs it.
+
+    A minimum-time plan cannot meet its handshakes on time for free (module
+    docstring): before a wait point whose condition is not yet met, the
+    waiting arm must already be slow enough to stop there. This plan is that
+    run, from :func:`replay` on time, with the stopping curves at
+    :data:`PLAN_CURVE_SHARE` of the limits; each arm is its planned law on a
+    clock (:class:`~coordchart.schedule.motion.ClockedMotion`), so it keeps every
+    joint limit. Run with the same handshakes it never waits: wherever the
+    arm must be able to stop it already is, by a margin. Its duration is what
+    safety under any timing costs on time.
+
+    Raises
+    ------
+    PlanningError
+        If the run does not finish (the handshakes deadlock).
+    """
+    conditions = handshakes(chart, motion, pairs)
+    run = replay(scenario, motion, Faults.none(), conditions, curve_share=PLAN_CURVE_SHARE)
+    if not np.isfinite(run.cycle_time[0]):
+        raise PlanningError("the schedule's handshakes do not let both arms finish")
+    steps = round(run.cycle_time[0] / REPLAY_STEP) + 1
+    clocked = ClockedMotion(motion, REPLAY_STEP, run.theta[:steps, 0], run.rate[:steps, 0], float(run.cycle_time[0]))
+    table = PlanTable.of(clocked)
+    return HandshakePlan(clocked, [_handshake(table, c.waiting - 1, c.wait_s, c.passed_s) for c in conditions])
+
+
 def handshakes_document(result: Result, pairs: int = PAIRS) -> dict:
     """``handshakes.json`` of a solve result's chosen schedule."""
     found = handshakes(result.chart, result.best.motion, pairs)
@@ -481,6 +535,9 @@ class Replay:
         Simulation times, s, step :data:`REPLAY_STEP`.
     s, sd, sdd : ndarray, shape (m, n, 2)
         Each arm's progress, its rate (1/s) and its acceleration (1/s^2) in each run.
+    theta, rate : ndarray, shape (m, n, 2)
+        Each arm's plan clock (the plan time it has reached, s) and its rate ``dtheta/dt``; over each step the
+        rate changes linearly (:class:`Clocks`).
     min_clearance : ndarray, shape (n,)
         Least distance between link surfaces in each run, length unit (exact geometry at every other step).
     cycle_time : ndarray, shape (n,)
@@ -495,6 +552,8 @@ class Replay:
     s: FloatArray
     sd: FloatArray
     sdd: FloatArray
+    theta: FloatArray
+    rate: FloatArray
     min_clearance: FloatArray
     cycle_time: FloatArray
     waits: FloatArray
@@ -579,11 +638,26 @@ class Clocks:
         high = ((limit - c2 * self.push[k, arms]) / speed).min(axis=-1)
         return np.minimum(low, 0.0), np.maximum(high, 0.0)
 
-    def stopping_curve(self, arm: int, stop: int) -> FloatArray:
+    def fastest_next_rate(self, k: NDArray[np.int_], c: FloatArray, step: float, share: float) -> FloatArray:
+        """Largest rate (n, 2) one step of constant ``dc/dt`` can reach from ``c`` within ``share`` of the limits.
+
+        The rise ``dc/dt = (x - c) / step`` must stay under the bound at the
+        rate reached, ``(L_j - x^2 p_j) / |v_j|`` for every joint whose plan
+        pushes (``p_j = a_j sgn v_j > 0``; the others allow more as ``c``
+        grows): the positive root of ``(p_j / |v_j|) x^2 + x / step = c / step + L_j / |v_j|``.
+        """
+        arms = np.arange(2)
+        limit, speed, push = share * self.limit[None, :, :], self.speed[k, arms], self.push[k, arms]
+        gain = np.maximum(push, 0.0) / speed
+        total = c[..., None] / step + limit / speed
+        root = 2.0 * total / (1.0 / step + np.sqrt(1.0 / step**2 + 4.0 * gain * total))
+        return root.min(axis=-1)
+
+    def stopping_curve(self, arm: int, stop: int, share: float = CURVE_SHARE) -> FloatArray:
         """Fastest clock rate at each table index from which arm ``arm`` stops by index ``stop``, shape (K,).
 
         Integrated backward from rest: ``d(c^2)/dtheta = -2 D`` with ``D`` the
-        braking :meth:`rate_change` allows at :data:`CURVE_SHARE` of the
+        braking :meth:`rate_change` allows at ``share`` of the
         limits, the least at a step's two rates and two ends, so the curve
         errs on the slow side. ``inf``
         where it exceeds 1 (the clock never runs faster), 0 beyond ``stop``.
@@ -593,7 +667,7 @@ class Clocks:
         curve[:stop] = np.inf
         # A plain loop over Python floats: the integration is sequential, and numpy per step would dominate.
         speed, pull = self.speed[:, arm].tolist(), self.pull[:, arm].tolist()
-        limit = (CURVE_SHARE * self.limit[arm]).tolist()
+        limit = (share * self.limit[arm]).tolist()
         last = len(speed) - 1
 
         def brake(k: int, rate: float) -> float:
@@ -630,6 +704,7 @@ def replay(
     faults: Faults,
     conditions: list[Handshake] | None = None,
     step: float = REPLAY_STEP,
+    curve_share: float = CURVE_SHARE,
 ) -> Replay:
     """Run both arms under timing faults, timed (``conditions=None``) or with handshakes, all runs at once.
 
@@ -639,7 +714,7 @@ def replay(
     it: a pause brakes the arm to rest within its limits and restarts it the
     same way. With handshakes an arm also keeps ``c`` under the stopping curve
     of the nearest wait point ahead whose condition is unmet, so it can always
-    stop there; it never passes one. An arm with handshakes that has fallen
+    stop there (braking at ``curve_share`` of its limits); it never passes one. An arm with handshakes that has fallen
     behind the cell's clock skips what it needs of a planned rest (the
     conditions keep it safe whatever its timing); timed arms never do.
 
@@ -648,13 +723,14 @@ def replay(
     Replay
     """
     clocks = Clocks.of(scenario, motion, step)
-    rules = _rules(conditions or [], clocks)
+    rules = _rules(conditions or [], clocks, curve_share)
     table = clocks.table
     n = faults.runs
     horizon = motion.duration / faults.share.min() + 2.0 * faults.lost_time().max() + 2.0 * motion.duration + 1.0
     # The plan starts at rest, where the clock's rate moves no joint: it starts at the fault's rate.
     theta, c = np.zeros((n, 2)), faults.rate(0.0)
     states = [_state(table, theta, c, np.zeros((n, 2)))]
+    clock_states = [(theta, c)]
     waits, stops = np.zeros((n, 2)), np.zeros((n, 2), dtype=int)
     for k in range(1, int(np.ceil(horizon / step)) + 1):
         rate = faults.rate((k - 1) * step)
@@ -669,10 +745,12 @@ def replay(
         waits += step * (held & (c <= RESTING))
         c = c_new
         states.append(_state(table, theta, c, change))
+        clock_states.append((theta, c))
         if np.all(states[-1][0] >= 1.0 - DONE):
             break
     s_all, sd_all, sdd_all = (np.array(column) for column in zip(*states, strict=True))
-    return _finish(scenario, step, s_all, sd_all, sdd_all, waits, stops)
+    theta_all, rate_all = (np.array(column) for column in zip(*clock_states, strict=True))
+    return _finish(scenario, step, (s_all, sd_all, sdd_all), (theta_all, rate_all), waits, stops)
 
 
 #: An arm within this of s = 1 has arrived (the plan tables end there to rounding).
@@ -691,7 +769,7 @@ class _Rule:
     spacing: float
 
 
-def _rules(conditions: list[Handshake], clocks: Clocks) -> list[_Rule]:
+def _rules(conditions: list[Handshake], clocks: Clocks, share: float) -> list[_Rule]:
     """Per arm (0, 1), its handshakes with the stopping curves of their wait points."""
     rules = []
     for arm in (1, 2):
@@ -703,7 +781,7 @@ def _rules(conditions: list[Handshake], clocks: Clocks) -> list[_Rule]:
         index = np.floor(stop / spacing + 1e-9).astype(int)
         curves = np.zeros((len(mine), len(clocks.table.t)))
         for row, i in enumerate(index):
-            curves[row] = clocks.stopping_curve(arm - 1, int(i))
+            curves[row] = clocks.stopping_curve(arm - 1, int(i), share)
         rules.append(_Rule(wait, np.array([c.passed_s for c in mine]), index * spacing, curves, spacing))
     return rules
 
@@ -772,12 +850,18 @@ def _rate_change(clocks: Clocks, k: NDArray[np.int_], c: FloatArray, target: Flo
 
     The bounds of :meth:`Clocks.rate_change` move with ``c^2``; they are read
     at the rate now and at the rate the first reading reaches, and the
-    tighter is kept: over a step between the two the limits then hold.
+    tighter is kept: over a step between the two the limits then hold. Where
+    the second reading allows no rise at all (an arm restarting, at rest,
+    where its plan sets off at the full limit: any full step up would
+    exceed it), the rise goes to the rate at which the bound still allows it
+    (:meth:`Clocks.fastest_next_rate`), or the arm would never restart.
     """
     low, high = clocks.rate_change(k, c, CLOCK_SHARE)
     first = np.clip((target - c) / step, low, high)
     low2, high2 = clocks.rate_change(k, np.maximum(c + first * step, 0.0), CLOCK_SHARE)
-    return np.clip((target - c) / step, np.maximum(low, low2), np.minimum(high, high2))
+    read = np.minimum(high, high2)
+    rise = np.maximum((clocks.fastest_next_rate(k, c, step, CLOCK_SHARE) - c) / step, 0.0)
+    return np.clip((target - c) / step, np.maximum(low, low2), np.where(read > 0.0, read, np.minimum(high, rise)))
 
 
 def _skip_rest(clocks: Clocks, theta: FloatArray, now: FloatArray) -> FloatArray:
@@ -802,19 +886,19 @@ def _state(table: PlanTable, theta: FloatArray, c: FloatArray, change: FloatArra
 def _finish(
     scenario: Scenario,
     step: float,
-    s: FloatArray,
-    sd: FloatArray,
-    sdd: FloatArray,
+    progress: tuple[FloatArray, FloatArray, FloatArray],
+    clocks: tuple[FloatArray, FloatArray],
     waits: FloatArray,
     stops: NDArray[np.int_],
 ) -> Replay:
+    s = progress[0]
     t: FloatArray = step * np.arange(len(s), dtype=float)
     at_goal = np.all(s >= 1.0 - DONE, axis=2)
     done = np.where(at_goal.any(axis=0), t[np.argmax(at_goal, axis=0)], np.inf)
     # Clearance on the exact geometry every other step (2 ms at the default step): the arms move little between.
     sampled = s[::2]
     margin = scenario.margin(sampled[..., 0], sampled[..., 1]).min(axis=0)
-    return Replay(t, s, sd, sdd, margin + scenario.clearance, done, waits, stops)
+    return Replay(t, *progress, *clocks, margin + scenario.clearance, done, waits, stops)
 
 
 def interlock_handshakes(chart: CoordinationChart, motion: Motion, first: int) -> list[Handshake]:
@@ -872,9 +956,16 @@ def describe_faults(delays: list[Fault], pauses: list[Fault], slows: list[Fault]
 
 
 def replay_command(
-    scenario: Scenario | str | Path, out: Path, faults: Faults, described: str, with_handshakes: bool
+    scenario: Scenario | str | Path,
+    out: Path,
+    faults: Faults,
+    described: str,
+    with_handshakes: bool,
+    plan_for_handshakes: bool = False,
 ) -> tuple[str, list[Path]]:
     """``coordchart replay``: solve, replay under the faults, write the replayed ``trajectory.csv``.
+
+    With ``plan_for_handshakes`` the schedule replayed is the handshake plan (:func:`handshake_plan`).
 
     Returns
     -------
@@ -886,7 +977,7 @@ def replay_command(
 
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
-    result = solve(scenario)
+    result = solve(scenario, handshake_plan=plan_for_handshakes)
     conditions = handshakes(result.chart, result.best.motion) if with_handshakes else None
     run = replay(scenario, result.best.motion, faults, conditions)
     written = commit_all([(out / "trajectory.csv", trajectory_writer(run.trajectory(scenario)))])

@@ -317,8 +317,53 @@ class CurveMotion:
         return CurveMotion(self.curve, self.law.scaled(factor))
 
 
+@dataclass(frozen=True)
+class ClockedMotion:
+    """A coordination re-timed arm by arm: arm ``i`` is where ``base`` has it at plan time ``theta_i(t)``.
+
+    Over step ``k`` (``k step <= t < (k + 1) step``) each clock's rate
+    changes linearly, from ``rate[k]`` to ``rate[k + 1]``, so ``theta`` is
+    quadratic there and starts the step at ``theta[k]`` (a clock may jump
+    ahead at a step's start only while its arm rests, which leaves ``s``
+    continuous). Then ``ds/dt = c v(theta)`` and
+    ``d2s/dt2 = c^2 a(theta) + v(theta) dc/dt`` with ``v``, ``a`` the plan's.
+
+    Parameters
+    ----------
+    base : Motion
+    step : float
+        s.
+    theta, rate : ndarray, shape (m, 2)
+        Each arm's clock, s, and its rate, at the step starts.
+    duration : float
+        Time until both arms rest at ``s = 1``, s.
+    """
+
+    base: Motion
+    step: float
+    theta: FloatArray
+    rate: FloatArray
+    duration: float
+
+    def progress(self, times: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """``s``, ``ds/dt``, ``d2s/dt2`` at ``times`` (shape (n,)), each shape (n, 2)."""
+        times = np.asarray(times, dtype=float)
+        k = np.clip(np.floor(times / self.step).astype(int), 0, len(self.theta) - 1)
+        into = (times - k * self.step)[:, None]
+        change = (self.rate[np.minimum(k + 1, len(self.rate) - 1)] - self.rate[k]) / self.step
+        theta = np.clip(self.theta[k] + self.rate[k] * into + 0.5 * change * into**2, 0.0, self.base.duration)
+        rate = self.rate[k] + change * into
+        parts = [self.base.progress(theta[:, i]) for i in range(2)]
+        s, sd, sdd = (np.column_stack([parts[0][j][:, 0], parts[1][j][:, 1]]) for j in range(3))
+        return s, sd * rate, sdd * rate**2 + sd * change
+
+    def scaled(self, factor: float) -> ClockedMotion:
+        """Slowed uniformly by ``factor`` about t = 0 (the clocks run ``factor`` times slower)."""
+        return ClockedMotion(self.base, self.step * factor, self.theta, self.rate / factor, self.duration * factor)
+
+
 #: Any coordination: its ``duration``, ``progress(times)`` and ``scaled(factor)`` are all the pipeline uses.
-Motion = Union[IndependentMotion, CurveMotion, "RetimedMotion"]  # a forward reference: no `|` with a string
+Motion = Union[IndependentMotion, CurveMotion, ClockedMotion, "RetimedMotion"]  # a forward reference: no `|`
 
 
 def joint_limits(scenario: Scenario) -> tuple[FloatArray, FloatArray]:

@@ -127,6 +127,7 @@ def solve(
     columns: int = PLANNING_COLUMNS,
     nlp: str = "auto",
     smooth: bool = False,
+    handshake_plan: bool = False,
 ) -> Result:
     """Plan the minimum-time collision-free coordination of a scenario.
 
@@ -145,6 +146,11 @@ def solve(
     smooth : bool
         Also make the jerk-limited schedule (:mod:`coordchart.schedule.jerk`) when the
         scenario has no ``jerk_limit`` (with one it is always made, and returned).
+    handshake_plan : bool
+        Return the fastest schedule as run with its handshakes on time
+        (:func:`~coordchart.schedule.execution.handshake_plan`): safe whatever the
+        timing, and it never waits for a handshake on time. Not with ``smooth``
+        or a ``jerk_limit`` (its braking is acceleration-limited only).
 
     Returns
     -------
@@ -164,6 +170,11 @@ def solve(
     check_dt(dt)
     if nlp not in ("auto", "always", "never"):
         raise ValueError(f"nlp must be 'auto', 'always' or 'never', got {nlp!r}")
+    if handshake_plan and (smooth or has_jerk_limit(scenario)):
+        raise ScenarioError(
+            "--handshake-plan cannot be combined with --smooth or a jerk_limit: its braking for the handshakes "
+            "keeps the acceleration limits only"
+        )
     _check_end_slack(scenario)
     stages = _Stages()
     chart = stages.timed("chart", lambda: build_chart(scenario, columns=columns))
@@ -198,6 +209,8 @@ def solve(
         )
     accepted = tuple(sorted(pool.accepted, key=lambda c: c.duration))
     jerk = _jerk_limited(scenario, accepted, dt, stages) if smooth or has_jerk_limit(scenario) else None
+    if handshake_plan:
+        best = stages.timed("handshakes", lambda: _handshake_plan(scenario, chart, best, dt))
     return Result(
         scenario=scenario,
         chart=chart,
@@ -222,6 +235,23 @@ def _jerk_limited(scenario: Scenario, accepted: tuple[Candidate, ...], dt: float
     from coordchart.schedule.jerk import jerk_limited  # CasADi costs start-up; only jerk-limited runs need it here
 
     return stages.timed("jerk", lambda: jerk_limited(scenario, accepted, dt))
+
+
+def _handshake_plan(scenario: Scenario, chart: CoordinationChart, best: Candidate, dt: float) -> Candidate:
+    """The fastest schedule as run with its handshakes on time, verified like every other candidate.
+
+    Raises
+    ------
+    PlanningError
+        If it does not pass verification.
+    """
+    from coordchart.schedule.execution import handshake_plan
+
+    plan = handshake_plan(scenario, chart, best.motion)
+    candidate = realize(scenario, f"{best.name}, handshake plan", plan.motion, dt)
+    if isinstance(candidate, str):
+        raise PlanningError(f"the handshake plan did not pass verification: {candidate}")
+    return candidate
 
 
 def check_dt(dt: float) -> None:

@@ -376,3 +376,68 @@ def test_no_position_handshake_can_be_free_on_time_for_the_minimum_time_plan(nam
     # So the safe replay on time is slower than the plan.
     on_time = replay(scenario, result.best.motion, Faults.none(), list(conditions_of(name))).cycle_time[0]
     assert on_time > result.duration + REPLAY_STEP
+
+
+@functools.cache
+def handshake_planned(name: str):
+    """The bundled scenario solved with ``handshake_plan=True``."""
+    from coordchart.schedule import solve
+
+    return solve(solved(name).scenario, handshake_plan=True)
+
+
+@pytest.mark.parametrize("name", FEASIBLE)
+def test_the_handshake_plan_never_waits_on_time_and_stays_clear_under_faults(name):
+    """Run with its handshakes on time it finishes within one replay step of its own duration, never at rest
+    at a wait point; under random faults it stays clear. It is verified like every schedule, and it pays for
+    safety under any timing: it is slower than the minimum-time plan, and no faster than that plan run with
+    its handshakes on time (the same braking, on more cautious stopping curves)."""
+    planned, fastest = handshake_planned(name), solved(name)
+    scenario, motion = planned.scenario, planned.best.motion
+    conditions = handshakes(planned.chart, motion)
+    assert planned.verification.passed and planned.method.endswith("handshake plan")
+    assert [(c.wait_s, c.passed_s) for c in conditions] == [(c.wait_s, c.passed_s) for c in conditions_of(name)]
+    on_time = replay(scenario, motion, Faults.none(), conditions)
+    assert on_time.waits[0].sum() == 0.0 and on_time.stops[0].sum() == 0
+    assert on_time.cycle_time[0] == pytest.approx(planned.duration, abs=REPLAY_STEP + 1e-9)
+    braked = replay(scenario, fastest.best.motion, Faults.none(), list(conditions_of(name))).cycle_time[0]
+    assert fastest.duration < braked <= planned.duration
+    faults = Faults.random(np.random.default_rng(zlib.crc32(name.encode()) + 1), DRAWS // 4, motion.duration)
+    runs = replay(scenario, motion, faults, conditions)
+    assert runs.min_clearance.min() >= scenario.clearance and np.all(np.isfinite(runs.cycle_time))
+
+
+def test_the_handshake_plan_keeps_its_arms_on_their_clocks_within_the_limits():
+    """ds/dt of the clocked plan is the derivative of s (central differences at 0.1 ms), d2s/dt2 that of ds/dt,
+    and it passed verification (joint limits with no allowance, clearance on the exact geometry)."""
+    planned = handshake_planned("swap_c")
+    motion = planned.best.motion
+    t = np.linspace(0.0, motion.duration, 20001)
+    s, sd, sdd = motion.progress(t)
+    step = t[1] - t[0]
+    np.testing.assert_allclose((s[2:] - s[:-2]) / (2 * step), sd[1:-1], atol=2 * step * np.abs(sdd).max())
+    # d2s/dt2 jumps (bang-bang laws, the clock's rate changes): each step's mean lies between its ends' values,
+    # up to how much d2s/dt2 varies within the step besides (0.1 % of its range).
+    mean = np.diff(sd, axis=0) / step
+    tolerance = 1e-3 * np.abs(sdd).max()
+    assert np.all(mean >= np.minimum(sdd[:-1], sdd[1:]) - tolerance)
+    assert np.all(mean <= np.maximum(sdd[:-1], sdd[1:]) + tolerance)
+    assert planned.verification.passed
+
+
+def test_cli_solve_writes_the_handshake_plan_and_refuses_it_with_a_jerk_limit(tmp_path, capsys):
+    from coordchart.chart import bundled_scenario_path
+    from coordchart.schedule.cli import main
+
+    from tests.independent_check import audit
+
+    path = bundled_scenario_path("transit_a")
+    assert main(["solve", str(path), "--out", str(tmp_path), "--no-figures", "--handshake-plan"]) == 0
+    assert "handshake plan" in capsys.readouterr().out
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    document = json.loads((tmp_path / "handshakes.json").read_text())
+    assert summary["duration"] == pytest.approx(handshake_planned("transit_a").duration)
+    assert summary["method"].endswith("handshake plan") and document["handshakes"]
+    assert audit(path, tmp_path) == []
+    assert main(["solve", str(path), "--out", str(tmp_path / "smooth"), "--handshake-plan", "--smooth"]) == 2
+    assert "--handshake-plan" in capsys.readouterr().err and not (tmp_path / "smooth").exists()
