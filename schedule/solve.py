@@ -210,7 +210,7 @@ def solve(
     accepted = tuple(sorted(pool.accepted, key=lambda c: c.duration))
     jerk = _jerk_limited(scenario, accepted, dt, stages) if smooth or has_jerk_limit(scenario) else None
     if handshake_plan:
-        best = stages.timed("handshakes", lambda: _handshake_plan(scenario, chart, best, dt))
+        best = stages.timed("handshakes", partial(_handshake_plan, scenario, chart, best, dt))
     return Result(
         scenario=scenario,
         chart=chart,
