@@ -165,21 +165,23 @@ def _execution_table() -> None:
 
     print()
     print(
-        "cycle times in s replayed at 1 ms, each with its cost over the plan in ms: the chosen schedule with "
-        "handshakes, and practice (interlock)"
+        "cycle times in s replayed at 1 ms, each with its cost over the minimum-time plan in ms: the chosen schedule "
+        "with handshakes, the handshake plan with its handshakes, and practice (interlock)"
     )
     print(
         "| scenario | plan | timing margin ms | handshakes | on time | robot1 +0.1 s | robot2 +0.1 s "
+        "| handshake plan | its cost and waits on time | on time | robot1 +0.1 s | robot2 +0.1 s "
         "| interlock on time | interlock robot1 +0.1 s | interlock robot2 +0.1 s |"
     )
-    print("|---" * 10 + "|")
+    print("|---" * 15 + "|")
     for name in FEASIBLE:
         print(execution_row(solve(load_scenario(bundled_scenario_path(name)))), flush=True)
     print(
         "handshakes: 8 pairs per chart obstacle; interlock: each arm on its own optimal law, the waiting arm stops at "
         "its zone until the other has left (the faster order). On time the handshake schedule costs the braking "
         "its follower needs wherever the plan passes an obstacle closer than its stopping distance: no position "
-        "handshake can be free there (tests/test_execution.py shows such an instant in every scenario)"
+        "handshake can be free there (tests/test_execution.py shows such an instant in every scenario). The "
+        "handshake plan has that braking planned in: on time it never waits."
     )
 
 

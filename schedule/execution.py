@@ -992,17 +992,28 @@ def replay_command(
 
 
 def execution_row(result: Result) -> str:
-    """One ``make bench`` row: the plan, its margin, and its cycle times replayed with handshakes and as practice.
+    """One ``make bench`` row: the plan, its margin, and its cycle times replayed with handshakes, as the
+    handshake plan (:func:`handshake_plan`) and as practice.
 
     Each runs on time and with either arm 100 ms late; practice is :func:`practice`. Every cycle time is
-    followed by its cost over the plan, ms.
+    followed by its cost over the minimum-time plan, ms; the handshake plan's on-time run also by its cost
+    over the handshake plan itself and its waits.
     """
     faults = Faults(np.array([[0.0, 0.0], [0.1, 0.0], [0.0, 0.1]]), np.ones((3, 2)), np.zeros((3, 2, 0, 2)))
     motion = result.best.motion
     conditions = handshakes(result.chart, motion)
     guarded = replay(result.scenario, motion, faults, conditions).cycle_time
+    ready = handshake_plan(result.scenario, result.chart, motion)
+    planned = replay(result.scenario, ready.motion, faults, ready.conditions)
     own, rule = practice(result.scenario, result.chart)
     baseline = replay(result.scenario, own, faults, rule).cycle_time
-    cells = " | ".join(f"{v:.4f} ({1000 * (v - motion.duration):+.0f})" for v in (*guarded, *baseline))
-    margin = 1000 * result.timing_margin
-    return f"| {result.scenario.name} | {motion.duration:.4f} | {margin:.4f} | {len(conditions)} | {cells} |"
+
+    def cells(values: FloatArray) -> str:
+        return " | ".join(f"{v:.4f} ({1000 * (v - motion.duration):+.0f})" for v in values)
+
+    itself = f"{1000 * (planned.cycle_time[0] - ready.motion.duration):+.0f} ms, {planned.waits[0].sum():.3f} s"
+    return (
+        f"| {result.scenario.name} | {motion.duration:.4f} | {1000 * result.timing_margin:.4f} | {len(conditions)} "
+        f"| {cells(guarded)} | {ready.motion.duration:.4f} | {itself} | {cells(planned.cycle_time)} "
+        f"| {cells(baseline)} |"
+    )
