@@ -400,9 +400,10 @@ def write_handshakes(scenario: Scenario, margin: float, found: list[Handshake]) 
     return {"timing_margin": margin, "handshakes": [h.as_dict(scenario) for h in found]}
 
 
-#: Share of the limits the stopping curves of :func:`handshake_plan` assume: below :data:`CURVE_SHARE`, so a
-#: replay of the plan with its handshakes, braking on the usual curves, finds it already slow enough.
-PLAN_CURVE_SHARE = 0.75
+#: Share of the limits :func:`handshake_plan`'s run brakes and speeds up at, and its stopping curves assume: below
+#: :data:`CURVE_SHARE`, so that a replay of the plan with its handshakes, whose clocks may brake at
+#: :data:`CLOCK_SHARE` on top of the plan's own braking, finds it slow enough wherever it checks.
+PLAN_SHARE = 0.8
 
 
 @dataclass(frozen=True)
@@ -427,8 +428,8 @@ def handshake_plan(scenario: Scenario, chart: CoordinationChart, motion: Motion,
     A minimum-time plan cannot meet its handshakes on time for free (module
     docstring): before a wait point whose condition is not yet met, the
     waiting arm must already be slow enough to stop there. This plan is that
-    run, from :func:`replay` on time, with the stopping curves at
-    :data:`PLAN_CURVE_SHARE` of the limits; each arm is its planned law on a
+    run, from :func:`replay` on time, its clocks and stopping curves at
+    :data:`PLAN_SHARE` of the limits; each arm is its planned law on a
     clock (:class:`~coordchart.schedule.motion.ClockedMotion`), so it keeps every
     joint limit. Run with the same handshakes it never waits: wherever the
     arm must be able to stop it already is, by a margin. Its duration is what
@@ -440,7 +441,7 @@ def handshake_plan(scenario: Scenario, chart: CoordinationChart, motion: Motion,
         If the run does not finish (the handshakes deadlock).
     """
     conditions = handshakes(chart, motion, pairs)
-    run = replay(scenario, motion, Faults.none(), conditions, curve_share=PLAN_CURVE_SHARE)
+    run = replay(scenario, motion, Faults.none(), conditions, curve_share=PLAN_SHARE, clock_share=PLAN_SHARE)
     if not np.isfinite(run.cycle_time[0]):
         raise PlanningError("the schedule's handshakes do not let both arms finish")
     steps = round(run.cycle_time[0] / REPLAY_STEP) + 1
@@ -705,6 +706,7 @@ def replay(
     conditions: list[Handshake] | None = None,
     step: float = REPLAY_STEP,
     curve_share: float = CURVE_SHARE,
+    clock_share: float = CLOCK_SHARE,
 ) -> Replay:
     """Run both arms under timing faults, timed (``conditions=None``) or with handshakes, all runs at once.
 
@@ -714,7 +716,8 @@ def replay(
     it: a pause brakes the arm to rest within its limits and restarts it the
     same way. With handshakes an arm also keeps ``c`` under the stopping curve
     of the nearest wait point ahead whose condition is unmet, so it can always
-    stop there (braking at ``curve_share`` of its limits); it never passes one. An arm with handshakes that has fallen
+    stop there (braking at ``curve_share`` of its limits); it never passes one. Clock rates change within
+    ``clock_share`` of the limits. An arm with handshakes that has fallen
     behind the cell's clock skips what it needs of a planned rest (the
     conditions keep it safe whatever its timing); timed arms never do.
 
@@ -736,7 +739,7 @@ def replay(
         rate = faults.rate((k - 1) * step)
         s = states[-1][0]
         stop, ceiling = _guard(rules, s)
-        theta, c_new, change = _advance(clocks, theta, c, rate, stop, ceiling, step)
+        theta, c_new, change = _advance(clocks, theta, c, rate, stop, ceiling, step, clock_share)
         if conditions is not None:
             theta = _skip_rest(clocks, theta, np.minimum(k * step, stop))
         # At rest with a wait point ahead and no fault holding it: waiting for a handshake.
@@ -822,6 +825,7 @@ def _advance(
     stop: FloatArray,
     ceiling: Callable[[FloatArray], FloatArray],
     step: float,
+    share: float,
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """One step of every arm's clock: toward the fault's rate, braking where a wait point needs it.
 
@@ -832,8 +836,8 @@ def _advance(
     """
     spacing = clocks.table.t[1] - clocks.table.t[0]
     k = np.clip((theta / spacing).astype(int), 0, len(clocks.table.t) - 1)
-    change = _rate_change(clocks, k, c, rate, step)
-    low = _rate_change(clocks, k, c, np.zeros_like(c), step)
+    change = _rate_change(clocks, k, c, rate, step, share)
+    low = _rate_change(clocks, k, c, np.zeros_like(c), step, share)
     c_next = np.maximum(c + change * step, 0.0)
     theta_next = theta + 0.5 * (c + c_next) * step
     braking = (c_next > ceiling(theta_next)) | (theta_next > stop)
@@ -845,7 +849,9 @@ def _advance(
     return theta_next, c_next, change
 
 
-def _rate_change(clocks: Clocks, k: NDArray[np.int_], c: FloatArray, target: FloatArray, step: float) -> FloatArray:
+def _rate_change(
+    clocks: Clocks, k: NDArray[np.int_], c: FloatArray, target: FloatArray, step: float, share: float
+) -> FloatArray:
     """The ``dc/dt`` (n, 2) of one step from rate ``c`` toward ``target`` within the limits at both ends of the step.
 
     The bounds of :meth:`Clocks.rate_change` move with ``c^2``; they are read
@@ -856,11 +862,11 @@ def _rate_change(clocks: Clocks, k: NDArray[np.int_], c: FloatArray, target: Flo
     exceed it), the rise goes to the rate at which the bound still allows it
     (:meth:`Clocks.fastest_next_rate`), or the arm would never restart.
     """
-    low, high = clocks.rate_change(k, c, CLOCK_SHARE)
+    low, high = clocks.rate_change(k, c, share)
     first = np.clip((target - c) / step, low, high)
-    low2, high2 = clocks.rate_change(k, np.maximum(c + first * step, 0.0), CLOCK_SHARE)
+    low2, high2 = clocks.rate_change(k, np.maximum(c + first * step, 0.0), share)
     read = np.minimum(high, high2)
-    rise = np.maximum((clocks.fastest_next_rate(k, c, step, CLOCK_SHARE) - c) / step, 0.0)
+    rise = np.maximum((clocks.fastest_next_rate(k, c, step, share) - c) / step, 0.0)
     return np.clip((target - c) / step, np.maximum(low, low2), np.where(read > 0.0, read, np.minimum(high, rise)))
 
 

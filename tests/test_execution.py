@@ -388,8 +388,8 @@ def handshake_planned(name: str):
 
 @pytest.mark.parametrize("name", FEASIBLE)
 def test_the_handshake_plan_never_waits_on_time_and_stays_clear_under_faults(name):
-    """Run with its handshakes on time it finishes within one replay step of its own duration, never at rest
-    at a wait point; under random faults it stays clear. It is verified like every schedule, and it pays for
+    """Run with its handshakes on time it finishes exactly when it plans to, never braking for a wait point;
+    under random faults it stays clear. It is verified like every schedule, and it pays for
     safety under any timing: it is slower than the minimum-time plan, and no faster than that plan run with
     its handshakes on time (the same braking, on more cautious stopping curves)."""
     planned, fastest = handshake_planned(name), solved(name)
@@ -399,7 +399,8 @@ def test_the_handshake_plan_never_waits_on_time_and_stays_clear_under_faults(nam
     assert [(c.wait_s, c.passed_s) for c in conditions] == [(c.wait_s, c.passed_s) for c in conditions_of(name)]
     on_time = replay(scenario, motion, Faults.none(), conditions)
     assert on_time.waits[0].sum() == 0.0 and on_time.stops[0].sum() == 0
-    assert on_time.cycle_time[0] == pytest.approx(planned.duration, abs=REPLAY_STEP + 1e-9)
+    assert on_time.rate[: round(planned.duration / REPLAY_STEP)].min() == pytest.approx(1.0)
+    assert on_time.cycle_time[0] == pytest.approx(planned.duration, abs=1e-9)
     braked = replay(scenario, fastest.best.motion, Faults.none(), list(conditions_of(name))).cycle_time[0]
     assert fastest.duration < braked <= planned.duration
     faults = Faults.random(np.random.default_rng(zlib.crc32(name.encode()) + 1), DRAWS // 4, motion.duration)
