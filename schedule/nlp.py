@@ -547,9 +547,24 @@ def chart_distance(chart: CoordinationChart) -> ca.Function:
     rows = np.linspace(0.0, 1.0, SD_ROWS)
     # The fit costs grow faster than the grid, so its size is fixed whatever the chart's resolution.
     s1, distance = chart.signed_distance(rows, column_step=max(1, (chart.columns - 1) // (SD_COLUMNS - 1)))
-    spline = ca.interpolant("chart_sd", "bspline", [s1, rows], distance.ravel(order="F"))
     point = ca.MX.sym("p", 2, 1)
-    return ca.Function("sd", [point], [spline(ca.fmin(ca.fmax(point, 0.0), 1.0))])
+    return ca.Function("sd", [point], [_cubic_interpolant(ca.fmin(ca.fmax(point, 0.0), 1.0), [s1, rows], distance)])
+
+
+def _cubic_interpolant(point, grids: list[FloatArray], values: FloatArray):
+    """The tensor-product cubic B-spline through ``values`` on ``grids`` (not-a-knot ends), at ``point``.
+
+    The same spline as ``ca.interpolant(..., "bspline", ...)``, fitted one axis
+    at a time: the collocation matrix of a tensor-product spline is the
+    Kronecker product of the axes' matrices, so two small sparse solves give
+    the coefficients that CasADi finds by LSQR on the whole grid (0.3 s for
+    the chart's 201 x 151, against a few ms).
+    """
+    knots = [np.concatenate([np.full(4, g[0]), g[2:-2], np.full(4, g[-1])]) for g in grids]
+    first, second = (ca.bspline_dual(list(g), [list(k)], [3], {}) for g, k in zip(grids, knots, strict=True))
+    # values[i, j] = sum B1[i, a] C[a, b] B2[j, b], so C = B1^-1 values B2^-T.
+    coefficients = ca.solve(first, ca.solve(second, ca.DM(values.T), "csparse").T, "csparse")
+    return ca.bspline(point, ca.vec(coefficients).T, [list(k) for k in knots], [3, 3], 1, {})
 
 
 def _columnwise(scalar: ca.Function):
