@@ -260,6 +260,16 @@ PENALTY = 100.0
 MOVED = 1e-9
 #: IPOPT iteration cap of the time-domain NLP.
 TIME_ITERATIONS = 150
+#: IPOPT options of the time-domain solves after the first. Each starts from the last solution and its
+#: multipliers with a smaller margin, which relaxes the problem: that point is feasible and nearly optimal, so
+#: it is pushed barely off its bounds and the barrier starts small (a cold start took ~60 iterations, this ~12).
+WARM_START: dict[str, Any] = {
+    "ipopt.warm_start_init_point": "yes",
+    "ipopt.warm_start_bound_push": 1e-8,
+    "ipopt.warm_start_slack_bound_push": 1e-8,
+    "ipopt.warm_start_mult_bound_push": 1e-8,
+    "ipopt.mu_init": 1e-6,
+}
 
 
 @dataclass(frozen=True)
@@ -346,7 +356,7 @@ class TimeDomainNlp:
         self.corners = [np.asarray(robot.corners, dtype=float) for robot in scenario.robots]
         self.joints = [np.asarray(robot.path.joints, dtype=float) for robot in scenario.robots]
         built = self._build(scenario, distance or chart_distance(chart))
-        self._solver, self._constraint_bounds, self._clearance_rows = built
+        (self._solver, self._warm_solver), self._constraint_bounds, self._clearance_rows = built
 
     def _build(self, scenario: Scenario, signed: ca.Function):
         n = self.intervals
@@ -411,20 +421,25 @@ class TimeDomainNlp:
             "ipopt.acceptable_tol": 1e-5,
         }
         problem = {"x": x, "p": w.T, "f": total + penalty + JUMP_WEIGHT * jumps, "g": rows.expression()}
-        solver = ca.nlpsol("time_domain", "ipopt", problem, options)
-        return solver, rows.limits(), slice(clearance_start, rows.count)
+        solvers = (
+            ca.nlpsol("time_domain", "ipopt", problem, options),
+            ca.nlpsol("time_domain_warm", "ipopt", problem, options | WARM_START),
+        )
+        return solvers, rows.limits(), slice(clearance_start, rows.count)
 
     def solve(self, warm_start: Motion, margins: tuple[float, ...]) -> list[ArmTimeLaws]:
         """Solve from a schedule for each chart-distance margin in turn (units of s), each from the last.
 
         The first solve starts from the schedule on a mesh fitted to it; every
-        later one from the previous solution itself, on the same mesh, which is
-        an exact warm start of the discretized problem.
+        later one from the previous solution itself and its multipliers, on the
+        same mesh, which is an exact warm start of the discretized problem
+        (:data:`WARM_START`).
         """
         core, lbx, ubx, shares = self._start(warm_start)
         slack_bounds = np.zeros(3 * self.intervals), np.full(3 * self.intervals, np.inf)
         lbx, ubx = np.concatenate([lbx, slack_bounds[0]]), np.concatenate([ubx, slack_bounds[1]])
-        solutions = []
+        solutions: list[ArmTimeLaws] = []
+        multipliers: dict[str, Any] = {}
         for margin in margins:
             over = [np.asarray(part) for part in self._violations(core, shares)]
             excess = np.maximum(np.stack([over[0].max(axis=0), over[1].max(axis=0)]), 0.0)
@@ -432,10 +447,11 @@ class TimeDomainNlp:
             x0 = np.clip(np.concatenate([core, excess.ravel(order="F"), deficit]), lbx, ubx)
             lbg, ubg = (limit.copy() for limit in self._constraint_bounds)
             lbg[self._clearance_rows] = margin
+            solver = self._warm_solver if multipliers else self._solver
             started = time.perf_counter()
-            result = self._solver(x0=x0, p=shares, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+            result = solver(x0=x0, p=shares, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, **multipliers)
             seconds = time.perf_counter() - started
-            stats = self._solver.stats()
+            stats = solver.stats()
             status = str(stats.get("return_status", "unknown"))
             success = bool(stats.get("success", False)) or status == "Solved_To_Acceptable_Level"
             x = np.asarray(result["x"]).ravel()
@@ -443,6 +459,7 @@ class TimeDomainNlp:
                 solutions.append(ArmTimeLaws(False, status, int(stats.get("iter_count", -1)), seconds, np.nan, None))
                 break
             core = x[: len(core)]
+            multipliers = {"lam_x0": result["lam_x"], "lam_g0": result["lam_g"]}
             laws = self._laws(x, shares, lbx, ubx)
             solutions.append(ArmTimeLaws(success, status, int(stats.get("iter_count", -1)), seconds, float(x[0]), laws))
         return solutions
