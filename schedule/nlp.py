@@ -263,7 +263,10 @@ TIME_ITERATIONS = 150
 #: IPOPT options of the time-domain solves after the first. Each starts from the last solution and its
 #: multipliers with a smaller margin, which relaxes the problem: that point is feasible and nearly optimal, so
 #: it is pushed barely off its bounds and the barrier starts small (a cold start took ~60 iterations, this ~12).
+#: The barrier then decreases monotonically: the adaptive update of the first solve stopped these after 3-9
+#: iterations, short of the optimum (corridor 1.2480 s instead of 1.2470 s).
 WARM_START: dict[str, Any] = {
+    "ipopt.mu_strategy": "monotone",
     "ipopt.warm_start_init_point": "yes",
     "ipopt.warm_start_bound_push": 1e-8,
     "ipopt.warm_start_slack_bound_push": 1e-8,
@@ -419,6 +422,9 @@ class TimeDomainNlp:
             "ipopt.print_level": 0,
             "ipopt.tol": 1e-7,
             "ipopt.acceptable_tol": 1e-5,
+            # The start is a verified schedule, close to the optimum: the adaptive barrier update brings mu
+            # down in ~25 iterations where the monotone one took ~50-70 (same solutions on every bundled cell).
+            "ipopt.mu_strategy": "adaptive",
         }
         problem = {"x": x, "p": w.T, "f": total + penalty + JUMP_WEIGHT * jumps, "g": rows.expression()}
         solvers = (
