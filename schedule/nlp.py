@@ -554,15 +554,11 @@ def _derivatives(robot) -> ca.Function:
     grid = np.unique(np.concatenate([np.linspace(0.0, 1.0, DERIVATIVE_SAMPLES), breaks - 1e-6, breaks + 1e-6]))
     grid = grid[(grid >= 0.0) & (grid <= 1.0)]
     _, dq, ddq = robot.evaluate(grid)
-    tables = [
-        ca.interpolant(f"{robot.arm.name}_{name}{j}", "linear", [grid], values[:, j])
-        for name, values in (("dq", dq), ("ddq", ddq))
-        for j in range(2)
-    ]
+    # One table of the four columns: one interval lookup per evaluation instead of four.
+    table = ca.interpolant(f"{robot.arm.name}_dq_ddq", "linear", [grid], np.column_stack([dq, ddq]).ravel())
     s = ca.MX.sym("s", 1, 1)
-    clamped = ca.fmin(ca.fmax(s, 0.0), 1.0)
-    outputs = [ca.vertcat(*(table(clamped) for table in pair)) for pair in (tables[:2], tables[2:])]
-    return ca.Function(f"{robot.arm.name}_derivatives", [s], outputs)
+    values = table(ca.fmin(ca.fmax(s, 0.0), 1.0))
+    return ca.Function(f"{robot.arm.name}_derivatives", [s], [values[:2], values[2:]])
 
 
 def chart_distance(chart: CoordinationChart) -> ca.Function:
