@@ -260,6 +260,19 @@ PENALTY = 100.0
 MOVED = 1e-9
 #: IPOPT iteration cap of the time-domain NLP.
 TIME_ITERATIONS = 150
+#: IPOPT options of the time-domain solves after the first. Each starts from the last solution and its
+#: multipliers with a smaller margin, which relaxes the problem: that point is feasible and nearly optimal, so
+#: it is pushed barely off its bounds and the barrier starts small (a cold start took ~60 iterations, this ~12).
+#: The barrier then decreases monotonically: the adaptive update of the first solve stopped these after 3-9
+#: iterations, short of the optimum (corridor 1.2480 s instead of 1.2470 s).
+WARM_START: dict[str, Any] = {
+    "ipopt.mu_strategy": "monotone",
+    "ipopt.warm_start_init_point": "yes",
+    "ipopt.warm_start_bound_push": 1e-8,
+    "ipopt.warm_start_slack_bound_push": 1e-8,
+    "ipopt.warm_start_mult_bound_push": 1e-8,
+    "ipopt.mu_init": 1e-6,
+}
 
 
 @dataclass(frozen=True)
@@ -346,7 +359,7 @@ class TimeDomainNlp:
         self.corners = [np.asarray(robot.corners, dtype=float) for robot in scenario.robots]
         self.joints = [np.asarray(robot.path.joints, dtype=float) for robot in scenario.robots]
         built = self._build(scenario, distance or chart_distance(chart))
-        self._solver, self._constraint_bounds, self._clearance_rows = built
+        (self._solver, self._warm_solver), self._constraint_bounds, self._clearance_rows = built
 
     def _build(self, scenario: Scenario, signed: ca.Function):
         n = self.intervals
@@ -409,22 +422,30 @@ class TimeDomainNlp:
             "ipopt.print_level": 0,
             "ipopt.tol": 1e-7,
             "ipopt.acceptable_tol": 1e-5,
+            # The start is a verified schedule, close to the optimum: the adaptive barrier update brings mu
+            # down in ~25 iterations where the monotone one took ~50-70 (same solutions on every bundled cell).
+            "ipopt.mu_strategy": "adaptive",
         }
         problem = {"x": x, "p": w.T, "f": total + penalty + JUMP_WEIGHT * jumps, "g": rows.expression()}
-        solver = ca.nlpsol("time_domain", "ipopt", problem, options)
-        return solver, rows.limits(), slice(clearance_start, rows.count)
+        solvers = (
+            ca.nlpsol("time_domain", "ipopt", problem, options),
+            ca.nlpsol("time_domain_warm", "ipopt", problem, options | WARM_START),
+        )
+        return solvers, rows.limits(), slice(clearance_start, rows.count)
 
     def solve(self, warm_start: Motion, margins: tuple[float, ...]) -> list[ArmTimeLaws]:
         """Solve from a schedule for each chart-distance margin in turn (units of s), each from the last.
 
         The first solve starts from the schedule on a mesh fitted to it; every
-        later one from the previous solution itself, on the same mesh, which is
-        an exact warm start of the discretized problem.
+        later one from the previous solution itself and its multipliers, on the
+        same mesh, which is an exact warm start of the discretized problem
+        (:data:`WARM_START`).
         """
         core, lbx, ubx, shares = self._start(warm_start)
         slack_bounds = np.zeros(3 * self.intervals), np.full(3 * self.intervals, np.inf)
         lbx, ubx = np.concatenate([lbx, slack_bounds[0]]), np.concatenate([ubx, slack_bounds[1]])
-        solutions = []
+        solutions: list[ArmTimeLaws] = []
+        multipliers: dict[str, Any] = {}
         for margin in margins:
             over = [np.asarray(part) for part in self._violations(core, shares)]
             excess = np.maximum(np.stack([over[0].max(axis=0), over[1].max(axis=0)]), 0.0)
@@ -432,10 +453,11 @@ class TimeDomainNlp:
             x0 = np.clip(np.concatenate([core, excess.ravel(order="F"), deficit]), lbx, ubx)
             lbg, ubg = (limit.copy() for limit in self._constraint_bounds)
             lbg[self._clearance_rows] = margin
+            solver = self._warm_solver if multipliers else self._solver
             started = time.perf_counter()
-            result = self._solver(x0=x0, p=shares, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+            result = solver(x0=x0, p=shares, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, **multipliers)
             seconds = time.perf_counter() - started
-            stats = self._solver.stats()
+            stats = solver.stats()
             status = str(stats.get("return_status", "unknown"))
             success = bool(stats.get("success", False)) or status == "Solved_To_Acceptable_Level"
             x = np.asarray(result["x"]).ravel()
@@ -443,6 +465,7 @@ class TimeDomainNlp:
                 solutions.append(ArmTimeLaws(False, status, int(stats.get("iter_count", -1)), seconds, np.nan, None))
                 break
             core = x[: len(core)]
+            multipliers = {"lam_x0": result["lam_x"], "lam_g0": result["lam_g"]}
             laws = self._laws(x, shares, lbx, ubx)
             solutions.append(ArmTimeLaws(success, status, int(stats.get("iter_count", -1)), seconds, float(x[0]), laws))
         return solutions
@@ -531,15 +554,11 @@ def _derivatives(robot) -> ca.Function:
     grid = np.unique(np.concatenate([np.linspace(0.0, 1.0, DERIVATIVE_SAMPLES), breaks - 1e-6, breaks + 1e-6]))
     grid = grid[(grid >= 0.0) & (grid <= 1.0)]
     _, dq, ddq = robot.evaluate(grid)
-    tables = [
-        ca.interpolant(f"{robot.arm.name}_{name}{j}", "linear", [grid], values[:, j])
-        for name, values in (("dq", dq), ("ddq", ddq))
-        for j in range(2)
-    ]
+    # One table of the four columns: one interval lookup per evaluation instead of four.
+    table = ca.interpolant(f"{robot.arm.name}_dq_ddq", "linear", [grid], np.column_stack([dq, ddq]).ravel())
     s = ca.MX.sym("s", 1, 1)
-    clamped = ca.fmin(ca.fmax(s, 0.0), 1.0)
-    outputs = [ca.vertcat(*(table(clamped) for table in pair)) for pair in (tables[:2], tables[2:])]
-    return ca.Function(f"{robot.arm.name}_derivatives", [s], outputs)
+    values = table(ca.fmin(ca.fmax(s, 0.0), 1.0))
+    return ca.Function(f"{robot.arm.name}_derivatives", [s], [values[:2], values[2:]])
 
 
 def chart_distance(chart: CoordinationChart) -> ca.Function:
@@ -547,9 +566,24 @@ def chart_distance(chart: CoordinationChart) -> ca.Function:
     rows = np.linspace(0.0, 1.0, SD_ROWS)
     # The fit costs grow faster than the grid, so its size is fixed whatever the chart's resolution.
     s1, distance = chart.signed_distance(rows, column_step=max(1, (chart.columns - 1) // (SD_COLUMNS - 1)))
-    spline = ca.interpolant("chart_sd", "bspline", [s1, rows], distance.ravel(order="F"))
     point = ca.MX.sym("p", 2, 1)
-    return ca.Function("sd", [point], [spline(ca.fmin(ca.fmax(point, 0.0), 1.0))])
+    return ca.Function("sd", [point], [_cubic_interpolant(ca.fmin(ca.fmax(point, 0.0), 1.0), [s1, rows], distance)])
+
+
+def _cubic_interpolant(point, grids: list[FloatArray], values: FloatArray):
+    """The tensor-product cubic B-spline through ``values`` on ``grids`` (not-a-knot ends), at ``point``.
+
+    The same spline as ``ca.interpolant(..., "bspline", ...)``, fitted one axis
+    at a time: the collocation matrix of a tensor-product spline is the
+    Kronecker product of the axes' matrices, so two small sparse solves give
+    the coefficients that CasADi finds by LSQR on the whole grid (0.3 s for
+    the chart's 201 x 151, against a few ms).
+    """
+    knots = [np.concatenate([np.full(4, g[0]), g[2:-2], np.full(4, g[-1])]) for g in grids]
+    first, second = (ca.bspline_dual(list(g), [list(k)], [3], {}) for g, k in zip(grids, knots, strict=True))
+    # values[i, j] = sum B1[i, a] C[a, b] B2[j, b], so C = B1^-1 values B2^-T.
+    coefficients = ca.solve(first, ca.solve(second, ca.DM(values.T), "csparse").T, "csparse")
+    return ca.bspline(point, ca.vec(coefficients).T, [list(k) for k in knots], [3, 3], 1, {})
 
 
 def _columnwise(scalar: ca.Function):
