@@ -49,7 +49,8 @@ from coordchart.schedule.timelaw import TimeLaw
 PathFunction = Callable[[FloatArray], tuple[FloatArray, FloatArray, FloatArray]]
 
 NO_JOINTS = np.empty(0)
-#: Half-width of the grid-point pair placed around each path joint (where ``d2q/ds2`` may jump).
+#: Path joints closer than twice this to a piece's end are left to the end; grid points closer than half of it
+#: to the one before are dropped (stages of almost no length).
 JOINT_GAP = 1e-7
 #: Half-width (units of s) of the finer grid around each path joint, and how much finer it is.
 JOINT_WINDOW = 0.03
@@ -382,12 +383,16 @@ def _affine_scan(a: FloatArray, b: FloatArray, start: float) -> FloatArray:
 
 
 def _segment_samples(
-    evaluate: PathFunction, grid: FloatArray, interior: int = CHECK_POINTS
+    evaluate: PathFunction, grid: FloatArray, interior: int = CHECK_POINTS, jumps: FloatArray = NO_JOINTS
 ) -> tuple[FloatArray, FloatArray]:
     """``dq/ds`` and ``d2q/ds2`` at both ends and ``interior`` (odd) evenly spaced inner points of each segment.
 
-    The ends may be rest points at sharp corners, where the path returns
-    the derivative after the corner: they are taken from just inside.
+    The path returns the derivatives after a point where they jump. The
+    ends of the grid may be rest points at sharp corners, and grid points in
+    ``jumps`` (path joints, where ``d2q/ds2`` jumps) end one segment and start
+    the next: there the segment before takes its end from just inside, so
+    each segment sees only its own side and the law's path acceleration may
+    switch exactly at the jump.
 
     Returns
     -------
@@ -398,6 +403,7 @@ def _segment_samples(
     nudge = 1e-12 * max(1.0, abs(grid[-1]))
     positions[0, 0] += nudge
     positions[-1, -1] -= nudge
+    positions[:-1, -1] -= nudge * np.isin(grid[1:-1], jumps)
     # A segment's end is the next one's start (to the bit, nearly always): the path is evaluated there once.
     shared = np.append(positions[:-1, -1] == positions[1:, 0], False)
     fresh = np.ones(positions.shape, dtype=bool)
@@ -606,10 +612,11 @@ def piece_grid(
     most sensitive to the grid, so the spacing there is :data:`END_GRADING`
     of the mean. Curvature, hence ``d2q/ds2``, may jump where two path pieces
     meet: within :data:`JOINT_WINDOW` of a joint the grid is
-    :data:`JOINT_REFINEMENT` times finer, and a close pair of points just
-    before and after it lets the rows see both sides of the jump. ``knots``
-    (a coordination curve's, where its own second derivative jumps mildly)
-    get the pair only.
+    :data:`JOINT_REFINEMENT` times finer, and the joint itself is a grid
+    point, where the law's path acceleration may switch (the segments on
+    either side see their own side of the jump: :func:`_segment_samples`).
+    ``knots`` (a coordination curve's, where its own second derivative jumps
+    mildly) get the grid point only.
     """
     uniform = np.linspace(0.0, 1.0, segments + 1)
     grid = a + (b - a) * (uniform - (1.0 - END_GRADING) * np.sin(2.0 * np.pi * uniform) / (2.0 * np.pi))
@@ -618,7 +625,7 @@ def piece_grid(
     local_step = (b - a) / (segments * JOINT_REFINEMENT)
     windows = [np.arange(max(a, joint - JOINT_WINDOW), min(b, joint + JOINT_WINDOW), local_step) for joint in joints]
     jumps = np.concatenate([joints, knots])
-    points = np.unique(np.concatenate([grid, *windows, jumps - JOINT_GAP, jumps + JOINT_GAP]))
+    points = np.unique(np.concatenate([grid, *windows, jumps]))
     return _thinned(points, 0.5 * JOINT_GAP)
 
 
@@ -686,7 +693,7 @@ def time_optimal_law(
     previous, coarse = np.inf, None
     while True:
         grid = piece_grid(a, b, segments, joints, knots)
-        dq, ddq = _segment_samples(evaluate, grid, interior=LEVEL_POINTS)
+        dq, ddq = _segment_samples(evaluate, grid, LEVEL_POINTS, np.concatenate([joints, knots]))
         guess = None if coarse is None else tuple(np.interp(grid, coarse[0], values) for values in coarse[1:])
         # The levels compare the rows' own laws; only the last is checked and tightened between samples
         # (that moves its duration by far less than the convergence share).
@@ -870,7 +877,7 @@ def law_bound(
     a, b = interval
     vlim, alim = np.asarray(velocity_limit, dtype=float), np.asarray(acceleration_limit, dtype=float)
     grid = piece_grid(a, b, max(int(BOUND_DENSITY * (b - a)), MIN_SEGMENTS), joints)
-    dq, ddq = _segment_samples(evaluate, grid)
+    dq, ddq = _segment_samples(evaluate, grid, jumps=joints)
     delta = np.diff(grid)
     caps = _velocity_cap(dq.reshape(-1, dq.shape[2]), vlim).reshape(len(delta), -1)
     x_segment = SAMPLING_SAFETY * _greatest(caps)
