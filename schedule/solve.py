@@ -37,7 +37,7 @@ if TYPE_CHECKING:
 #: solve starts from the fastest verified schedule so far.
 NLP_MARGINS = (0.002, 0.001, 0.0005)
 #: Chart-distance margins (units of s) of the time-domain NLP, solved in turn, each from the last.
-TIME_DOMAIN_MARGINS = (0.002, 0.001, 0.0005)
+TIME_DOMAIN_MARGINS = (0.002, 0.001, 0.0005, 0.00025, 0.000125)
 #: Bisection steps between the last verified and the first unverified time-domain curve.
 BLEND_STEPS = 5
 #: Wider margins tried only when none of :data:`NLP_MARGINS` gave a verified schedule.
@@ -117,8 +117,13 @@ class CandidatePool:
 
     @property
     def best(self) -> Candidate | None:
-        """The fastest verified candidate."""
-        return min(self.accepted, key=lambda c: c.duration, default=None)
+        """The fastest verified candidate, by its planned duration.
+
+        Exported durations are the planned ones rounded up to whole steps, so
+        the choice is the same at every ``dt`` (ties at a coarse step do not
+        flip it) and the fastest plan is also the fastest export.
+        """
+        return min(self.accepted, key=lambda c: c.planned_duration, default=None)
 
 
 def solve(
@@ -192,7 +197,7 @@ def solve(
         motion = _attempt(stages, "time laws", partial(time_curve, scenario, route.curve))
         route_motions[route.label] = motion
         pool.consider(f"search {route.label}", motion, "no time law on the route's curve")
-    fastest = pool.best.duration if pool.best else np.inf
+    fastest = pool.best.planned_duration if pool.best else np.inf
     worthwhile = nlp == "always" or (nlp == "auto" and fastest > (1.0 + NLP_WORTHWHILE) * chart_bound)
     solutions: list[NlpSolution | ArmTimeLaws] = []
     if worthwhile and (routes or pool.best is not None):
@@ -207,7 +212,7 @@ def solve(
         raise PlanningError(
             "no candidate schedule passed verification: " + "; ".join(f"{k}: {v}" for k, v in pool.rejected.items())
         )
-    accepted = tuple(sorted(pool.accepted, key=lambda c: c.duration))
+    accepted = tuple(sorted(pool.accepted, key=lambda c: c.planned_duration))
     jerk = _jerk_limited(scenario, accepted, dt, stages) if smooth or has_jerk_limit(scenario) else None
     if handshake_plan:
         best = stages.timed("handshakes", partial(_handshake_plan, scenario, chart, best, dt))
@@ -374,7 +379,7 @@ def _run_time_domain_nlp(
         curve = settled(solution.curve)
         motion = _attempt(stages, "time laws", partial(time_curve, scenario, curve))
         if pool.consider(name, motion, "no time law on the NLP's curve"):
-            verified = (curve, pool.accepted[-1].duration)
+            verified = (curve, pool.accepted[-1].planned_duration)
             continue
         if verified is not None:
             _bisect_blends(scenario, stages, pool, name, verified, curve)
