@@ -534,11 +534,13 @@ class Replay:
     ----------
     t : ndarray, shape (m,)
         Simulation times, s, step :data:`REPLAY_STEP`.
-    s, sd, sdd : ndarray, shape (m, n, 2)
-        Each arm's progress, its rate (1/s) and its acceleration (1/s^2) in each run.
+    s : ndarray, shape (m, n, 2)
+        Each arm's progress in each run.
     theta, rate : ndarray, shape (m, n, 2)
         Each arm's plan clock (the plan time it has reached, s) and its rate ``dtheta/dt``; over each step the
         rate changes linearly (:class:`Clocks`).
+    clocks : Clocks
+        The plan the runs re-timed.
     min_clearance : ndarray, shape (n,)
         Least distance between link surfaces in each run, length unit (exact geometry at every other step).
     cycle_time : ndarray, shape (n,)
@@ -551,25 +553,37 @@ class Replay:
 
     t: FloatArray
     s: FloatArray
-    sd: FloatArray
-    sdd: FloatArray
     theta: FloatArray
     rate: FloatArray
+    clocks: Clocks
     min_clearance: FloatArray
     cycle_time: FloatArray
     waits: FloatArray
     stops: NDArray[np.int_]
 
     def trajectory(self, scenario: Scenario, run: int = 0) -> Trajectory:
-        """Run ``run`` as a joint trajectory (the ``trajectory.csv`` columns), up to its cycle time."""
+        """Run ``run`` as a joint trajectory (the ``trajectory.csv`` columns), up to its cycle time.
+
+        Joint rates are the plan's at each arm's clock, ``qd = c v(theta)`` and
+        ``qdd = c^2 a(theta) + v(theta) dc/dt`` (:class:`Clocks`), with ``v`` and
+        ``a`` read between the plan's table times: where the plan's acceleration
+        jumps (a path joint) that mixes two values within the limits, never one
+        side's path acceleration with the other side's curvature.
+        """
         end = (
             int(np.searchsorted(self.t, self.cycle_time[run] - 1e-12)) + 1
             if np.isfinite(self.cycle_time[run])
             else len(self.t)
         )
-        t, s, sd, sdd = self.t[:end], self.s[:end, run], self.sd[:end, run], self.sdd[:end, run]
+        t, s, theta, c = self.t[:end], self.s[:end, run], self.theta[:end, run], self.rate[:end, run]
         s = np.where(s >= 1.0 - DONE, 1.0, s)  # arrived: exactly at the goal, as trajectory.csv promises
-        return Trajectory(t, s, *joint_motion(scenario, s, sd, sdd))
+        step = float(self.t[1] - self.t[0]) if len(self.t) > 1 else 1.0
+        # Each sample carries the rate change of the step that reached it.
+        change = np.vstack([np.zeros((1, 2)), np.diff(c, axis=0) / step])
+        v, a = self.clocks.joint_rates(theta)
+        c, change = np.repeat(c, 2, axis=1), np.repeat(change, 2, axis=1)
+        q = joint_motion(scenario, s, np.zeros_like(s), np.zeros_like(s))[0]
+        return Trajectory(t, s, q, c * v, c * c * a + v * change)
 
 
 #: Share of each joint acceleration limit a replayed arm's clock changes use (room for the plan's change within a step).
@@ -596,6 +610,8 @@ class Clocks:
     Parameters
     ----------
     table : PlanTable
+    velocity, acceleration : ndarray, shape (K, 2, 2)
+        The plan's joint rates (rad/s) and accelerations (rad/s^2) at the table times (index, arm, joint).
     speed : ndarray, shape (K, 2, 2)
         Largest ``|v_j|`` over the plan times one replay step may cover from
         each table time (index, arm, joint), rad/s.
@@ -608,6 +624,8 @@ class Clocks:
     """
 
     table: PlanTable
+    velocity: FloatArray
+    acceleration: FloatArray
     speed: FloatArray
     push: FloatArray
     pull: FloatArray
@@ -625,7 +643,15 @@ class Clocks:
         speed, push = _ahead(np.abs(v), width, np.max), _ahead(signed, width, np.max)
         pull = _ahead(signed, width, np.min)
         limit = np.array([np.asarray(arm.acceleration_limit, dtype=float) for arm in scenario.arms])
-        return cls(table, np.maximum(speed, 1e-12), push, pull, limit, _rest_ends(table.s))
+        return cls(table, v, a, np.maximum(speed, 1e-12), push, pull, limit, _rest_ends(table.s))
+
+    def joint_rates(self, theta: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """The plan's joint rates and accelerations at each arm's plan time ``theta`` (m, 2), each (m, 4)."""
+        read = [
+            np.column_stack([np.interp(theta[:, i], self.table.t, values[:, i, j]) for i in range(2) for j in range(2)])
+            for values in (self.velocity, self.acceleration)
+        ]
+        return read[0], read[1]
 
     def rate_change(self, k: NDArray[np.int_], c: FloatArray, share: float) -> tuple[FloatArray, FloatArray]:
         """Least and largest ``dc/dt`` (1/s^2) at table indices ``k`` and clock rates ``c`` (each (n, 2)).
@@ -732,14 +758,14 @@ def replay(
     horizon = motion.duration / faults.share.min() + 2.0 * faults.lost_time().max() + 2.0 * motion.duration + 1.0
     # The plan starts at rest, where the clock's rate moves no joint: it starts at the fault's rate.
     theta, c = np.zeros((n, 2)), faults.rate(0.0)
-    states = [_state(table, theta, c, np.zeros((n, 2)))]
+    states = [_positions(table, theta)]
     clock_states = [(theta, c)]
     waits, stops = np.zeros((n, 2)), np.zeros((n, 2), dtype=int)
     for k in range(1, int(np.ceil(horizon / step)) + 1):
         rate = faults.rate((k - 1) * step)
-        s = states[-1][0]
+        s = states[-1]
         stop, ceiling = _guard(rules, s)
-        theta, c_new, change = _advance(clocks, theta, c, rate, stop, ceiling, step, clock_share)
+        theta, c_new = _advance(clocks, theta, c, rate, stop, ceiling, step, clock_share)
         if conditions is not None:
             theta = _skip_rest(clocks, theta, np.minimum(k * step, stop))
         # At rest with a wait point ahead and no fault holding it: waiting for a handshake.
@@ -747,13 +773,12 @@ def replay(
         stops += held & (c > RESTING)
         waits += step * (held & (c <= RESTING))
         c = c_new
-        states.append(_state(table, theta, c, change))
+        states.append(_positions(table, theta))
         clock_states.append((theta, c))
-        if np.all(states[-1][0] >= 1.0 - DONE):
+        if np.all(states[-1] >= 1.0 - DONE):
             break
-    s_all, sd_all, sdd_all = (np.array(column) for column in zip(*states, strict=True))
     theta_all, rate_all = (np.array(column) for column in zip(*clock_states, strict=True))
-    return _finish(scenario, step, (s_all, sd_all, sdd_all), (theta_all, rate_all), waits, stops)
+    return _finish(scenario, clocks, step, np.array(states), (theta_all, rate_all), waits, stops)
 
 
 #: An arm within this of s = 1 has arrived (the plan tables end there to rounding).
@@ -826,13 +851,13 @@ def _advance(
     ceiling: Callable[[FloatArray], FloatArray],
     step: float,
     share: float,
-) -> tuple[FloatArray, FloatArray, FloatArray]:
+) -> tuple[FloatArray, FloatArray]:
     """One step of every arm's clock: toward the fault's rate, braking where a wait point needs it.
 
     The clock rate changes at a constant ``dc/dt`` over the step within
     :meth:`Clocks.rate_change`; where the step would leave the rate above the
     stopping curve (or pass the wait point), the arm brakes as hard as the
-    limits allow instead. Returns the new clock, its rate and the ``dc/dt`` used.
+    limits allow instead. Returns the new clock and its rate.
     """
     spacing = clocks.table.t[1] - clocks.table.t[0]
     k = np.clip((theta / spacing).astype(int), 0, len(clocks.table.t) - 1)
@@ -841,12 +866,10 @@ def _advance(
     c_next = np.maximum(c + change * step, 0.0)
     theta_next = theta + 0.5 * (c + c_next) * step
     braking = (c_next > ceiling(theta_next)) | (theta_next > stop)
-    brake = np.maximum(c + low * step, 0.0)
-    change = np.where(braking, (brake - c) / step, (c_next - c) / step)
-    c_next = np.where(braking, brake, c_next)
+    c_next = np.where(braking, np.maximum(c + low * step, 0.0), c_next)
     # The clamp is the guarantee (an arm never passes its wait point); the curves keep it from binding.
     theta_next = np.minimum(theta + 0.5 * (c + c_next) * step, np.minimum(stop, clocks.table.t[-1]))
-    return theta_next, c_next, change
+    return theta_next, c_next
 
 
 def _rate_change(
@@ -879,32 +902,27 @@ def _skip_rest(clocks: Clocks, theta: FloatArray, now: FloatArray) -> FloatArray
     return np.maximum(theta, np.minimum(end, now))
 
 
-def _state(table: PlanTable, theta: FloatArray, c: FloatArray, change: FloatArray) -> tuple[FloatArray, ...]:
-    """``s``, ``ds/dt`` and ``d2s/dt2`` (n, 2) of arms at plan times ``theta`` with clock rates ``c`` changing
-    at ``change`` (1/s^2)."""
-    s, sd, sdd = (
-        np.column_stack([np.interp(theta[:, i], table.t, column[:, i]) for i in range(2)])
-        for column in (table.s, table.sd, table.sdd)
-    )
-    return s, sd * c, sdd * c * c + sd * change
+def _positions(table: PlanTable, theta: FloatArray) -> FloatArray:
+    """``s`` (n, 2) of arms at plan times ``theta``."""
+    return np.column_stack([np.interp(theta[:, i], table.t, table.s[:, i]) for i in range(2)])
 
 
 def _finish(
     scenario: Scenario,
+    plan: Clocks,
     step: float,
-    progress: tuple[FloatArray, FloatArray, FloatArray],
+    s: FloatArray,
     clocks: tuple[FloatArray, FloatArray],
     waits: FloatArray,
     stops: NDArray[np.int_],
 ) -> Replay:
-    s = progress[0]
     t: FloatArray = step * np.arange(len(s), dtype=float)
     at_goal = np.all(s >= 1.0 - DONE, axis=2)
     done = np.where(at_goal.any(axis=0), t[np.argmax(at_goal, axis=0)], np.inf)
     # Clearance on the exact geometry every other step (2 ms at the default step): the arms move little between.
     sampled = s[::2]
     margin = scenario.margin(sampled[..., 0], sampled[..., 1]).min(axis=0)
-    return Replay(t, *progress, *clocks, margin + scenario.clearance, done, waits, stops)
+    return Replay(t, s, *clocks, plan, margin + scenario.clearance, done, waits, stops)
 
 
 def interlock_handshakes(chart: CoordinationChart, motion: Motion, first: int) -> list[Handshake]:
