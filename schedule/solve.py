@@ -37,7 +37,7 @@ if TYPE_CHECKING:
 #: solve starts from the fastest verified schedule so far.
 NLP_MARGINS = (0.002, 0.001, 0.0005)
 #: Chart-distance margins (units of s) of the time-domain NLP, solved in turn, each from the last.
-TIME_DOMAIN_MARGINS = (0.002, 0.001, 0.0005, 0.00025, 0.000125)
+TIME_DOMAIN_MARGINS = (0.002, 0.001, 0.0005, 0.00025)
 #: Bisection steps between the last verified and the first unverified time-domain curve.
 BLEND_STEPS = 5
 #: Wider margins tried only when none of :data:`NLP_MARGINS` gave a verified schedule.
