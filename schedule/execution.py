@@ -435,6 +435,20 @@ def handshake_plan(scenario: Scenario, chart: CoordinationChart, motion: Motion,
     arm must be able to stop it already is, by a margin. Its duration is what
     safety under any timing costs on time.
 
+    Parameters
+    ----------
+    scenario : Scenario
+    chart : CoordinationChart
+    motion : Motion
+        The plan, usually the fastest verified schedule.
+    pairs : int
+        Handshakes per chart obstacle (:func:`handshakes`).
+
+    Returns
+    -------
+    HandshakePlan
+        Not yet verified: :func:`coordchart.schedule.solve.solve` verifies it like every schedule.
+
     Raises
     ------
     PlanningError
