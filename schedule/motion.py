@@ -336,7 +336,7 @@ class ClockedMotion:
     theta, rate : ndarray, shape (m, 2)
         Each arm's clock, s, and its rate, at the step starts.
     duration : float
-        Time until both arms rest at ``s = 1``, s.
+        Time until both arms rest at ``s = 1``, s; from then on both are at ``base``'s end.
     """
 
     base: Motion
@@ -352,6 +352,9 @@ class ClockedMotion:
         into = (times - k * self.step)[:, None]
         change = (self.rate[np.minimum(k + 1, len(self.rate) - 1)] - self.rate[k]) / self.step
         theta = np.clip(self.theta[k] + self.rate[k] * into + 0.5 * change * into**2, 0.0, self.base.duration)
+        # From its duration on both arms are at the plan's end, at rest (the last step may stop short of it
+        # by rounding, or by the 1e-9 of s within which a replay counts an arm arrived).
+        theta[times >= self.duration] = self.base.duration
         rate = self.rate[k] + change * into
         parts = [self.base.progress(theta[:, i]) for i in range(2)]
         s, sd, sdd = (np.column_stack([parts[0][j][:, 0], parts[1][j][:, 1]]) for j in range(3))

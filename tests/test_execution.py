@@ -442,3 +442,19 @@ def test_cli_solve_writes_the_handshake_plan_and_refuses_it_with_a_jerk_limit(tm
     assert audit(path, tmp_path) == []
     assert main(["solve", str(path), "--out", str(tmp_path / "smooth"), "--handshake-plan", "--smooth"]) == 2
     assert "--handshake-plan" in capsys.readouterr().err and not (tmp_path / "smooth").exists()
+
+
+def test_on_a_free_chart_the_handshake_plan_is_the_plan_itself():
+    """Nothing to wait for: no handshakes, and the plan verifies unchanged (it ends exactly at rest at s = 1)."""
+    from coordchart.schedule import solve
+
+    from tests.conftest import variant
+
+    far = variant(
+        "transit_a",
+        robot2__base=[157.9, -2.7],
+        robot2__path={"type": "line", "start": [168.94, 21.29], "end": [121.6, 27.02]},
+    )
+    planned, fastest = solve(far, handshake_plan=True), solve(far)
+    assert planned.chart.is_free() and not handshakes(planned.chart, planned.best.motion)
+    assert planned.verification.passed and planned.duration == pytest.approx(fastest.duration, abs=1e-9)
