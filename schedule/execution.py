@@ -322,13 +322,13 @@ def handshakes(
     from scipy import ndimage
 
     table = PlanTable.of(motion)
-    blocked = chart.occupancy(cells2=cells, conservative=True, cells1=cells)
-    blocked = ndimage.binary_dilation(blocked, iterations=HANDSHAKE_PAD)
+    obstacles = chart.occupancy(cells2=cells, conservative=True, cells1=cells)
+    blocked = ndimage.binary_dilation(obstacles, iterations=HANDSHAKE_PAD)
     labels, count = ndimage.label(blocked)
     found: list[Handshake] = []
     for component in range(1, count + 1):
         mine = labels == component
-        first = _passes_first(mine, table)
+        first = _passes_first(mine & obstacles, table)
         # Robot 2 first is robot 1 first on the transposed raster with the arms exchanged.
         raster, waiting = (mine, 1) if first == 0 else (mine.T, 0)
         found.extend(_handshake(table, waiting, *corner) for corner in _staircase(raster, pairs))
@@ -336,14 +336,24 @@ def handshakes(
 
 
 def _passes_first(mine: NDArray[np.bool_], table: PlanTable) -> int:
-    """Which arm (0 or 1) the plan lets pass this raster obstacle first."""
+    """Which arm (0 or 1) the plan lets pass this raster obstacle first, by a vote of its cells.
+
+    A cell lies above-left of the plan (robot 1 first) when, while robot 1 is
+    at the cell's ``s1``, robot 2 stays below it, and below-right when robot 2
+    is already beyond it. A minimum-time plan grazes its obstacles, so it may
+    cross a cell of the raster or of its padding (neither side): those cells
+    do not vote, and no single cell decides.
+    """
     n1, n2 = mine.shape
-    columns = np.flatnonzero(mine.any(axis=1))
-    i = int(columns[len(columns) // 2])
-    lowest = int(np.argmax(mine[i]))
-    a = (i + 0.5) / n1
-    s2_then = np.interp(a, table.s[:, 0], table.s[:, 1])  # robot 2's position when robot 1 is at a
-    return 0 if s2_then < lowest / n2 else 1
+    i, j = np.nonzero(mine)
+    a, b = (i + 0.5) / n1, (j + 0.5) / n2
+    first = np.clip(np.searchsorted(table.s[:, 0], a, side="left"), 0, len(table.t) - 1)
+    last = np.clip(np.searchsorted(table.s[:, 0], a, side="right") - 1, 0, len(table.t) - 1)
+    # Robot 2's positions from the first to the last instant robot 1 is at a (a stretch if robot 1 waits there).
+    low = np.minimum(table.s[first, 1], table.s[last, 1])
+    high = np.maximum(table.s[first, 1], table.s[last, 1])
+    robot1_first, robot2_first = int((b > high).sum()), int((b < low).sum())
+    return 0 if robot1_first >= robot2_first else 1
 
 
 def _staircase(raster: NDArray[np.bool_], pairs: int) -> list[tuple[float, float]]:
@@ -400,9 +410,9 @@ def write_handshakes(scenario: Scenario, margin: float, found: list[Handshake]) 
     return {"timing_margin": margin, "handshakes": [h.as_dict(scenario) for h in found]}
 
 
-#: Share of the limits :func:`handshake_plan`'s run brakes and speeds up at, and its stopping curves assume: below
-#: :data:`CURVE_SHARE`, so that a replay of the plan with its handshakes, whose clocks may brake at
-#: :data:`CLOCK_SHARE` on top of the plan's own braking, finds it slow enough wherever it checks.
+#: Share of the limits :func:`handshake_plan`'s run brakes and speeds up at (its stopping curves a little less,
+#: as in every replay): below :data:`CURVE_SHARE`, so that a replay of the plan with its handshakes, whose clocks
+#: may brake at :data:`CLOCK_SHARE` on top of the plan's own braking, finds it slow enough wherever it checks.
 PLAN_SHARE = 0.8
 
 
@@ -428,8 +438,8 @@ def handshake_plan(scenario: Scenario, chart: CoordinationChart, motion: Motion,
     A minimum-time plan cannot meet its handshakes on time for free (module
     docstring): before a wait point whose condition is not yet met, the
     waiting arm must already be slow enough to stop there. This plan is that
-    run, from :func:`replay` on time, its clocks and stopping curves at
-    :data:`PLAN_SHARE` of the limits; each arm is its planned law on a
+    run, from :func:`replay` on time, its clocks at :data:`PLAN_SHARE` of
+    the limits; each arm is its planned law on a
     clock (:class:`~coordchart.schedule.motion.ClockedMotion`), so it keeps every
     joint limit. Run with the same handshakes it never waits: wherever the
     arm must be able to stop it already is, by a margin. Its duration is what
@@ -455,7 +465,9 @@ def handshake_plan(scenario: Scenario, chart: CoordinationChart, motion: Motion,
         If the run does not finish (the handshakes deadlock).
     """
     conditions = handshakes(chart, motion, pairs)
-    run = replay(scenario, motion, Faults.none(), conditions, curve_share=PLAN_SHARE, clock_share=PLAN_SHARE)
+    # The stopping curves stay below what the clocks can brake, in the same ratio as a replay's own.
+    curves = PLAN_SHARE * CURVE_SHARE / CLOCK_SHARE
+    run = replay(scenario, motion, Faults.none(), conditions, curve_share=curves, clock_share=PLAN_SHARE)
     if not np.isfinite(run.cycle_time[0]):
         raise PlanningError("the schedule's handshakes do not let both arms finish")
     steps = round(run.cycle_time[0] / REPLAY_STEP) + 1

@@ -325,7 +325,8 @@ class ClockedMotion:
     changes linearly, from ``rate[k]`` to ``rate[k + 1]``, so ``theta`` is
     quadratic there and starts the step at ``theta[k]`` (a clock may jump
     ahead at a step's start only while its arm rests, which leaves ``s``
-    continuous). Then ``ds/dt = c v(theta)`` and
+    continuous, and a clock held at ``theta[k + 1]`` within the step stays
+    there, its arm at rest). Then ``ds/dt = c v(theta)`` and
     ``d2s/dt2 = c^2 a(theta) + v(theta) dc/dt`` with ``v``, ``a`` the plan's.
 
     Parameters
@@ -349,13 +350,22 @@ class ClockedMotion:
         """``s``, ``ds/dt``, ``d2s/dt2`` at ``times`` (shape (n,)), each shape (n, 2)."""
         times = np.asarray(times, dtype=float)
         k = np.clip(np.floor(times / self.step).astype(int), 0, len(self.theta) - 1)
+        after = np.minimum(k + 1, len(self.theta) - 1)
         into = (times - k * self.step)[:, None]
-        change = (self.rate[np.minimum(k + 1, len(self.rate) - 1)] - self.rate[k]) / self.step
-        theta = np.clip(self.theta[k] + self.rate[k] * into + 0.5 * change * into**2, 0.0, self.base.duration)
+        change = (self.rate[after] - self.rate[k]) / self.step
+        rate = self.rate[k] + change * into
+        theta = self.theta[k] + self.rate[k] * into + 0.5 * change * into**2
+        # A clock held at a wait point inside a planned rest (the replay's clamp) stops there: its arm is
+        # at rest, whatever its rate.
+        held = (self.theta[after] < self.theta[k] + 0.5 * (self.rate[k] + self.rate[after]) * self.step - 1e-12) & (
+            theta >= self.theta[after]
+        )
+        theta = np.where(held, self.theta[after], theta)
+        rate, change = np.where(held, 0.0, rate), np.where(held, 0.0, change)
+        theta = np.clip(theta, 0.0, self.base.duration)
         # From its duration on both arms are at the plan's end, at rest (the last step may stop short of it
         # by rounding, or by the 1e-9 of s within which a replay counts an arm arrived).
         theta[times >= self.duration] = self.base.duration
-        rate = self.rate[k] + change * into
         parts = [self.base.progress(theta[:, i]) for i in range(2)]
         s, sd, sdd = (np.column_stack([parts[0][j][:, 0], parts[1][j][:, 1]]) for j in range(3))
         return s, sd * rate, sdd * rate**2 + sd * change

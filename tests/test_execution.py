@@ -458,3 +458,66 @@ def test_on_a_free_chart_the_handshake_plan_is_the_plan_itself():
     planned, fastest = solve(far, handshake_plan=True), solve(far)
     assert planned.chart.is_free() and not handshakes(planned.chart, planned.best.motion)
     assert planned.verification.passed and planned.duration == pytest.approx(fastest.duration, abs=1e-9)
+
+
+#: Cells found by fuzzing the handshake plan. In the first the obstacle runs from s1 = 0 to s2 = 1, so only
+#: robot 1 may pass first, and the plan grazes the padded raster at its middle column. In the second robot 1
+#: waits just before its sharp corner, braking into it.
+GRAZING_CELL = """
+[schedule]
+clearance = 0.3
+[robot1]
+base = [0.0, 0.0]
+links = [35.0, 25.0]
+radius = 2.5
+elbow = -1
+velocity_limit = [6.498, 8.557]
+acceleration_limit = [16.878, 10.133]
+path = { type = "line", start = [28.26, 42.24], end = [-24.05, 30.35] }
+[robot2]
+base = [57.24, -3.26]
+links = [35.0, 25.0]
+elbow = 1
+velocity_limit = [1.829, 6.555]
+acceleration_limit = [15.312, 46.509]
+path = { type = "line", start = [66.26, 38.92], end = [16.39, 21.74] }
+"""
+CORNER_CELL = """
+[schedule]
+clearance = 0.0
+[robot1]
+base = [0.0, 0.0]
+links = [37.0, 25.0]
+elbow = -1
+velocity_limit = [1.357, 4.835]
+acceleration_limit = [20.374, 19.222]
+path = { type = "polyline", points = [[-16.82, 42.68], [29.39, 33.98], [18.15, 22.48]], blend = 0.0 }
+[robot2]
+base = [73.09, 2.91]
+links = [37.0, 25.0]
+radius = 1.0
+elbow = 1
+velocity_limit = [3.654, 4.169]
+acceleration_limit = [3.785, 41.101]
+path = { type = "polyline", points = [[75.57, 26.22], [39.68, 30.55], [55.8, 38.77]], blend = 0.0 }
+"""
+
+
+@pytest.mark.parametrize("text", [GRAZING_CELL, CORNER_CELL], ids=["grazing", "corner"])
+def test_fuzzed_cells_get_safe_handshakes_and_a_verified_handshake_plan(text):
+    """The side of each obstacle is voted by its cells (one column read through the padding picked the wrong arm
+    on the grazing cell, and the arms collided at -13); the plan's stopping curves stay below what its clocks can
+    brake (with both at one share the corner cell reached its wait point still moving)."""
+    import tomllib
+
+    from coordchart.chart import parse_scenario
+    from coordchart.schedule import solve
+
+    cell = parse_scenario(tomllib.loads(text), name="fuzzed")
+    result = solve(cell)
+    conditions = handshakes(result.chart, result.best.motion)
+    faults = Faults.random(np.random.default_rng(11), 20, result.duration)
+    runs = replay(cell, result.best.motion, faults, conditions)
+    assert runs.min_clearance.min() >= cell.clearance and np.all(np.isfinite(runs.cycle_time))
+    planned = solve(cell, handshake_plan=True)
+    assert planned.verification.passed and planned.duration >= result.duration
