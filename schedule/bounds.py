@@ -40,7 +40,6 @@ out. Leaving points or connections out only lowers the bound.
 from __future__ import annotations
 
 import itertools
-from dataclasses import dataclass
 
 import numpy as np
 from coordchart.chart.coordination import END_TOLERANCE, CoordinationChart, link_speed_bound
@@ -51,22 +50,6 @@ from numpy.typing import NDArray
 
 #: Samples along a segment between neighbouring columns to certify it in collision.
 SEGMENT_SAMPLES = 9
-
-
-@dataclass(frozen=True)
-class _Columns:
-    """Chart columns with their confirmed collision intervals.
-
-    Parameters
-    ----------
-    s1 : ndarray, shape (K,)
-        Increasing, from 0 to 1.
-    intervals : list of ndarray, shape (m_k, 2)
-        Per column, intervals of ``s2`` certainly in collision.
-    """
-
-    s1: FloatArray
-    intervals: list[FloatArray]
 
 
 def chart_lower_bound(scenario: Scenario, chart: CoordinationChart, bounds: tuple[TimeBound, TimeBound]) -> float:
@@ -86,23 +69,25 @@ def chart_lower_bound(scenario: Scenario, chart: CoordinationChart, bounds: tupl
         At least the larger of the two arms' own lower bounds.
     """
     floor = max(bounds[0].duration, bounds[1].duration)
-    columns = _confirmed(scenario, chart.s1, list(chart.intervals))
-    return max(floor, _min_max_path(columns, _connections(scenario, columns), bounds))
+    confirmed = _confirmed(scenario, chart)
+    return max(floor, _min_max_path(confirmed, _connections(scenario, confirmed), bounds))
 
 
-def _confirmed(scenario: Scenario, s1: FloatArray, intervals: list[FloatArray]) -> _Columns:
-    """The columns' intervals pulled in by ``2 END_TOLERANCE`` at both ends, kept where both ends collide."""
-    inner = [column + np.array([2.0, -2.0]) * END_TOLERANCE for column in intervals]
+def _confirmed(scenario: Scenario, chart: CoordinationChart) -> CoordinationChart:
+    """The chart with its intervals pulled in by ``2 END_TOLERANCE`` at both ends, kept where both ends collide."""
+    inner = [column + np.array([2.0, -2.0]) * END_TOLERANCE for column in chart.intervals]
     inner = [column[column[:, 1] >= column[:, 0]] for column in inner]
     counts = [len(column) for column in inner]
     ends = np.concatenate([column.reshape(-1, 2) for column in inner]) if inner else np.empty((0, 2))
-    at = np.repeat(np.asarray(s1, dtype=float), counts)
+    at = np.repeat(chart.s1, counts)
     colliding = (scenario.margin(np.column_stack([at, at]), ends) < 0.0).all(axis=1)
     kept = np.split(colliding, np.cumsum(counts)[:-1])
-    return _Columns(np.asarray(s1, dtype=float), [column[keep] for column, keep in zip(inner, kept, strict=True)])
+    return CoordinationChart(
+        chart.s1, tuple(column[keep] for column, keep in zip(inner, kept, strict=True)), chart.name
+    )
 
 
-def _connections(scenario: Scenario, columns: _Columns) -> list[NDArray[np.intp]]:
+def _connections(scenario: Scenario, columns: CoordinationChart) -> list[NDArray[np.intp]]:
     """Per pair of neighbouring columns, the interval pairs ``(a, b)`` joined by a certified colliding segment.
 
     Intervals ``a`` of column ``k`` and ``b`` of column ``k + 1`` that overlap
@@ -135,7 +120,7 @@ def _gaps(column: FloatArray) -> tuple[FloatArray, FloatArray]:
     return np.concatenate([[0.0], column[:, 1]]), np.concatenate([column[:, 0], [1.0]])
 
 
-def _costs(columns: _Columns, bounds: tuple[TimeBound, TimeBound]) -> list[FloatArray]:
+def _costs(columns: CoordinationChart, bounds: tuple[TimeBound, TimeBound]) -> list[FloatArray]:
     """Per column, the least duration of a schedule whose curve passes it in each gap, s, shape (m_k + 1,).
 
     Intervals above the gap are passed by robot 1 first (``t1(c) + r2(lo)``),
@@ -166,7 +151,9 @@ def _moves(before: FloatArray, after: FloatArray, joined: NDArray[np.intp]) -> N
     return allowed
 
 
-def _min_max_path(columns: _Columns, connections: list[NDArray[np.intp]], bounds: tuple[TimeBound, TimeBound]) -> float:
+def _min_max_path(
+    columns: CoordinationChart, connections: list[NDArray[np.intp]], bounds: tuple[TimeBound, TimeBound]
+) -> float:
     """The least, over gap sequences from (0, 0) to (1, 1), of their largest column cost, s.
 
     ``best[g]`` after column ``k`` is the least largest cost so far over the

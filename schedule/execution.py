@@ -608,7 +608,7 @@ class Replay:
         change = np.vstack([np.zeros((1, 2)), np.diff(c, axis=0) / step])
         v, a = self.clocks.joint_rates(theta)
         c, change = np.repeat(c, 2, axis=1), np.repeat(change, 2, axis=1)
-        q = joint_motion(scenario, s, np.zeros_like(s), np.zeros_like(s))[0]
+        q = np.hstack([robot.positions(s[:, i]) for i, robot in enumerate(scenario.robots)])
         return Trajectory(t, s, q, c * v, c * c * a + v * change)
 
 

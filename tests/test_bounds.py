@@ -6,8 +6,9 @@ import itertools
 
 import numpy as np
 import pytest
+from coordchart.chart.coordination import CoordinationChart
 from coordchart.schedule.best_known import BEST_KNOWN
-from coordchart.schedule.bounds import _Columns, _connections, _costs, _gaps, _min_max_path
+from coordchart.schedule.bounds import _connections, _costs, _gaps, _min_max_path
 from coordchart.schedule.reachability import TimeBound
 from hypothesis import given
 from hypothesis import strategies as st
@@ -26,7 +27,7 @@ def small_charts(draw):
     for _ in range(count):
         ends = sorted(draw(st.lists(st.floats(0.05, 0.95), min_size=0, max_size=4, unique=True)))
         intervals.append(np.array(ends[: len(ends) // 2 * 2], dtype=float).reshape(-1, 2))
-    columns = _Columns(np.linspace(0.0, 1.0, count), intervals)
+    columns = CoordinationChart(np.linspace(0.0, 1.0, count), tuple(intervals))
     joined = []
     for before, after in itertools.pairwise(intervals):
         pairs = [(a, b) for a in range(len(before)) for b in range(len(after)) if draw(st.booleans())]
@@ -37,7 +38,7 @@ def small_charts(draw):
     return columns, joined, bounds
 
 
-def _brute_force(columns: _Columns, joined: list[np.ndarray], bounds: tuple[TimeBound, TimeBound]) -> float:
+def _brute_force(columns: CoordinationChart, joined: list[np.ndarray], bounds: tuple[TimeBound, TimeBound]) -> float:
     """Every sequence of one gap per column, the rules checked one by one: the least largest cost."""
     gaps = [_gaps(column) for column in columns.intervals]
     costs = _costs(columns, bounds)
@@ -64,7 +65,7 @@ def test_min_max_path_agrees_with_brute_force_over_gap_sequences(chart):
 def test_only_segments_inside_the_obstacle_join_neighbouring_columns():
     """Every certified pair's segment collides at 200 points; some pairs are certified at all."""
     sc, chart = scenario("swap_b"), chart_of("swap_b")
-    columns = _Columns(chart.s1, list(chart.intervals))
+    columns = chart
     connections = _connections(sc, columns)
     assert sum(len(pairs) for pairs in connections) > 0
     for k, pairs in enumerate(connections):
