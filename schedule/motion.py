@@ -404,11 +404,14 @@ def combined_path(scenario: Scenario, curve: MonotoneCurve | QuadraticCurve):
     return evaluate
 
 
-def time_curve(scenario: Scenario, curve: MonotoneCurve | QuadraticCurve) -> CurveMotion:
+def time_curve(
+    scenario: Scenario, curve: MonotoneCurve | QuadraticCurve, convergence: float = CURVE_CONVERGENCE
+) -> CurveMotion:
     """TOPPRA along a coordination curve, resting wherever an arm passes a sharp corner while moving.
 
     An arm whose ``ds/dsigma`` vanishes where it reaches its corner is already
     at rest there, so the combined path has no kink and the other arm need not stop.
+    ``convergence`` is :func:`~coordchart.schedule.reachability.time_optimal_law`'s.
     """
     stops = [0.0, 1.0]
     joints = [NO_JOINTS]
@@ -426,7 +429,7 @@ def time_curve(scenario: Scenario, curve: MonotoneCurve | QuadraticCurve) -> Cur
         limits[0],
         limits[1],
         np.unique(np.concatenate(joints)),
-        convergence=CURVE_CONVERGENCE,
+        convergence=convergence,
         knots=curve.sigma[1:-1],
     )
     return CurveMotion(curve, law)

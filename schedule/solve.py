@@ -21,6 +21,7 @@ import numpy as np
 from coordchart.chart.coordination import CoordinationChart, build_chart
 from coordchart.chart.errors import NoCoordinationError, PlanningError, ScenarioError
 from coordchart.chart.scenario import Scenario, load_scenario
+from coordchart.chart.types import FloatArray
 from coordchart.schedule import baselines
 from coordchart.schedule.bounds import chart_lower_bound
 from coordchart.schedule.motion import Motion, QuadraticCurve, sample, settled, time_curve
@@ -33,21 +34,29 @@ if TYPE_CHECKING:
     from coordchart.schedule.jerk import JerkPlan
     from coordchart.schedule.nlp import ArmTimeLaws, NlpSolution
 
-#: Chart-distance margins (units of s) the NLP keeps, shrinking while its schedules verify; each
-#: solve starts from the fastest verified schedule so far.
-NLP_MARGINS = (0.002, 0.001, 0.0005)
+#: Chart-distance margins (units of s) of the path-rate NLP, tried in turn until its schedule verifies: it
+#: only needs to bring a route near its optimum, the time-domain NLP then closes in on the obstacles.
+NLP_MARGINS = (0.001, 0.006, 0.015)
 #: Chart-distance margins (units of s) of the time-domain NLP, solved in turn, each from the last.
-TIME_DOMAIN_MARGINS = (0.002, 0.001, 0.0005, 0.00025)
-#: Bisection steps between the last verified and the first unverified time-domain curve.
-BLEND_STEPS = 5
-#: Wider margins tried only when none of :data:`NLP_MARGINS` gave a verified schedule.
-NLP_WIDER_MARGINS = (0.006, 0.015)
+TIME_DOMAIN_MARGINS = (0.002, 0.00025)
+#: Margins of the time-domain NLP tried one at a time, from its warm start, only if the first of
+#: :data:`TIME_DOMAIN_MARGINS` did not screen clear.
+TIME_DOMAIN_WIDER_MARGINS = (0.006, 0.015)
+#: Bisection steps between the last clear and the first unclear time-domain curve.
+BLEND_STEPS = 8
+#: Points along a coordination curve at which its clearance is screened before it is timed.
+SCREEN_POINTS = 2001
+#: Lowest dips of the screen sampled again, finer.
+SCREEN_DIPS = 8
 #: Chart columns used for planning: the search, the NLP and the screens work at this resolution or
 #: coarser, and every schedule is checked on the exact geometry, so ``chart.json``'s 401 are not needed.
 PLANNING_COLUMNS = 201
 #: With ``nlp="auto"`` the NLP runs only if the fastest verified schedule is more than this share above
 #: the chart lower bound (nothing can be gained below it).
 NLP_WORTHWHILE = 0.02
+#: Refinement share of the searched routes' first laws (:func:`~coordchart.schedule.motion.time_curve`): they
+#: are warm starts, and only a route that may win is timed again at the curves' own share.
+ROUTE_CONVERGENCE = 1e-2
 #: Routes whose estimated cost is within this factor of the cheapest get an NLP solve.
 PROMISING = 1.25
 #: Share of the planning margin (:func:`~coordchart.schedule.baselines.plan_margin`) a returned schedule keeps as its
@@ -192,12 +201,11 @@ def solve(
     for name, rule in baselines.BASELINES.items():
         pool.consider(name, _attempt(stages, "baselines", partial(rule, scenario, chart, profiles)))
     routes = stages.timed("search", lambda: find_routes(scenario, chart, profiles.durations))
-    route_motions = {}
-    for route in routes:
-        motion = _attempt(stages, "time laws", partial(time_curve, scenario, route.curve))
-        route_motions[route.label] = motion
-        pool.consider(f"search {route.label}", motion, "no time law on the route's curve")
-    fastest = pool.best.planned_duration if pool.best else np.inf
+    route_motions = {
+        route.label: _attempt(stages, "time laws", partial(time_curve, scenario, route.curve, ROUTE_CONVERGENCE))
+        for route in routes
+    }
+    fastest = min([c.planned_duration for c in pool.accepted] + [m.duration for m in route_motions.values() if m])
     worthwhile = nlp == "always" or (nlp == "auto" and fastest > (1.0 + NLP_WORTHWHILE) * chart_bound)
     solutions: list[NlpSolution | ArmTimeLaws] = []
     if worthwhile and (routes or pool.best is not None):
@@ -207,6 +215,7 @@ def solve(
         solutions.extend(_run_nlp(scenario, chart, stages, pool, routes, route_motions, distance))
         if pool.best is not None:
             solutions.extend(_run_time_domain_nlp(scenario, chart, stages, pool, distance))
+    _time_routes(scenario, stages, pool, routes, route_motions)
     best = pool.best
     if best is None:
         raise PlanningError(
@@ -303,6 +312,26 @@ def _attempt(stages: _Stages, stage: str, make: Callable[[], Motion | None]) -> 
         return None
 
 
+def _time_routes(
+    scenario: Scenario, stages: _Stages, pool: CandidatePool, routes: list[Route], warm: dict[str, Motion | None]
+) -> None:
+    """Time the searched routes that may beat the fastest candidate at the curves' own convergence, and offer them.
+
+    ``warm`` holds each route's law at :data:`ROUTE_CONVERGENCE`, which served as a
+    warm start: a route whose coarse law is no faster than the best candidate by
+    more than that share cannot win.
+    """
+    for route in routes:
+        coarse, best = warm.get(route.label), pool.best
+        name = f"search {route.label}"
+        if coarse is None:
+            pool.rejected[name] = "no time law on the route's curve"
+        elif best is None or coarse.duration < (1.0 + ROUTE_CONVERGENCE) * best.planned_duration:
+            pool.consider(name, _attempt(stages, "time laws", partial(time_curve, scenario, route.curve)))
+        else:
+            pool.rejected[name] = f"its curve takes {coarse.duration:.4f} s or so, slower than {best.name}"
+
+
 def _run_nlp(
     scenario: Scenario,
     chart: CoordinationChart,
@@ -316,7 +345,8 @@ def _run_nlp(
 
     The cheapest route starts from the fastest verified schedule (a baseline
     usually lies in it), every other route within :data:`PROMISING` of its
-    estimated cost from its own searched schedule.
+    estimated cost from its own searched schedule. A curve is timed only if
+    it passes the screen (:func:`_screened`).
     """
     best = pool.best
     warm = []
@@ -335,86 +365,132 @@ def _run_nlp(
 
     nlp = stages.timed("nlp", lambda: CoordinationNlp(scenario, chart, distance=distance))
     for label, motion in warm:
-        start, verified = motion, False
-        for margin in NLP_MARGINS + NLP_WIDER_MARGINS:
-            if verified and margin in NLP_WIDER_MARGINS:
-                break
-            solution = stages.timed("nlp", lambda mo=start, m=margin: nlp.solve(mo, m))
+        for margin in NLP_MARGINS:
+            solution = stages.timed("nlp", lambda mo=motion, m=margin: nlp.solve(mo, m))
             solutions.append(solution)
             name = f"nlp from {label} (margin {margin:g})"
             if solution.curve is None:
                 pool.consider(name, None, f"IPOPT diverged: {solution.status}")
                 continue
-            timed = _attempt(stages, "time laws", partial(time_curve, scenario, settled(solution.curve)))
-            if pool.consider(name, timed):
-                verified = True
-                # The next, smaller margin starts from the fastest schedule verified so far.
-                start = pool.best.motion if pool.best else start
+            curve = settled(solution.curve)
+            if _screened(scenario, stages, pool, name, curve) and _timed(scenario, stages, pool, name, curve):
+                break
     return solutions
 
 
 def _run_time_domain_nlp(
     scenario: Scenario, chart: CoordinationChart, stages: _Stages, pool: CandidatePool, distance: ca.Function
 ) -> list[ArmTimeLaws]:
-    """The time-domain NLP from the fastest verified schedule, its chart margin shrinking while it verifies.
+    """The time-domain NLP from the fastest verified schedule, its chart margin shrinking while it screens clear.
 
-    Each solution's coordination curve is retimed exactly. Once a smaller
-    margin no longer verifies, the curve is bisected between the last one that
-    did and the one that did not (:func:`~coordchart.schedule.nlp.blended`), which brings
-    the schedule as close to the obstacle as the exact geometry allows.
+    :data:`TIME_DOMAIN_MARGINS` are solved in turn, each from the last; if
+    not even the first one's curve passes the screen (:func:`_screened`),
+    each of :data:`TIME_DOMAIN_WIDER_MARGINS` is tried from the start until
+    one does. Once a margin's curve no longer passes, the curve is bisected
+    between the last one that did and the one that did not
+    (:func:`~coordchart.schedule.nlp.blended`), which brings the schedule as
+    close to the obstacle as the exact geometry allows. Only the boldest
+    curve that screened clear is timed exactly and verified; the ones before
+    it are timed only if it fails.
     """
     from coordchart.schedule.nlp import TimeDomainNlp
 
     best = pool.best
     assert best is not None
     nlp = stages.timed("nlp", lambda: TimeDomainNlp(scenario, chart, distance=distance))
-    solutions = stages.timed("nlp", lambda: nlp.solve(best.motion, TIME_DOMAIN_MARGINS))
-    label = f"time-domain nlp from {best.name}"
-    verified: tuple[QuadraticCurve, float] | None = None
-    for margin, solution in zip(TIME_DOMAIN_MARGINS, solutions, strict=False):
+    solutions: list[ArmTimeLaws] = []
+    for margins in (TIME_DOMAIN_MARGINS, *((m,) for m in TIME_DOMAIN_WIDER_MARGINS)):
+        chain = stages.timed("nlp", lambda m=margins: nlp.solve(best.motion, m))
+        solutions.extend(chain)
+        clear = _screened_chain(scenario, stages, pool, f"time-domain nlp from {best.name}", margins, chain)
+        if clear:
+            break
+    for name, curve in reversed(clear):
+        if _timed(scenario, stages, pool, name, curve):
+            break
+    return solutions
+
+
+def _screened_chain(
+    scenario: Scenario,
+    stages: _Stages,
+    pool: CandidatePool,
+    label: str,
+    margins: tuple[float, ...],
+    chain: list[ArmTimeLaws],
+) -> list[tuple[str, QuadraticCurve]]:
+    """The named curves of a chain of solves that pass the screen, in order, ending with the boldest blend."""
+    clear: list[tuple[str, QuadraticCurve]] = []
+    for margin, solution in zip(margins, chain, strict=False):
         name = f"{label} (margin {margin:g})"
         if solution.curve is None:
             pool.consider(name, None, f"IPOPT diverged: {solution.status}")
             break
         curve = settled(solution.curve)
-        motion = _attempt(stages, "time laws", partial(time_curve, scenario, curve))
-        if pool.consider(name, motion, "no time law on the NLP's curve"):
-            verified = (curve, pool.accepted[-1].planned_duration)
-            continue
-        if verified is not None:
-            _bisect_blends(scenario, stages, pool, name, verified, curve)
-        break
-    return solutions
+        if not _screened(scenario, stages, pool, name, curve):
+            if clear:
+                clear.append(_bisected_blend(scenario, stages, clear[-1], curve))
+            break
+        clear.append((name, curve))
+    return clear
 
 
-def _bisect_blends(
-    scenario: Scenario,
-    stages: _Stages,
-    pool: CandidatePool,
-    name: str,
-    verified: tuple[QuadraticCurve, float],
-    bolder: QuadraticCurve,
-) -> None:
-    """Bisect the share of ``bolder`` in a blend with the verified curve; keep the fastest blend that verifies."""
+def _bisected_blend(
+    scenario: Scenario, stages: _Stages, verified: tuple[str, QuadraticCurve], bolder: QuadraticCurve
+) -> tuple[str, QuadraticCurve]:
+    """The boldest blend with ``bolder`` (by bisecting its share) that passes the screen; the clear curve if none."""
     from coordchart.schedule.nlp import blended
 
+    name, curve = verified
     safe, unsafe = 0.0, 1.0
-    kept: tuple[float, Motion] | None = None
     for _ in range(BLEND_STEPS):
         share = 0.5 * (safe + unsafe)
-        motion = _attempt(stages, "time laws", partial(time_curve, scenario, blended(verified[0], bolder, share)))
-        if motion is not None and _clear_enough(scenario, stages, motion):
-            safe, kept = share, (share, motion)
+        mix = blended(verified[1], bolder, share)
+        if stages.timed("verification", lambda m=mix: screened_slack(scenario, m)) >= kept_margin(scenario):
+            safe, name, curve = share, f"{verified[0]} blended {share:g}", mix
         else:
             unsafe = share
-    if kept is not None and kept[1].duration < verified[1]:
-        pool.consider(f"{name} blended {kept[0]:g}", kept[1])
+    return name, curve
 
 
-def _clear_enough(scenario: Scenario, stages: _Stages, motion: Motion) -> bool:
-    """Whether a planned motion verifies and keeps :func:`kept_margin` beyond the clearance."""
-    check = stages.timed("verification", lambda: verify_motion(scenario, motion))
-    return check.passed and short_of_margin(scenario, check) is None
+def screened_slack(scenario: Scenario, curve: QuadraticCurve) -> float:
+    """Least link gap beyond the clearance along a coordination curve, length unit.
+
+    Sampled at :data:`SCREEN_POINTS`, then at :data:`SCREEN_POINTS` again
+    across the :data:`SCREEN_DIPS` lowest dips, so the least value is found
+    to well within the kept margin. The gap depends on where the arms are,
+    not when, so a curve can be screened before it is timed; the schedule
+    timed on it is verified with certified clearance all the same.
+    """
+    sigma = np.linspace(0.0, 1.0, SCREEN_POINTS)
+    slack = _slack_along(scenario, curve, sigma)
+    dips = np.flatnonzero((slack[1:-1] <= slack[:-2]) & (slack[1:-1] <= slack[2:])) + 1
+    lowest = dips[np.argsort(slack[dips])[:SCREEN_DIPS]]
+    if lowest.size == 0:
+        return float(slack.min())
+    step = sigma[1] - sigma[0]
+    finer = (sigma[lowest, None] + np.linspace(-step, step, SCREEN_POINTS // SCREEN_DIPS)).ravel()
+    return float(min(slack.min(), _slack_along(scenario, curve, finer).min()))
+
+
+def _slack_along(scenario: Scenario, curve: QuadraticCurve, sigma: FloatArray) -> FloatArray:
+    """Link gap beyond the clearance at curve parameters ``sigma`` (shape (n,)), length unit."""
+    s = curve.evaluate(sigma)[0]
+    return scenario.margin(s[:, 0], s[:, 1])
+
+
+def _screened(scenario: Scenario, stages: _Stages, pool: CandidatePool, name: str, curve: QuadraticCurve) -> bool:
+    """Whether a curve keeps :func:`kept_margin` on the screen (:func:`screened_slack`); why not is recorded."""
+    slack, kept = stages.timed("verification", lambda: screened_slack(scenario, curve)), kept_margin(scenario)
+    if slack < kept:
+        pool.rejected[name] = f"its curve keeps only {slack:.3g} beyond the clearance, less than {kept:.3g}"
+    return slack >= kept
+
+
+def _timed(scenario: Scenario, stages: _Stages, pool: CandidatePool, name: str, curve: QuadraticCurve) -> bool:
+    """Time a curve exactly and offer the schedule to the pool; whether it verified."""
+    motion = _attempt(stages, "time laws", partial(time_curve, scenario, curve))
+    return pool.consider(name, motion, "no time law on the NLP's curve")
 
 
 def short_of_margin(scenario: Scenario, verification: Verification) -> str | None:

@@ -15,7 +15,7 @@ from coordchart.schedule.best_known import BEST_KNOWN
 from coordchart.schedule.cli import main
 from coordchart.schedule.export import CSV_COLUMNS, read_trajectory
 from coordchart.schedule.motion import time_curve
-from coordchart.schedule.search import cheapest_staircase, smooth_curve
+from coordchart.schedule.search import cheapest_staircase, find_routes, smooth_curve
 from coordchart.schedule.timelaw import TimeLaw
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -59,10 +59,13 @@ def test_corridor_needs_real_coordination():
 
 
 def test_nlp_improves_on_the_searched_route_in_the_corridor():
+    """The searched route, timed at full convergence here, is far slower: solve() no longer times it finely."""
     result = solved("corridor")
-    searched = min(c.duration for c in result.candidates if c.name.startswith("search"))
-    nlp = min(c.duration for c in result.candidates if c.name.startswith("nlp"))
-    assert nlp < searched
+    routes = find_routes(result.scenario, result.chart, result.robot_durations)
+    searched = min(time_curve(result.scenario, route.curve).duration for route in routes)
+    nlp = min(c.planned_duration for c in result.candidates if c.name.startswith("nlp"))
+    assert nlp < 0.9 * searched
+    assert all(name in result.rejected for name in (f"search {route.label}" for route in routes))
     assert any(s.success for s in result.nlp)
 
 
