@@ -66,7 +66,8 @@ class ArmProfiles:
 
 def arm_profiles(scenario: Scenario) -> ArmProfiles:
     """Per-arm time-optimal laws and their lower bounds."""
-    return ArmProfiles((arm_law(scenario, 0), arm_law(scenario, 1)), (arm_bound(scenario, 0), arm_bound(scenario, 1)))
+    laws = (arm_law(scenario, 0), arm_law(scenario, 1))
+    return ArmProfiles(laws, (arm_bound(scenario, 0, laws[0]), arm_bound(scenario, 1, laws[1])))
 
 
 def least_margin(scenario: Scenario, motion: Motion, rate: float = CHECK_RATE) -> float:

@@ -450,8 +450,12 @@ def arm_law(
     )
 
 
-def arm_bound(scenario: Scenario, arm: int) -> TimeBound:
-    """Provable lower bounds on arm ``arm``'s times (:func:`~coordchart.schedule.reachability.law_bound`)."""
+def arm_bound(scenario: Scenario, arm: int, guide: TimeLaw | None = None) -> TimeBound:
+    """Provable lower bounds on arm ``arm``'s times (:func:`~coordchart.schedule.reachability.law_bound`).
+
+    ``guide``, the arm's own law (:func:`arm_law`), places grid points where it is slow; the
+    bound holds whatever it is.
+    """
     robot = scenario.robots[arm]
     return rest_to_rest_bound(
         robot.evaluate,
@@ -459,6 +463,7 @@ def arm_bound(scenario: Scenario, arm: int) -> TimeBound:
         robot.arm.velocity_limit,
         robot.arm.acceleration_limit,
         robot.path.joints,
+        guide,
     )
 
 

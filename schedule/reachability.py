@@ -88,9 +88,11 @@ CORRECTION_ROUNDS = 6
 #: Factor on bounds taken from samples inside a segment (the sampled maximum is a hair below the supremum).
 SAMPLING_SAFETY = 1.25
 #: Grid segments per unit of path parameter of a lower bound.
-BOUND_DENSITY = 4096
+BOUND_DENSITY = 2048
 #: Rounds that tighten a lower bound's bounds on x over each segment.
 BOUND_ROUNDS = 2
+#: Points of a lower bound's grid at equal times of a feasible law of the same path.
+GUIDE_POINTS = 16384
 
 
 @dataclass(frozen=True)
@@ -858,6 +860,7 @@ def law_bound(
     velocity_limit: ArrayLike,
     acceleration_limit: ArrayLike,
     joints: FloatArray = NO_JOINTS,
+    guide: TimeLaw | None = None,
 ) -> TimeBound:
     """Provable lower bounds on the time of every feasible rest-to-rest law over ``interval``.
 
@@ -872,16 +875,22 @@ def law_bound(
     (:func:`_segment_time_bounds`). The bound on ``x`` over a segment starts
     as the velocity cap and is tightened to the tent's top in
     :data:`BOUND_ROUNDS` rounds, each of them valid on its own.
-    The grid has :data:`BOUND_DENSITY` segments per unit of path parameter.
+
+    The argument holds on any grid, so the grid is chosen where the
+    relaxation loses most time: :data:`BOUND_DENSITY` segments per unit of
+    path parameter and a point every :data:`GUIDE_POINTS`-th of the duration
+    of ``guide``, a feasible law of the same path (its slow stretches and
+    rest points get the most points).
     """
     a, b = interval
     vlim, alim = np.asarray(velocity_limit, dtype=float), np.asarray(acceleration_limit, dtype=float)
-    grid = piece_grid(a, b, max(int(BOUND_DENSITY * (b - a)), MIN_SEGMENTS), joints)
+    grid = piece_grid(a, b, max(int(BOUND_DENSITY * (b - a)), MIN_SEGMENTS), joints, _guide_points(guide, a, b))
     dq, ddq = _segment_samples(evaluate, grid, jumps=joints)
     delta = np.diff(grid)
     caps = _velocity_cap(dq.reshape(-1, dq.shape[2]), vlim).reshape(len(delta), -1)
     x_segment = SAMPLING_SAFETY * _greatest(caps)
-    guess = None
+    # The guide's squared rate is near the relaxed profile: the passes then run vectorized.
+    guess = None if guide is None else (np.interp(grid, guide.x, guide.v**2),) * 2
     for _ in range(BOUND_ROUNDS):
         rows, rates = _outer_rows(grid, dq, ddq, vlim, alim, x_segment)
         x, controllable = _maximal_profile(_monotone_rows(rows), guess)
@@ -893,6 +902,14 @@ def law_bound(
         )
     times = _segment_time_bounds(grid, x_hat, rates, x_segment)
     return TimeBound(grid, np.concatenate([[0.0], np.cumsum(times)]))
+
+
+def _guide_points(guide: TimeLaw | None, a: float, b: float) -> FloatArray:
+    """Where ``guide`` is at every :data:`GUIDE_POINTS`-th of its duration, inside ``(a, b)``."""
+    if guide is None:
+        return NO_JOINTS
+    points = np.interp(np.linspace(0.0, guide.duration, GUIDE_POINTS + 1), guide.t, guide.x)
+    return points[(points > a) & (points < b)]
 
 
 def _monotone_rows(rows: _Rows) -> _Rows:
@@ -911,6 +928,9 @@ def rest_to_rest_bound(
     velocity_limit: ArrayLike,
     acceleration_limit: ArrayLike,
     joints: FloatArray = NO_JOINTS,
+    guide: TimeLaw | None = None,
 ) -> TimeBound:
     """:func:`law_bound` over ``[stops[0], stops[-1]]`` for laws that rest at every inner stop."""
-    return _over_pieces(stops, lambda piece: law_bound(evaluate, piece, velocity_limit, acceleration_limit, joints))
+    return _over_pieces(
+        stops, lambda piece: law_bound(evaluate, piece, velocity_limit, acceleration_limit, joints, guide)
+    )

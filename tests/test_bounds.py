@@ -77,7 +77,11 @@ def test_only_segments_inside_the_obstacle_join_neighbouring_columns():
 
 
 @pytest.mark.parametrize("name", [name for name in FEASIBLE if name != "corridor"])
-def test_bound_is_within_half_a_percent_of_the_best_known_on_swap_and_transit_cells(name):
-    """There minimum delay is within this share of optimal: no schedule can be faster by more."""
+def test_minimum_delay_is_within_a_tenth_of_a_percent_of_optimal_on_swap_and_transit_cells(name):
+    """The chart bound is within 0.1 % of minimum delay's planned duration there, so no schedule can beat
+    minimum delay by more (measured: 0.05-0.08 %): the NLP has no room. The best known schedules are above
+    ours (swap_b's by 0.2 %: their laws carry TOPPRA's slow entry into path joints), and above the bound."""
     result = solved(name)
-    assert result.chart_bound <= BEST_KNOWN[name][0] <= 1.005 * result.chart_bound
+    delay = min(c.planned_duration for c in result.candidates if c.name.startswith("min_delay"))
+    assert result.chart_bound <= delay <= 1.001 * result.chart_bound
+    assert result.chart_bound <= BEST_KNOWN[name][0]
