@@ -306,16 +306,16 @@ class ArmTimeLaws:
         return QuadraticCurve(first.t / total, points, rates * total)
 
 
-def blended(verified: QuadraticCurve, bolder: QuadraticCurve, share: float) -> QuadraticCurve:
-    """``(1 - share) verified + share bolder``, knot by knot (both on the same knots).
+def blended(clear: QuadraticCurve, bolder: QuadraticCurve, share: float) -> QuadraticCurve:
+    """``(1 - share) clear + share bolder``, knot by knot (both on the same knots).
 
     A mix of two monotone curves from (0, 0) to (1, 1) is one too, and an arm at
     rest at a knot in both (a sharp corner) rests there in the mix.
     """
     return QuadraticCurve(
-        verified.sigma,
-        (1.0 - share) * verified.points + share * bolder.points,
-        (1.0 - share) * verified.slopes + share * bolder.slopes,
+        clear.sigma,
+        (1.0 - share) * clear.points + share * bolder.points,
+        (1.0 - share) * clear.slopes + share * bolder.slopes,
     )
 
 

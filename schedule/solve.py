@@ -436,18 +436,18 @@ def _screened_chain(
 
 
 def _bisected_blend(
-    scenario: Scenario, stages: _Stages, verified: tuple[str, QuadraticCurve], bolder: QuadraticCurve
+    scenario: Scenario, stages: _Stages, clear: tuple[str, QuadraticCurve], bolder: QuadraticCurve
 ) -> tuple[str, QuadraticCurve]:
     """The boldest blend with ``bolder`` (by bisecting its share) that passes the screen; the clear curve if none."""
     from coordchart.schedule.nlp import blended
 
-    name, curve = verified
+    name, curve = clear
     safe, unsafe = 0.0, 1.0
     for _ in range(BLEND_STEPS):
         share = 0.5 * (safe + unsafe)
-        mix = blended(verified[1], bolder, share)
+        mix = blended(clear[1], bolder, share)
         if stages.timed("verification", lambda m=mix: screened_slack(scenario, m)) >= kept_margin(scenario):
-            safe, name, curve = share, f"{verified[0]} blended {share:g}", mix
+            safe, name, curve = share, f"{clear[0]} blended {share:g}", mix
         else:
             unsafe = share
     return name, curve
