@@ -624,6 +624,8 @@ def piece_grid(
     grid = a + (b - a) * (uniform - (1.0 - END_GRADING) * np.sin(2.0 * np.pi * uniform) / (2.0 * np.pi))
     grid[[0, -1]] = a, b
     joints, knots = (points[(points > a + 2 * JOINT_GAP) & (points < b - 2 * JOINT_GAP)] for points in (joints, knots))
+    # A knot next to a joint would thin the joint away (the later of two close points goes).
+    knots = knots[np.all(np.abs(knots[:, None] - joints[None, :]) > JOINT_GAP, axis=1)]
     local_step = (b - a) / (segments * JOINT_REFINEMENT)
     windows = [np.arange(max(a, joint - JOINT_WINDOW), min(b, joint + JOINT_WINDOW), local_step) for joint in joints]
     jumps = np.concatenate([joints, knots])
@@ -908,7 +910,7 @@ def _guide_points(guide: TimeLaw | None, a: float, b: float) -> FloatArray:
     """Where ``guide`` is at every :data:`GUIDE_POINTS`-th of its duration, inside ``(a, b)``."""
     if guide is None:
         return NO_JOINTS
-    points = np.interp(np.linspace(0.0, guide.duration, GUIDE_POINTS + 1), guide.t, guide.x)
+    points = np.interp(np.linspace(guide.start, guide.end, GUIDE_POINTS + 1), guide.t, guide.x)
     return points[(points > a) & (points < b)]
 
 

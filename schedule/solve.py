@@ -57,6 +57,9 @@ NLP_WORTHWHILE = 0.02
 #: Refinement share of the searched routes' first laws (:func:`~coordchart.schedule.motion.time_curve`): they
 #: are warm starts, and only a route that may win is timed again at the curves' own share.
 ROUTE_CONVERGENCE = 1e-2
+#: How much slower than the best a route's first law may be and the route still be timed finely: those laws
+#: came within 1.9 % of the fine ones on the bundled cells.
+ROUTE_SLACK = 0.03
 #: Routes whose estimated cost is within this factor of the cheapest get an NLP solve.
 PROMISING = 1.25
 #: Share of the planning margin (:func:`~coordchart.schedule.baselines.plan_margin`) a returned schedule keeps as its
@@ -201,21 +204,23 @@ def solve(
     for name, rule in baselines.BASELINES.items():
         pool.consider(name, _attempt(stages, "baselines", partial(rule, scenario, chart, profiles)))
     routes = stages.timed("search", lambda: find_routes(scenario, chart, profiles.durations))
-    route_motions = {
-        route.label: _attempt(stages, "time laws", partial(time_curve, scenario, route.curve, ROUTE_CONVERGENCE))
-        for route in routes
-    }
-    fastest = min([c.planned_duration for c in pool.accepted] + [m.duration for m in route_motions.values() if m])
-    worthwhile = nlp == "always" or (nlp == "auto" and fastest > (1.0 + NLP_WORTHWHILE) * chart_bound)
+    coarse = {r.label: partial(time_curve, scenario, r.curve, ROUTE_CONVERGENCE) for r in routes}
+    searched = _SearchedRoutes(routes, {label: _attempt(stages, "time laws", law) for label, law in coarse.items()})
+    threshold = (1.0 + NLP_WORTHWHILE) * chart_bound
+    if nlp == "auto":
+        searched.time_contenders(scenario, stages, pool, ceiling=threshold)  # a route may make the NLP needless
+    fastest = pool.best.planned_duration if pool.best else np.inf
+    worthwhile = nlp == "always" or (nlp == "auto" and fastest > threshold)
     solutions: list[NlpSolution | ArmTimeLaws] = []
     if worthwhile and (routes or pool.best is not None):
         from coordchart.schedule.nlp import chart_distance  # CasADi costs start-up; most cells never need the NLP
 
         distance = stages.timed("nlp", lambda: chart_distance(chart))
-        solutions.extend(_run_nlp(scenario, chart, stages, pool, routes, route_motions, distance))
+        solutions.extend(_run_nlp(scenario, chart, stages, pool, routes, searched.coarse, distance))
+        searched.time_contenders(scenario, stages, pool)  # one may be the time-domain NLP's start
         if pool.best is not None:
             solutions.extend(_run_time_domain_nlp(scenario, chart, stages, pool, distance))
-    _time_routes(scenario, stages, pool, routes, route_motions)
+    searched.time_contenders(scenario, stages, pool)
     best = pool.best
     if best is None:
         raise PlanningError(
@@ -312,24 +317,44 @@ def _attempt(stages: _Stages, stage: str, make: Callable[[], Motion | None]) -> 
         return None
 
 
-def _time_routes(
-    scenario: Scenario, stages: _Stages, pool: CandidatePool, routes: list[Route], warm: dict[str, Motion | None]
-) -> None:
-    """Time the searched routes that may beat the fastest candidate at the curves' own convergence, and offer them.
+@dataclass
+class _SearchedRoutes:
+    """The searched routes, each timed coarsely as a warm start and finely only once it may win.
 
-    ``warm`` holds each route's law at :data:`ROUTE_CONVERGENCE`, which served as a
-    warm start: a route whose coarse law is no faster than the best candidate by
-    more than that share cannot win.
+    Parameters
+    ----------
+    routes : list of Route
+    coarse : dict
+        Each route's law at :data:`ROUTE_CONVERGENCE` by label (``None`` where it has none).
     """
-    for route in routes:
-        coarse, best = warm.get(route.label), pool.best
-        name = f"search {route.label}"
-        if coarse is None:
-            pool.rejected[name] = "no time law on the route's curve"
-        elif best is None or coarse.duration < (1.0 + ROUTE_CONVERGENCE) * best.planned_duration:
-            pool.consider(name, _attempt(stages, "time laws", partial(time_curve, scenario, route.curve)))
-        else:
-            pool.rejected[name] = f"its curve takes {coarse.duration:.4f} s or so, slower than {best.name}"
+
+    routes: list[Route]
+    coarse: dict[str, Motion | None]
+    settled: set[str] = field(default_factory=set)
+
+    def time_contenders(
+        self, scenario: Scenario, stages: _Stages, pool: CandidatePool, ceiling: float = np.inf
+    ) -> None:
+        """Time finely, and offer to the pool, every route not yet timed that may beat the best and ``ceiling``.
+
+        A route may win while its coarse law is within :data:`ROUTE_SLACK` of
+        the better of the fastest candidate's planned duration and ``ceiling``
+        (s); the others are recorded as rejected, with why.
+        """
+        best = pool.best
+        limit = (1.0 + ROUTE_SLACK) * min(ceiling, best.planned_duration if best else np.inf)
+        for route in self.routes:
+            name, coarse = f"search {route.label}", self.coarse.get(route.label)
+            if route.label in self.settled:
+                continue
+            if coarse is None:
+                pool.rejected[name] = "no time law on the route's curve"
+            elif coarse.duration < limit:
+                self.settled.add(route.label)
+                pool.consider(name, _attempt(stages, "time laws", partial(time_curve, scenario, route.curve)))
+            else:
+                slower = best.name if best else "the NLP's threshold"
+                pool.rejected[name] = f"its curve takes {coarse.duration:.4f} s or so, slower than {slower}"
 
 
 def _run_nlp(
@@ -419,7 +444,7 @@ def _screened_chain(
     margins: tuple[float, ...],
     chain: list[ArmTimeLaws],
 ) -> list[tuple[str, QuadraticCurve]]:
-    """The named curves of a chain of solves that pass the screen, in order, ending with the boldest blend."""
+    """The named curves of a chain of solves that pass the screen, in order, and the blends that do, boldest last."""
     clear: list[tuple[str, QuadraticCurve]] = []
     for margin, solution in zip(margins, chain, strict=False):
         name = f"{label} (margin {margin:g})"
@@ -429,28 +454,29 @@ def _screened_chain(
         curve = settled(solution.curve)
         if not _screened(scenario, stages, pool, name, curve):
             if clear:
-                clear.append(_bisected_blend(scenario, stages, clear[-1], curve))
+                clear.extend(_bisected_blends(scenario, stages, clear[-1], curve))
             break
         clear.append((name, curve))
     return clear
 
 
-def _bisected_blend(
+def _bisected_blends(
     scenario: Scenario, stages: _Stages, clear: tuple[str, QuadraticCurve], bolder: QuadraticCurve
-) -> tuple[str, QuadraticCurve]:
-    """The boldest blend with ``bolder`` (by bisecting its share) that passes the screen; the clear curve if none."""
+) -> list[tuple[str, QuadraticCurve]]:
+    """The blends with ``bolder`` that pass the screen while its share is bisected, boldest last (maybe none)."""
     from coordchart.schedule.nlp import blended
 
-    name, curve = clear
+    passed = []
     safe, unsafe = 0.0, 1.0
     for _ in range(BLEND_STEPS):
         share = 0.5 * (safe + unsafe)
         mix = blended(clear[1], bolder, share)
         if stages.timed("verification", lambda m=mix: screened_slack(scenario, m)) >= kept_margin(scenario):
-            safe, name, curve = share, f"{clear[0]} blended {share:g}", mix
+            safe = share
+            passed.append((f"{clear[0]} blended {share:g}", mix))
         else:
             unsafe = share
-    return name, curve
+    return passed
 
 
 def screened_slack(scenario: Scenario, curve: QuadraticCurve) -> float:

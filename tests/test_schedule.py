@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from coordchart.chart import NoCoordinationError, build_chart, bundled_scenario_path
+from coordchart.chart import NoCoordinationError, PlanningError, build_chart, bundled_scenario_path
 from coordchart.schedule import solve, verify_trajectory
 from coordchart.schedule.best_known import BEST_KNOWN
 from coordchart.schedule.cli import main
@@ -67,6 +67,29 @@ def test_nlp_improves_on_the_searched_route_in_the_corridor():
     assert nlp < 0.9 * searched
     assert all(name in result.rejected for name in (f"search {route.label}" for route in routes))
     assert any(s.success for s in result.nlp)
+
+
+def test_no_candidate_at_all_is_a_planning_error(monkeypatch):
+    """Every baseline refused and no route found: the one-sentence PlanningError, not a crash."""
+    module = sys.modules["coordchart.schedule.solve"]
+    monkeypatch.setattr(module.baselines, "BASELINES", {name: lambda *_: None for name in module.baselines.BASELINES})
+    monkeypatch.setattr(module, "find_routes", lambda *_: [])
+    with pytest.raises(PlanningError, match="no candidate schedule passed verification"):
+        solve(scenario("corridor"))
+
+
+def test_time_domain_nlp_starts_from_the_route_when_the_path_rate_nlp_gives_nothing(monkeypatch):
+    """No baseline verifies in the corridor; with no path-rate curve the route is timed finely and refined."""
+    from coordchart.schedule.nlp import CoordinationNlp, NlpSolution
+
+    def diverged(self, warm_start, margin):
+        return NlpSolution(False, "Diverging_Iterates", 1, 0.0, np.nan, None)
+
+    monkeypatch.setattr(CoordinationNlp, "solve", diverged)
+    result = solve(scenario("corridor"))
+    route = next(c for c in result.candidates if c.name.startswith("search"))
+    assert result.method.startswith(f"time-domain nlp from {route.name}")
+    assert result.best.planned_duration < 0.9 * route.planned_duration
 
 
 def test_nlp_curve_stays_off_the_exhaustively_sampled_chart():

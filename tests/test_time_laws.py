@@ -68,13 +68,19 @@ def test_arm_optima_agree_with_the_best_known_and_lie_above_their_bounds(name):
     law's path acceleration may switch exactly there, where a grid segment across the jump (TOPPRA's own
     interpolation scheme, which that optimum extrapolates) holds one acceleration to both sides' limits and
     enters the tighter piece about 10 % slower. The dense limit check above covers such a path.
+
+    The bound as solve() makes it, on a grid guided by the law, lies below a law refined to 1e-6 and within
+    0.1 % of the law (measured 0.03-0.06 %); without the guide it is a bound too, within 0.5 %.
     """
     sc = scenario(name)
     for arm, known in enumerate(ARM_OPTIMA[name]):
-        law, bound = arm_law(sc, arm), arm_bound(sc, arm)
+        law = arm_law(sc, arm)
+        guided, plain = arm_bound(sc, arm, law), arm_bound(sc, arm)
         assert (1.0 - 2e-3) * known <= law.duration <= (1.0 + 5e-4) * known
-        assert bound.duration <= law.duration
-        assert bound.duration >= 0.99 * law.duration  # a bound that is of use, not just true
+        fine = arm_law(sc, arm, convergence=1e-6).duration
+        assert guided.duration <= fine and plain.duration <= fine
+        assert guided.duration >= (1.0 - 1e-3) * law.duration  # a bound that is of use, not just true
+        assert plain.duration >= (1.0 - 5e-3) * law.duration
 
 
 @pytest.mark.parametrize("name", FEASIBLE)
