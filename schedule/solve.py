@@ -34,9 +34,11 @@ if TYPE_CHECKING:
     from coordchart.schedule.jerk import JerkPlan
     from coordchart.schedule.nlp import ArmTimeLaws, NlpSolution
 
-#: Chart-distance margins (units of s) of the path-rate NLP, tried in turn until its schedule verifies: it
-#: only needs to bring a route near its optimum, the time-domain NLP then closes in on the obstacles.
-NLP_MARGINS = (0.001, 0.006, 0.015)
+#: Chart-distance margins (units of s) the path-rate NLP keeps, shrinking while its schedules verify; each
+#: solve starts from the fastest verified schedule so far.
+NLP_MARGINS = (0.002, 0.001)
+#: Wider margins tried only when none of :data:`NLP_MARGINS` gave a verified schedule.
+NLP_WIDER_MARGINS = (0.006, 0.015)
 #: Chart-distance margins (units of s) of the time-domain NLP, solved in turn, each from the last.
 TIME_DOMAIN_MARGINS = (0.002, 0.00025)
 #: Margins of the time-domain NLP tried one at a time, from its warm start, only if the first of
@@ -229,7 +231,7 @@ def solve(
     accepted = tuple(sorted(pool.accepted, key=lambda c: c.planned_duration))
     jerk = _jerk_limited(scenario, accepted, dt, stages) if smooth or has_jerk_limit(scenario) else None
     if handshake_plan:
-        best = stages.timed("handshakes", partial(_handshake_plan, scenario, chart, best, dt))
+        best = stages.timed("handshakes", partial(_handshake_plan, scenario, chart, accepted, dt))
     return Result(
         scenario=scenario,
         chart=chart,
@@ -256,21 +258,30 @@ def _jerk_limited(scenario: Scenario, accepted: tuple[Candidate, ...], dt: float
     return stages.timed("jerk", lambda: jerk_limited(scenario, accepted, dt))
 
 
-def _handshake_plan(scenario: Scenario, chart: CoordinationChart, best: Candidate, dt: float) -> Candidate:
+def _handshake_plan(
+    scenario: Scenario, chart: CoordinationChart, accepted: tuple[Candidate, ...], dt: float
+) -> Candidate:
     """The fastest schedule as run with its handshakes on time, verified like every other candidate.
+
+    Should that plan fail verification (its clocks brake on a sampled table
+    of the plan, which a law with many acceleration switches can outrun), the
+    next fastest verified schedule's is tried, and so on.
 
     Raises
     ------
     PlanningError
-        If it does not pass verification.
+        If no candidate's handshake plan passes verification.
     """
     from coordchart.schedule.execution import handshake_plan
 
-    plan = handshake_plan(scenario, chart, best.motion)
-    candidate = realize(scenario, f"{best.name}, handshake plan", plan.motion, dt)
-    if isinstance(candidate, str):
-        raise PlanningError(f"the handshake plan did not pass verification: {candidate}")
-    return candidate
+    reasons = []
+    for candidate in accepted:
+        plan = handshake_plan(scenario, chart, candidate.motion)
+        planned = realize(scenario, f"{candidate.name}, handshake plan", plan.motion, dt)
+        if not isinstance(planned, str):
+            return planned
+        reasons.append(f"{candidate.name}: {planned}")
+    raise PlanningError("no handshake plan passed verification: " + "; ".join(reasons))
 
 
 def check_dt(dt: float) -> None:
@@ -390,8 +401,11 @@ def _run_nlp(
 
     nlp = stages.timed("nlp", lambda: CoordinationNlp(scenario, chart, distance=distance))
     for label, motion in warm:
-        for margin in NLP_MARGINS:
-            solution = stages.timed("nlp", lambda mo=motion, m=margin: nlp.solve(mo, m))
+        start, verified = motion, False
+        for margin in NLP_MARGINS + NLP_WIDER_MARGINS:
+            if verified and margin in NLP_WIDER_MARGINS:
+                break
+            solution = stages.timed("nlp", lambda mo=start, m=margin: nlp.solve(mo, m))
             solutions.append(solution)
             name = f"nlp from {label} (margin {margin:g})"
             if solution.curve is None:
@@ -399,7 +413,9 @@ def _run_nlp(
                 continue
             curve = settled(solution.curve)
             if _screened(scenario, stages, pool, name, curve) and _timed(scenario, stages, pool, name, curve):
-                break
+                verified = True
+                # The next, smaller margin starts from the fastest schedule verified so far.
+                start = pool.best.motion if pool.best else start
     return solutions
 
 

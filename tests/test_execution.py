@@ -13,6 +13,7 @@ from coordchart.schedule.execution import (
     REPLAY_STEP,
     TABLE_STEP,
     Faults,
+    HandshakePlan,
     PlanTable,
     chart_timing_margin,
     handshakes,
@@ -384,6 +385,25 @@ def handshake_planned(name: str):
     from coordchart.schedule import solve
 
     return solve(solved(name).scenario, handshake_plan=True)
+
+
+def test_a_handshake_plan_that_fails_verification_falls_back_to_the_next_schedule(monkeypatch):
+    """The fastest schedule's handshake plan made 10 % too fast (over its limits): the next one's is returned."""
+    import coordchart.schedule.execution as execution
+    from coordchart.schedule import solve
+
+    real, calls = execution.handshake_plan, []
+
+    def first_too_fast(scenario, chart, motion, *args):
+        plan = real(scenario, chart, motion, *args)
+        calls.append(motion)
+        return plan if len(calls) > 1 else HandshakePlan(plan.motion.scaled(0.9), plan.conditions)
+
+    monkeypatch.setattr(execution, "handshake_plan", first_too_fast)
+    plain = solved("transit_a")
+    result = solve(plain.scenario, handshake_plan=True)
+    assert len(calls) == 2 and result.verification.passed
+    assert result.method == f"{plain.candidates[1].name}, handshake plan"
 
 
 @pytest.mark.parametrize("name", FEASIBLE)
