@@ -223,13 +223,16 @@ def solve(
         if pool.best is not None:
             solutions.extend(_run_time_domain_nlp(scenario, chart, stages, pool, distance))
     searched.time_contenders(scenario, stages, pool)
+    jerk_limited = smooth or has_jerk_limit(scenario)
+    if jerk_limited:
+        searched.time_all(scenario, stages, pool)
     best = pool.best
     if best is None:
         raise PlanningError(
             "no candidate schedule passed verification: " + "; ".join(f"{k}: {v}" for k, v in pool.rejected.items())
         )
     accepted = tuple(sorted(pool.accepted, key=lambda c: c.planned_duration))
-    jerk = _jerk_limited(scenario, accepted, dt, stages) if smooth or has_jerk_limit(scenario) else None
+    jerk = _jerk_limited(scenario, accepted, dt, stages) if jerk_limited else None
     if handshake_plan:
         best = stages.timed("handshakes", partial(_handshake_plan, scenario, chart, accepted, dt))
     return Result(
@@ -361,11 +364,27 @@ class _SearchedRoutes:
             if coarse is None:
                 pool.rejected[name] = "no time law on the route's curve"
             elif coarse.duration < limit:
-                self.settled.add(route.label)
-                pool.consider(name, _attempt(stages, "time laws", partial(time_curve, scenario, route.curve)))
+                self._time(scenario, stages, pool, route)
             else:
                 slower = best.name if best else "the NLP's threshold"
                 pool.rejected[name] = f"its curve takes {coarse.duration:.4f} s or so, slower than {slower}"
+
+    def time_all(self, scenario: Scenario, stages: _Stages, pool: CandidatePool) -> None:
+        """Time finely, and offer, every route not yet timed that has a coarse law.
+
+        For the jerk-limited schedule, which smooths every candidate: a slower
+        route may smooth into the fastest (transit_a with jerk limits: its route
+        1 gives 1.465 s, against 1.602 s from the interlock).
+        """
+        for route in self.routes:
+            if route.label not in self.settled and self.coarse.get(route.label) is not None:
+                pool.rejected.pop(f"search {route.label}", None)
+                self._time(scenario, stages, pool, route)
+
+    def _time(self, scenario: Scenario, stages: _Stages, pool: CandidatePool, route: Route) -> None:
+        self.settled.add(route.label)
+        motion = _attempt(stages, "time laws", partial(time_curve, scenario, route.curve))
+        pool.consider(f"search {route.label}", motion, "no time law on the route's curve")
 
 
 def _run_nlp(

@@ -50,6 +50,14 @@ def test_the_cost_of_the_jerk_limit_is_reported_against_the_plan_without_it(jerk
     assert jerk["third_difference_ratio"] <= 1.0 and jerk["motion_ratios"]["jerk"] <= 1.0
 
 
+def test_every_searched_route_is_smoothed_where_a_jerk_limit_applies(jerk_run):
+    """Minimum delay is the fastest unsmoothed schedule, but a slower searched route smooths into the fastest
+    jerk-limited one (measured 1.465 s, against 1.602 s from the interlock): every route must be a candidate."""
+    summary = json.loads((jerk_run / "summary.json").read_text())
+    assert any(name.startswith("search route") for name in summary["candidates"])
+    assert summary["method"].startswith("jerk-limited search route")
+
+
 def test_smooth_adds_a_jerk_limited_csv_and_leaves_the_raw_plan_byte_identical(tmp_path):
     scenario = bundled_scenario_path("transit_a")
     raw, smooth = tmp_path / "raw", tmp_path / "smooth"
