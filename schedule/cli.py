@@ -123,7 +123,8 @@ def _fault(flag: str):
 
 HANDSHAKE_PLAN_HELP = (
     "plan for handshakes: trajectory.csv is the fastest schedule as run with its handshakes on time "
-    "(safe whatever the timing, it never waits for one on time); implies --handshakes"
+    "(safe whatever the timing, it never waits for one on time; the next fastest one's if that plan fails "
+    "verification); implies --handshakes"
 )
 
 

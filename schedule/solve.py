@@ -34,8 +34,8 @@ if TYPE_CHECKING:
     from coordchart.schedule.jerk import JerkPlan
     from coordchart.schedule.nlp import ArmTimeLaws, NlpSolution
 
-#: Chart-distance margins (units of s) the path-rate NLP keeps, shrinking while its schedules verify; each
-#: solve starts from the fastest verified schedule so far.
+#: Chart-distance margins (units of s) the path-rate NLP keeps, solved in turn from each warm start; each solve
+#: after the first starts from the fastest schedule its chain has verified so far.
 NLP_MARGINS = (0.002, 0.001)
 #: Wider margins tried only when none of :data:`NLP_MARGINS` gave a verified schedule.
 NLP_WIDER_MARGINS = (0.006, 0.015)
@@ -67,6 +67,8 @@ PROMISING = 1.25
 #: Share of the planning margin (:func:`~coordchart.schedule.baselines.plan_margin`) a returned schedule keeps as its
 #: least link gap beyond the clearance: the baselines plan with the full margin at sampled times.
 KEPT_SHARE = 0.5
+#: Verified schedules, fastest first, whose handshake plans are tried until one verifies.
+HANDSHAKE_PLAN_TRIES = 3
 #: Sample steps of the exported trajectory allowed, s.
 DT_RANGE = (1e-4, 0.05)
 #: Most rows an exported trajectory may have.
@@ -127,6 +129,8 @@ class CandidatePool:
             self.rejected[name] = shortfall
             return False
         self.accepted.append(candidate)
+        # A searched route is recorded rejected while it seems too slow to time; once timed it is judged anew.
+        self.rejected.pop(name, None)
         return True
 
     @property
@@ -168,8 +172,9 @@ def solve(
     handshake_plan : bool
         Return the fastest schedule as run with its handshakes on time
         (:func:`~coordchart.schedule.execution.handshake_plan`): safe whatever the
-        timing, and it never waits for a handshake on time. Not with ``smooth``
-        or a ``jerk_limit`` (its braking is acceleration-limited only).
+        timing, and it never waits for a handshake on time. Should its plan fail
+        verification, the next fastest schedule's is returned (:func:`_handshake_plan`).
+        Not with ``smooth`` or a ``jerk_limit`` (its braking is acceleration-limited only).
 
     Returns
     -------
@@ -182,7 +187,7 @@ def solve(
     NoCoordinationError
         No monotone collision-free coordination exists.
     PlanningError
-        No candidate passed verification.
+        No candidate passed verification, or with ``handshake_plan`` no handshake plan did.
     """
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
@@ -234,7 +239,7 @@ def solve(
     accepted = tuple(sorted(pool.accepted, key=lambda c: c.planned_duration))
     jerk = _jerk_limited(scenario, accepted, dt, stages) if jerk_limited else None
     if handshake_plan:
-        best = stages.timed("handshakes", partial(_handshake_plan, scenario, chart, accepted, dt))
+        best = stages.timed("handshakes", partial(_handshake_plan, scenario, chart, pool))
     return Result(
         scenario=scenario,
         chart=chart,
@@ -261,30 +266,39 @@ def _jerk_limited(scenario: Scenario, accepted: tuple[Candidate, ...], dt: float
     return stages.timed("jerk", lambda: jerk_limited(scenario, accepted, dt))
 
 
-def _handshake_plan(
-    scenario: Scenario, chart: CoordinationChart, accepted: tuple[Candidate, ...], dt: float
-) -> Candidate:
+def _handshake_plan(scenario: Scenario, chart: CoordinationChart, pool: CandidatePool) -> Candidate:
     """The fastest schedule as run with its handshakes on time, verified like every other candidate.
 
-    Should that plan fail verification (its clocks brake on a sampled table
-    of the plan, which a law with many acceleration switches can outrun), the
-    next fastest verified schedule's is tried, and so on.
+    Should that plan fail (its clocks brake on a sampled table of the plan,
+    which a law with many acceleration switches can outrun, or its
+    handshakes deadlock), the next fastest verified schedule's is tried, up
+    to :data:`HANDSHAKE_PLAN_TRIES` of them; each failure is recorded in
+    ``pool.rejected`` under ``"<name>, handshake plan"``.
 
     Raises
     ------
     PlanningError
-        If no candidate's handshake plan passes verification.
+        If none of them passes verification.
     """
     from coordchart.schedule.execution import handshake_plan
 
-    reasons = []
-    for candidate in accepted:
-        plan = handshake_plan(scenario, chart, candidate.motion)
-        planned = realize(scenario, f"{candidate.name}, handshake plan", plan.motion, dt)
-        if not isinstance(planned, str):
+    tried = sorted(pool.accepted, key=lambda c: c.planned_duration)[:HANDSHAKE_PLAN_TRIES]
+    for candidate in tried:
+        name = f"{candidate.name}, handshake plan"
+        try:
+            planned = realize(scenario, name, handshake_plan(scenario, chart, candidate.motion).motion, pool.dt)
+        except PlanningError as error:
+            planned = str(error)
+        if isinstance(planned, str):
+            pool.rejected[name] = planned
+        elif (shortfall := short_of_margin(scenario, planned.verification)) is not None:
+            pool.rejected[name] = shortfall
+        else:
             return planned
-        reasons.append(f"{candidate.name}: {planned}")
-    raise PlanningError("no handshake plan passed verification: " + "; ".join(reasons))
+    raise PlanningError(
+        f"the handshake plan of none of the {len(tried)} fastest schedules passed verification (see rejected; "
+        f"without --handshake-plan the fastest schedule stands): {pool.rejected[f'{tried[0].name}, handshake plan']}"
+    )
 
 
 def check_dt(dt: float) -> None:
@@ -378,7 +392,6 @@ class _SearchedRoutes:
         """
         for route in self.routes:
             if route.label not in self.settled and self.coarse.get(route.label) is not None:
-                pool.rejected.pop(f"search {route.label}", None)
                 self._time(scenario, stages, pool, route)
 
     def _time(self, scenario: Scenario, stages: _Stages, pool: CandidatePool, route: Route) -> None:
@@ -396,31 +409,32 @@ def _run_nlp(
     route_motions: dict[str, Motion | None],
     distance: ca.Function,
 ) -> list[NlpSolution]:
-    """One NLP solve per promising route, widening the chart margin until its schedule verifies.
+    """A chain of NLP solves per promising route: :data:`NLP_MARGINS` in turn, the wider ones only if none verified.
 
     The cheapest route starts from the fastest verified schedule (a baseline
     usually lies in it), every other route within :data:`PROMISING` of its
-    estimated cost from its own searched schedule. A curve is timed only if
-    it passes the screen (:func:`_screened`).
+    estimated cost from its own searched schedule; each later solve of a
+    chain starts from the fastest verified schedule of that chain, its start
+    included. A curve is timed only if it passes the screen (:func:`_screened`).
     """
     best = pool.best
-    warm = []
+    warm: list[tuple[str, Motion, float]] = []  # label, motion, planned duration if verified (else inf)
     for k, route in enumerate(r for r in routes if r.cost <= PROMISING * routes[0].cost):
         motion = route_motions.get(route.label)
         if k == 0 and best is not None:
-            warm.append((best.name, best.motion))
+            warm.append((best.name, best.motion, best.planned_duration))
         elif motion is not None:
-            warm.append((f"search {route.label}", motion))
+            warm.append((f"search {route.label}", motion, np.inf))
     if not warm and best is not None:
-        warm.append((best.name, best.motion))
+        warm.append((best.name, best.motion, best.planned_duration))
     solutions: list[NlpSolution] = []
     if not warm:
         return solutions
     from coordchart.schedule.nlp import CoordinationNlp
 
     nlp = stages.timed("nlp", lambda: CoordinationNlp(scenario, chart, distance=distance))
-    for label, motion in warm:
-        start, verified = motion, False
+    for label, start, fastest in warm:
+        verified = False
         for margin in NLP_MARGINS + NLP_WIDER_MARGINS:
             if verified and margin in NLP_WIDER_MARGINS:
                 break
@@ -433,8 +447,9 @@ def _run_nlp(
             curve = settled(solution.curve)
             if _screened(scenario, stages, pool, name, curve) and _timed(scenario, stages, pool, name, curve):
                 verified = True
-                # The next, smaller margin starts from the fastest schedule verified so far.
-                start = pool.best.motion if pool.best else start
+                timed = pool.accepted[-1]
+                if timed.planned_duration < fastest:
+                    start, fastest = timed.motion, timed.planned_duration
     return solutions
 
 

@@ -387,23 +387,41 @@ def handshake_planned(name: str):
     return solve(solved(name).scenario, handshake_plan=True)
 
 
-def test_a_handshake_plan_that_fails_verification_falls_back_to_the_next_schedule(monkeypatch):
-    """The fastest schedule's handshake plan made 10 % too fast (over its limits): the next one's is returned."""
+def _too_fast_handshake_plans(monkeypatch, failing: int) -> list:
+    """Make the first ``failing`` handshake plans 10 % too fast (over their limits); the calls are listed."""
     import coordchart.schedule.execution as execution
-    from coordchart.schedule import solve
 
     real, calls = execution.handshake_plan, []
 
-    def first_too_fast(scenario, chart, motion, *args):
+    def too_fast(scenario, chart, motion, *args):
         plan = real(scenario, chart, motion, *args)
         calls.append(motion)
-        return plan if len(calls) > 1 else HandshakePlan(plan.motion.scaled(0.9), plan.conditions)
+        return plan if len(calls) > failing else HandshakePlan(plan.motion.scaled(0.9), plan.conditions)
 
-    monkeypatch.setattr(execution, "handshake_plan", first_too_fast)
+    monkeypatch.setattr(execution, "handshake_plan", too_fast)
+    return calls
+
+
+def test_a_handshake_plan_that_fails_verification_falls_back_to_the_next_schedule(monkeypatch):
+    """The fastest schedule's handshake plan fails: the next one's is returned, the failure recorded."""
+    from coordchart.schedule import solve
+
+    calls = _too_fast_handshake_plans(monkeypatch, failing=1)
     plain = solved("transit_a")
     result = solve(plain.scenario, handshake_plan=True)
     assert len(calls) == 2 and result.verification.passed
     assert result.method == f"{plain.candidates[1].name}, handshake plan"
+    assert "of its limit" in result.rejected[f"{plain.candidates[0].name}, handshake plan"]
+
+
+def test_when_no_handshake_plan_verifies_the_solve_fails_after_three_tries(monkeypatch):
+    from coordchart.chart.errors import PlanningError
+    from coordchart.schedule import solve
+
+    calls = _too_fast_handshake_plans(monkeypatch, failing=99)
+    with pytest.raises(PlanningError, match="the handshake plan of none of the 3 fastest schedules"):
+        solve(solved("transit_a").scenario, handshake_plan=True)
+    assert len(calls) == 3
 
 
 @pytest.mark.parametrize("name", FEASIBLE)

@@ -8,10 +8,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from coordchart.chart import bundled_scenario_path
+from coordchart.chart import bundled_scenario_path, load_scenario
+from coordchart.schedule import solve
 from coordchart.schedule.cli import main
 from coordchart.schedule.export import read_trajectory
-from coordchart.schedule.jerk import RAMP_TIME
+from coordchart.schedule.jerk import RAMP_TIME, jerk_limited
 from coordchart.schedule.verify import POSITION_ROUNDING
 
 from tests.independent_check import audit
@@ -50,12 +51,13 @@ def test_the_cost_of_the_jerk_limit_is_reported_against_the_plan_without_it(jerk
     assert jerk["third_difference_ratio"] <= 1.0 and jerk["motion_ratios"]["jerk"] <= 1.0
 
 
-def test_every_searched_route_is_smoothed_where_a_jerk_limit_applies(jerk_run):
-    """Minimum delay is the fastest unsmoothed schedule, but a slower searched route smooths into the fastest
-    jerk-limited one (measured 1.465 s, against 1.602 s from the interlock): every route must be a candidate."""
-    summary = json.loads((jerk_run / "summary.json").read_text())
-    assert any(name.startswith("search route") for name in summary["candidates"])
-    assert summary["method"].startswith("jerk-limited search route")
+def test_every_searched_route_is_smoothed_where_a_jerk_limit_applies():
+    """Minimum delay is the fastest unsmoothed schedule, but here a slower searched route smooths into a faster
+    jerk-limited one than any other candidate does (measured 1.465 s, against 1.602 s without the routes)."""
+    result = solve(load_scenario(EXAMPLE))
+    others = tuple(c for c in result.candidates if not c.name.startswith("search route"))
+    assert len(others) < len(result.candidates)
+    assert result.duration < jerk_limited(result.scenario, others, result.dt).candidate.duration
 
 
 def test_smooth_adds_a_jerk_limited_csv_and_leaves_the_raw_plan_byte_identical(tmp_path):

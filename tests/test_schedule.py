@@ -90,6 +90,7 @@ def test_time_domain_nlp_starts_from_the_route_when_the_path_rate_nlp_gives_noth
     route = next(c for c in result.candidates if c.name.startswith("search"))
     assert result.method.startswith(f"time-domain nlp from {route.name}")
     assert result.best.planned_duration < 0.9 * route.planned_duration
+    assert route.name not in result.rejected  # judged too slow to time at first, then timed and accepted
 
 
 def test_nlp_curve_stays_off_the_exhaustively_sampled_chart():
