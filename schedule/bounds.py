@@ -76,15 +76,20 @@ def chart_lower_bound(scenario: Scenario, chart: CoordinationChart, bounds: tupl
 def _confirmed(scenario: Scenario, chart: CoordinationChart) -> CoordinationChart:
     """The chart with its intervals pulled in by ``2 END_TOLERANCE`` at both ends, kept where both ends collide."""
     inner = [column + np.array([2.0, -2.0]) * END_TOLERANCE for column in chart.intervals]
-    inner = [column[column[:, 1] >= column[:, 0]] for column in inner]
-    counts = [len(column) for column in inner]
-    ends = np.concatenate([column.reshape(-1, 2) for column in inner]) if inner else np.empty((0, 2))
-    at = np.repeat(chart.s1, counts)
-    colliding = (scenario.margin(np.column_stack([at, at]), ends) < 0.0).all(axis=1)
-    kept = np.split(colliding, np.cumsum(counts)[:-1])
+    pulled = CoordinationChart(chart.s1, tuple(column[column[:, 1] >= column[:, 0]] for column in inner), chart.name)
+    at, ends, splits = _flattened(pulled)
+    kept = np.split((scenario.margin(np.column_stack([at, at]), ends) < 0.0).all(axis=1), splits)
     return CoordinationChart(
-        chart.s1, tuple(column[keep] for column, keep in zip(inner, kept, strict=True)), chart.name
+        chart.s1, tuple(column[keep] for column, keep in zip(pulled.intervals, kept, strict=True)), chart.name
     )
+
+
+def _flattened(columns: CoordinationChart) -> tuple[FloatArray, FloatArray, NDArray[np.intp]]:
+    """Every column's intervals in one array: each one's column ``s1`` (n,), its ends (n, 2), and the
+    indices that split them back into columns (``np.split``)."""
+    counts = [len(column) for column in columns.intervals]
+    ends = np.concatenate([column.reshape(-1, 2) for column in columns.intervals]) if counts else np.empty((0, 2))
+    return np.repeat(columns.s1, counts), ends, np.cumsum(counts)[:-1]
 
 
 def _connections(scenario: Scenario, columns: CoordinationChart) -> list[NDArray[np.intp]]:
@@ -127,11 +132,9 @@ def _costs(columns: CoordinationChart, bounds: tuple[TimeBound, TimeBound]) -> l
     those below by robot 2 first (``t2(hi) + r1(c)``); the nearest one on each side costs most.
     """
     first, second = bounds
-    counts = [len(column) for column in columns.intervals]
-    ends = np.concatenate([column.reshape(-1, 2) for column in columns.intervals])
-    c = np.repeat(columns.s1, counts)
-    above = np.split(first.arrival(c) + second.remaining(ends[:, 0]), np.cumsum(counts)[:-1])
-    below = np.split(second.arrival(ends[:, 1]) + first.remaining(c), np.cumsum(counts)[:-1])
+    c, ends, splits = _flattened(columns)
+    above = np.split(first.arrival(c) + second.remaining(ends[:, 0]), splits)
+    below = np.split(second.arrival(ends[:, 1]) + first.remaining(c), splits)
     return [
         np.maximum(np.append(up, -np.inf), np.insert(down, 0, -np.inf)) for up, down in zip(above, below, strict=True)
     ]

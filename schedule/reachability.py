@@ -232,25 +232,26 @@ def _static_cap(
 
 
 def _least(values: FloatArray, axis: int = -1) -> FloatArray:
-    """``np.min(values, axis)`` for a short axis, as an elementwise minimum across its slices.
-
-    numpy reduces along a short axis one tiny row at a time, many times slower
-    than an elementwise minimum over a few whole arrays; the values are the same.
-    """
-    slices = np.moveaxis(values, axis, 0)
-    least = slices[0].copy()
-    for other in slices[1:]:
-        np.minimum(least, other, out=least)
-    return least
+    """``np.min(values, axis)`` for a short axis (:func:`_across_slices`)."""
+    return _across_slices(np.minimum, values, axis)
 
 
 def _greatest(values: FloatArray, axis: int = -1) -> FloatArray:
-    """``np.max(values, axis)`` for a short axis (:func:`_least`)."""
+    """``np.max(values, axis)`` for a short axis (:func:`_across_slices`)."""
+    return _across_slices(np.maximum, values, axis)
+
+
+def _across_slices(pick: np.ufunc, values: FloatArray, axis: int) -> FloatArray:
+    """``pick`` (``np.minimum`` or ``np.maximum``) reduced over a short axis, slice by whole slice.
+
+    numpy reduces along a short axis one tiny row at a time, many times slower
+    than an elementwise operation over a few whole arrays; the values are the same.
+    """
     slices = np.moveaxis(values, axis, 0)
-    greatest = slices[0].copy()
+    picked = slices[0].copy()
     for other in slices[1:]:
-        np.maximum(greatest, other, out=greatest)
-    return greatest
+        pick(picked, other, out=picked)
+    return picked
 
 
 def _controllable_upper(stage: _StageRows, guess: FloatArray | None = None) -> FloatArray:
