@@ -663,11 +663,10 @@ class Clocks:
         table = PlanTable.of(motion)
         _, v, a = joint_motion(scenario, table.s, table.sd, table.sdd)
         v, a = v.reshape(-1, 2, 2), a.reshape(-1, 2, 2)
-        signed = a * np.sign(v)
+        speed, push, pull = _interval_extremes(scenario, motion, table, np.abs(v), a * np.sign(v))
         # One replay step advances a clock by at most one step of plan time (c <= 1): the window ahead.
         width = int(np.ceil(step / (table.t[1] - table.t[0]))) + 2
-        speed, push = _ahead(np.abs(v), width, np.max), _ahead(signed, width, np.max)
-        pull = _ahead(signed, width, np.min)
+        speed, push, pull = _ahead(speed, width, np.max), _ahead(push, width, np.max), _ahead(pull, width, np.min)
         limit = np.array([np.asarray(arm.acceleration_limit, dtype=float) for arm in scenario.arms])
         return cls(table, v, a, np.maximum(speed, 1e-12), push, pull, limit, _rest_ends(table.s))
 
@@ -738,6 +737,36 @@ class Clocks:
         return curve
 
 
+#: Plan time either side of a knot at which :func:`_interval_extremes` reads the plan, s.
+KNOT_SIDE = 1e-9
+
+
+def _interval_extremes(
+    scenario: Scenario, motion: Motion, table: PlanTable, speed: FloatArray, signed: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Largest ``|v_j|``, largest and least ``a_j sgn v_j`` over each table time and the interval after it.
+
+    ``speed`` and ``signed`` are the values at the table times (K, 2, 2). A
+    stretch of the plan between two of its knots may be shorter than the
+    table step (a short burst at the full acceleration limit on a finely
+    timed curve: 66 us on the corridor), so the plan is also read just
+    either side of every knot (its ``knot_times()``) and halfway between
+    neighbouring knots, and each reading counts for the interval it falls in.
+    """
+    knots = np.unique(np.clip(motion.knot_times(), 0.0, motion.duration))
+    times = np.concatenate([knots - KNOT_SIDE, knots + KNOT_SIDE, 0.5 * (knots[1:] + knots[:-1])])
+    times = np.clip(times, 0.0, motion.duration)
+    _, v, a = joint_motion(scenario, *motion.progress(times))
+    v, a = v.reshape(-1, 2, 2), a.reshape(-1, 2, 2)
+    spacing = table.t[1] - table.t[0]
+    k = np.clip(np.floor(times / spacing).astype(int), 0, len(table.t) - 1)
+    speed, push, pull = speed.copy(), signed.copy(), signed.copy()
+    np.maximum.at(speed, k, np.abs(v))
+    np.maximum.at(push, k, a * np.sign(v))
+    np.minimum.at(pull, k, a * np.sign(v))
+    return speed, push, pull
+
+
 def _ahead(values: FloatArray, width: int, reduce: Callable[..., FloatArray]) -> FloatArray:
     """``reduce`` of ``values`` (K, ...) over indices ``k .. k + width - 1`` (the last value repeated past the end)."""
     padded = np.concatenate([values, np.repeat(values[-1:], width - 1, axis=0)])
@@ -804,7 +833,7 @@ def replay(
         if np.all(states[-1] >= 1.0 - DONE):
             break
     theta_all, rate_all = (np.array(column) for column in zip(*clock_states, strict=True))
-    return _finish(scenario, clocks, step, np.array(states), (theta_all, rate_all), waits, stops)
+    return _finish(scenario, clocks, step, _planned_positions(motion, theta_all), (theta_all, rate_all), waits, stops)
 
 
 #: An arm within this of s = 1 has arrived (the plan tables end there to rounding).
@@ -926,6 +955,20 @@ def _skip_rest(clocks: Clocks, theta: FloatArray, now: FloatArray) -> FloatArray
     k = np.clip((theta / spacing).astype(int), 0, len(clocks.table.t) - 1)
     end = clocks.table.t[np.take_along_axis(clocks.rest_end, k, axis=0)]
     return np.maximum(theta, np.minimum(end, now))
+
+
+def _planned_positions(motion: Motion, theta: FloatArray) -> FloatArray:
+    """``s`` (m, n, 2) of each arm where the plan itself has it at its clock ``theta`` (m, n, 2), s.
+
+    The runs steer by the plan's table (:func:`_positions`), whose linear
+    reading is off by up to ~1e-8 of ``s`` where the path acceleration is
+    large; the recorded runs read the plan exactly, or second differences of
+    the exported positions would show that as acceleration.
+    """
+    s = np.empty_like(theta)
+    for arm in range(2):
+        s[..., arm] = motion.progress(theta[..., arm].ravel())[0][:, arm].reshape(theta.shape[:-1])
+    return s
 
 
 def _positions(table: PlanTable, theta: FloatArray) -> FloatArray:

@@ -296,6 +296,10 @@ class RetimedMotion:
         s, s1, s2, _ = self.curve.derivatives(u)
         return s, s1 * v[:, None], s2 * v[:, None] ** 2 + s1 * a[:, None]
 
+    def knot_times(self) -> FloatArray:
+        """The law's node times, s (its ``d2s/dt2`` is continuous; between nodes it is smooth)."""
+        return self.law.t
+
     def scaled(self, factor: float) -> RetimedMotion:
         """Slowed uniformly by ``factor`` about t = 0."""
         return RetimedMotion(self.curve, self.law.scaled(factor))

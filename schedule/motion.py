@@ -55,6 +55,10 @@ class IndependentMotion:
         parts = [law.evaluate(times) for law in self.laws]
         return tuple(np.stack([p[i] for p in parts], axis=1) for i in range(3))  # type: ignore[return-value]
 
+    def knot_times(self) -> FloatArray:
+        """Times where the motion's pieces join, s (between two of them ``d2s/dt2`` is smooth)."""
+        return np.concatenate([law.t for law in self.laws])
+
     def scaled(self, factor: float) -> IndependentMotion:
         """Both arms slowed uniformly by ``factor`` about t = 0."""
         return IndependentMotion((self.laws[0].scaled(factor), self.laws[1].scaled(factor)))
@@ -312,6 +316,10 @@ class CurveMotion:
         s, ds, dds = self.curve.evaluate(sigma)
         return s, ds * rate[:, None], dds * rate[:, None] ** 2 + ds * accel[:, None]
 
+    def knot_times(self) -> FloatArray:
+        """Times where the motion's pieces join, s: the law's knots and where it passes the curve's."""
+        return np.concatenate([self.law.t, np.interp(self.curve.sigma, self.law.x, self.law.t)])
+
     def scaled(self, factor: float) -> CurveMotion:
         """Slowed uniformly by ``factor`` about t = 0."""
         return CurveMotion(self.curve, self.law.scaled(factor))
@@ -369,6 +377,17 @@ class ClockedMotion:
         parts = [self.base.progress(theta[:, i]) for i in range(2)]
         s, sd, sdd = (np.column_stack([parts[0][j][:, 0], parts[1][j][:, 1]]) for j in range(3))
         return s, sd * rate, sdd * rate**2 + sd * change
+
+    def knot_times(self) -> FloatArray:
+        """Times where the motion's pieces join, s: the clock steps, and where each clock reaches a knot of ``base``.
+
+        The latter are read between the steps' clock values (to within
+        ``dc/dt step^2 / 8`` of plan time).
+        """
+        steps = np.arange(len(self.theta)) * self.step
+        base = self.base.knot_times()
+        reached = [np.interp(base, self.theta[:, i], steps) for i in range(2)]
+        return np.concatenate([steps, *reached])
 
     def scaled(self, factor: float) -> ClockedMotion:
         """Slowed uniformly by ``factor`` about t = 0 (the clocks run ``factor`` times slower)."""

@@ -9,9 +9,11 @@ import zlib
 import numpy as np
 import pytest
 from coordchart.schedule.execution import (
+    CLOCK_SHARE,
     PAIRS,
     REPLAY_STEP,
     TABLE_STEP,
+    Clocks,
     Faults,
     HandshakePlan,
     PlanTable,
@@ -287,6 +289,27 @@ def every_kind_of_fault(duration: float) -> Faults:
     return Faults(
         np.vstack([delay, random.delay]), np.vstack([share, random.share]), np.concatenate([pauses, random.pauses])
     )
+
+
+@pytest.mark.parametrize("name", ["corridor", "swap_b"])
+def test_clock_budgets_hold_the_plan_between_its_table_times(name):
+    """A clock's rate changes are budgeted on the plan's extremes over the step ahead of each table time. A
+    stretch between two knots of the plan may be shorter than the table step (a finely timed corridor curve had
+    a 66 us burst at the full acceleration limit between two table times, and a replay with robot 1 paused
+    reached 1.017 of robot 2's limit), so the extremes must hold the plan read anywhere, not just there."""
+    result = solved(name)
+    scenario, motion = result.scenario, result.best.motion
+    clocks = Clocks.of(scenario, motion)
+    times = np.sort(np.random.default_rng(7).uniform(0.0, motion.duration, 400_000))
+    _, v, a = joint_motion(scenario, *motion.progress(times))
+    v, a = v.reshape(-1, 2, 2), a.reshape(-1, 2, 2)
+    k = np.minimum((times / clocks.table.t[1]).astype(int), len(clocks.table.t) - 1)
+    # A smooth crest inside a stretch may rise a little above its readings (6.5e-4 of a limit seen): a tenth
+    # of the room the clocks keep for the plan's change within a step.
+    push, rate_room = a * np.sign(v), 0.1 * (1.0 - CLOCK_SHARE) * clocks.limit
+    assert np.all(clocks.speed[k] >= (1.0 - 1e-3) * np.abs(v))  # a divisor of the budget: a relative room
+    assert np.all(clocks.push[k] >= push - rate_room)
+    assert np.all(clocks.pull[k] <= push + rate_room)
 
 
 @pytest.mark.parametrize("name", FEASIBLE)
