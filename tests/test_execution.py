@@ -293,10 +293,13 @@ def every_kind_of_fault(duration: float) -> Faults:
 
 @pytest.mark.parametrize("name", ["corridor", "swap_b"])
 def test_clock_budgets_hold_the_plan_between_its_table_times(name):
-    """A clock's rate changes are budgeted on the plan's extremes over the step ahead of each table time. A
-    stretch between two knots of the plan may be shorter than the table step (a finely timed corridor curve had
-    a 66 us burst at the full acceleration limit between two table times, and a replay with robot 1 paused
-    reached 1.017 of robot 2's limit), so the extremes must hold the plan read anywhere, not just there."""
+    """A clock's rate change ``dc/dt`` is budgeted on the plan's extremes over the step ahead of each table time,
+    so that ``c^2 a + v dc/dt`` stays within the limits. A stretch between two knots of the plan may be shorter
+    than the table step (a finely timed corridor curve had a 66 us burst at the full acceleration limit between
+    two table times, and a replay with robot 1 paused reached 1.017 of robot 2's limit), so the budget must
+    hold wherever the plan is read, not just at the table times: checked at 400k random plan times, for clock
+    rates from 0.2 to 1 and both ends of the allowed change. Budgeted on the table times alone, the corridor's
+    schedule allowed 1.028 of a limit."""
     result = solved(name)
     scenario, motion = result.scenario, result.best.motion
     clocks = Clocks.of(scenario, motion)
@@ -304,12 +307,12 @@ def test_clock_budgets_hold_the_plan_between_its_table_times(name):
     _, v, a = joint_motion(scenario, *motion.progress(times))
     v, a = v.reshape(-1, 2, 2), a.reshape(-1, 2, 2)
     k = np.minimum((times / clocks.table.t[1]).astype(int), len(clocks.table.t) - 1)
-    # A smooth crest inside a stretch may rise a little above its readings (6.5e-4 of a limit seen): a tenth
-    # of the room the clocks keep for the plan's change within a step.
-    push, rate_room = a * np.sign(v), 0.1 * (1.0 - CLOCK_SHARE) * clocks.limit
-    assert np.all(clocks.speed[k] >= (1.0 - 1e-3) * np.abs(v))  # a divisor of the budget: a relative room
-    assert np.all(clocks.push[k] >= push - rate_room)
-    assert np.all(clocks.pull[k] <= push + rate_room)
+    index = np.column_stack([k, k])
+    for rate in (0.2, 0.6, 1.0):
+        c = np.full((len(times), 2), rate)
+        for change in clocks.rate_change(index, c, CLOCK_SHARE):
+            joint_accel = rate**2 * a + v * change[..., None]
+            assert np.all(np.abs(joint_accel) <= clocks.limit[None]), (rate, np.abs(joint_accel / clocks.limit).max())
 
 
 @pytest.mark.parametrize("name", FEASIBLE)
