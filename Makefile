@@ -33,6 +33,7 @@ test: lint
 
 lint: $(TEST_STAMP)
 	$(BIN)/ruff check coordchart chart schedule tests examples docs
+	$(BIN)/ruff format --check coordchart chart schedule tests examples docs
 	rm -rf $(TYPECHECK) && mkdir -p $(TYPECHECK)/coordchart
 	ln -s $(CURDIR)/coordchart/__init__.py $(CURDIR)/coordchart/__main__.py $(CURDIR)/coordchart/py.typed $(TYPECHECK)/coordchart/
 	ln -s $(CURDIR)/chart $(CURDIR)/schedule $(TYPECHECK)/coordchart/

@@ -467,8 +467,7 @@ def _heading(table: Mapping[str, Any], robot: str) -> float:
     heading = _number(table, "heading", robot, default=0.0, bound=MAX_HEADING)
     if abs(heading) > 2.0 * math.pi:
         warnings.warn(
-            f"{robot}: key 'heading' is {heading:g} rad, more than a full turn: headings are in radians, "
-            "not degrees",
+            f"{robot}: key 'heading' is {heading:g} rad, more than a full turn: headings are in radians, not degrees",
             ScenarioWarning,
             stacklevel=2,
         )

@@ -10,13 +10,21 @@ OUT = Path("out/examples")
 CELL = {
     "schedule": {"clearance": 0.5},
     "robot1": {
-        "base": [0.0, 0.0], "links": [37.0, 25.0], "radius": 2.5, "elbow": -1,
-        "velocity_limit": [2.6, 4.0], "acceleration_limit": [9.5, 22.0],
+        "base": [0.0, 0.0],
+        "links": [37.0, 25.0],
+        "radius": 2.5,
+        "elbow": -1,
+        "velocity_limit": [2.6, 4.0],
+        "acceleration_limit": [9.5, 22.0],
         "path": {"type": "line", "start": [41.0, 20.0], "end": [-24.0, 27.0]},
     },
     "robot2": {
-        "base": [58.0, -2.7], "links": [37.0, 25.0], "radius": 2.5, "elbow": 1,
-        "velocity_limit": [3.3, 4.0], "acceleration_limit": [9.9, 14.0],
+        "base": [58.0, -2.7],
+        "links": [37.0, 25.0],
+        "radius": 2.5,
+        "elbow": 1,
+        "velocity_limit": [3.3, 4.0],
+        "acceleration_limit": [9.9, 14.0],
         "path": {"type": "arc", "start": [69.0, 21.0], "via": [45.0, 30.0], "end": [22.0, 27.0]},
     },
 }

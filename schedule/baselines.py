@@ -32,6 +32,7 @@ def plan_margin(scenario: Scenario) -> float:
     reach = max(sum(arm.links) for arm in scenario.arms)
     return min(PLAN_MARGIN, PLAN_MARGIN_PER_REACH * reach)
 
+
 #: Time samples per second used to check a planned motion against the chart's margin.
 CHECK_RATE = 1000.0
 #: Time samples per second of the exact-geometry checks while a delay is bisected.

@@ -128,11 +128,8 @@ def _jerk_table() -> None:
 def _nlp_table() -> None:
     """Both NLP formulations side by side, run on every scenario (``nlp="always"``), against minimum delay."""
     print()
-    print("the two NLPs with nlp=\"always\": best verified duration (s), IPOPT iterations and seconds (all solves)")
-    print(
-        "| scenario | min delay | path-rate | iterations | s | time-domain | iterations | s | bound "
-        "| gap closed % |"
-    )
+    print('the two NLPs with nlp="always": best verified duration (s), IPOPT iterations and seconds (all solves)')
+    print("| scenario | min delay | path-rate | iterations | s | time-domain | iterations | s | bound | gap closed % |")
     print("|---" * 10 + "|")
     for name in FEASIBLE:
         print(_nlp_row(solve(load_scenario(bundled_scenario_path(name)), nlp="always")), flush=True)

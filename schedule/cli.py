@@ -108,7 +108,6 @@ def parse_fault(flag: str, text: str) -> tuple[int, tuple[float, ...]]:
     return int(robot[-1]) - 1, numbers
 
 
-
 def _fault(flag: str):
     """The argparse type of one ``replay`` fault flag (a one-sentence error naming the flag and the value)."""
 

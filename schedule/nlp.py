@@ -241,7 +241,6 @@ class CoordinationNlp:
         return QuadraticCurve(self.sigma, points / scale, slopes / scale)
 
 
-
 #: Time intervals of the time-domain NLP, shared by both arms.
 INTERVALS = 48
 #: Where in each time interval (share of its length) limits and clearance are imposed. The ends are
@@ -637,6 +636,7 @@ def _anchored(t: FloatArray, rate: FloatArray, anchors: IntArray, target: FloatA
     position = np.concatenate([[0.0], np.cumsum(steps)])
     position[anchors] = target
     return TimeLaw(t, position, rate)
+
 
 def _arrival(motion: Motion, arm: int, level: float) -> float:
     """First time arm ``arm`` of ``motion`` reaches ``s = level``, s (to 1e-12 of the duration)."""

@@ -37,9 +37,7 @@ BAG_NAME = "bag"
 #: rosbag2 metadata version written (see the module docstring).
 BAG_VERSION: Final[Literal[8]] = 8
 #: The one sentence that tells how to get the library the export needs.
-MISSING_ROSBAGS = (
-    "--ros needs the rosbags library, which the ros extra installs: pip install 'coordchart[ros]'"
-)
+MISSING_ROSBAGS = "--ros needs the rosbags library, which the ros extra installs: pip install 'coordchart[ros]'"
 NANOSECONDS = 10**9
 
 

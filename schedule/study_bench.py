@@ -70,21 +70,28 @@ def main(argv: list[str] | None = None) -> None:
     walls, inside = {}, {}
     for workers in WORKERS:
         walls[workers], inside[workers] = study_seconds(study, workers)
-        print(f"run_study, {workers} local worker(s): {walls[workers]:.1f} s, {n / walls[workers]:.2f} cases/s, "
-              f"speed-up {walls[1] / walls[workers]:.2f} over 1 worker", flush=True)
+        print(
+            f"run_study, {workers} local worker(s): {walls[workers]:.1f} s, {n / walls[workers]:.2f} cases/s, "
+            f"speed-up {walls[1] / walls[workers]:.2f} over 1 worker",
+            flush=True,
+        )
     overhead = (walls[1] - bare) / n
     within = (walls[1] - inside[1]) / n
-    print(f"overhead per case, 1 worker: {1000 * overhead:+.1f} ms against the bare loop; {1000 * within:+.1f} ms "
-          "against the solve time inside the same run (pool start-up, pickling, one case file and the table, "
-          "spread over the cases; the second is immune to load that changes between the runs)")
+    print(
+        f"overhead per case, 1 worker: {1000 * overhead:+.1f} ms against the bare loop; {1000 * within:+.1f} ms "
+        "against the solve time inside the same run (pool start-up, pickling, one case file and the table, "
+        "spread over the cases; the second is immune to load that changes between the runs)"
+    )
     _projection(bare / n, max(within, 0.0), walls[1] / walls[2])
 
 
 def _projection(per_case: float, overhead: float, speedup2: float) -> None:
     """Print the 10,000-case, 64-core projection: with no loss to parallelism, and with the loss measured here."""
     per_task = per_case + overhead
-    for efficiency, why in ((1.0, "independent single-process solves, one per core"),
-                            (min(1.0, speedup2 / 2), "the 2-worker speed-up here / 2")):
+    for efficiency, why in (
+        (1.0, "independent single-process solves, one per core"),
+        (min(1.0, speedup2 / 2), "the 2-worker speed-up here / 2"),
+    ):
         seconds = CLUSTER_CASES * per_task / (CLUSTER_CORES * efficiency)
         print(
             f"projected {CLUSTER_CASES} cases on a {CLUSTER_CORES}-core Dask cluster: {CLUSTER_CASES} x "

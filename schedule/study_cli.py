@@ -39,7 +39,11 @@ def run(args: argparse.Namespace) -> int:
         with ExitStack() as stack:
             executor = _dask_executor(args.scheduler, stack) if args.scheduler else None
             result = run_study(
-                study, args.out, executor=executor, workers=args.workers, progress=Progress(),
+                study,
+                args.out,
+                executor=executor,
+                workers=args.workers,
+                progress=Progress(),
                 figures=not args.no_figures,
             )
     except KeyboardInterrupt:
@@ -49,8 +53,10 @@ def run(args: argparse.Namespace) -> int:
     except (ImportError, OSError) as exc:
         return _fail(EXIT_FAILED, str(exc))
     counts = ", ".join(f"{n} {status}" for status, n in sorted(result.counts().items()))
-    print(f"{study.scenario_path.stem}: {total} cases ({counts}); solved {result.solved}, "
-          f"{total - result.solved} read from {Path(args.out) / 'cases'}")
+    print(
+        f"{study.scenario_path.stem}: {total} cases ({counts}); solved {result.solved}, "
+        f"{total - result.solved} read from {Path(args.out) / 'cases'}"
+    )
     print("wrote " + ", ".join(str(p) for p in result.written))
     return 0
 

@@ -145,8 +145,11 @@ def test_outlines_are_closed_and_run_through_interval_ends(name):
     chart = chart_of(name)
     outlines = chart.outlines()
     assert outlines
-    ends = {(round(float(s1), 12), round(float(v), 12)) for s1, iv in zip(chart.s1, chart.intervals, strict=True)
-            for v in iv.ravel()}
+    ends = {
+        (round(float(s1), 12), round(float(v), 12))
+        for s1, iv in zip(chart.s1, chart.intervals, strict=True)
+        for v in iv.ravel()
+    }
     for outline in outlines:
         assert np.allclose(outline[0], outline[-1])
         assert {(round(float(a), 12), round(float(b), 12)) for a, b in outline} <= ends

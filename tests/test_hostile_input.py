@@ -198,8 +198,13 @@ def test_a_heading_beyond_a_full_turn_warns_once_that_headings_are_radians():
 
 
 def test_the_command_line_shows_the_heading_warning_as_one_line(tmp_path, capsys):
-    text = re.sub(r"^heading = .*$", "heading = 90.0", (ROOT / "chart/scenarios/transit_a.toml").read_text(),
-                  count=1, flags=re.MULTILINE)
+    text = re.sub(
+        r"^heading = .*$",
+        "heading = 90.0",
+        (ROOT / "chart/scenarios/transit_a.toml").read_text(),
+        count=1,
+        flags=re.MULTILINE,
+    )
     path = tmp_path / "degrees.toml"
     path.write_text(text)
     with warnings.catch_warnings():

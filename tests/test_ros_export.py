@@ -20,7 +20,7 @@ from tests.conftest import scenario_data, solved, toml_text
 
 TOPICS = ("/robot1/joint_trajectory", "/robot2/joint_trajectory")
 #: Robot 1 named in the file, robot 2 left to the default.
-NAMES = {"robot1": ("shoulder", "elbow \"inner\""), "robot2": ("robot2_joint1", "robot2_joint2")}
+NAMES = {"robot1": ("shoulder", 'elbow "inner"'), "robot2": ("robot2_joint1", "robot2_joint2")}
 
 
 @pytest.fixture(scope="module")

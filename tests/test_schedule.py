@@ -304,8 +304,13 @@ def test_unwritable_output_is_one_sentence_and_exit_1(tmp_path, capsys):
 
 
 def test_arms_with_l1_shorter_than_l2_are_planned():
-    sc = variant("transit_a", robot1__links=[25.0, 37.0], robot2__links=[25.0, 37.0], robot2__base=[70.0, -2.7],
-                 robot2__path={"type": "line", "start": [75.0, 30.0], "end": [25.0, 30.0]})
+    sc = variant(
+        "transit_a",
+        robot1__links=[25.0, 37.0],
+        robot2__links=[25.0, 37.0],
+        robot2__base=[70.0, -2.7],
+        robot2__path={"type": "line", "start": [75.0, 30.0], "end": [25.0, 30.0]},
+    )
     result = solve(sc)
     assert result.verification.passed and result.duration >= result.lower_bound
 

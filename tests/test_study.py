@@ -120,8 +120,10 @@ def test_invalid_study_files_are_refused_with_a_reason(vary, words):
         parse_study({"scenario": "swap_a.toml", "vary": {}} | _vary(vary), SWAP_A.parent)
 
 
-@pytest.mark.parametrize(("options", "words"), [({"dt": 1.0}, "dt must be"), ({"nlp": "sometimes"}, "nlp must be"),
-                                                ({"columns": 3}, "may hold only")])
+@pytest.mark.parametrize(
+    ("options", "words"),
+    [({"dt": 1.0}, "dt must be"), ({"nlp": "sometimes"}, "nlp must be"), ({"columns": 3}, "may hold only")],
+)
 def test_invalid_solve_options_are_refused(options, words):
     with pytest.raises(StudyError, match=words):
         parse_study({"scenario": "swap_a.toml", "vary": {"schedule.clearance": [0.0]}, "solve": options}, SWAP_A.parent)
@@ -268,8 +270,13 @@ def fabricated(tmp_path, text: str, durations) -> StudyResult:
     for case, duration in zip(study.cases(), durations, strict=True):
         row = dict.fromkeys(study.columns) | case.params
         status = "ok" if duration else "no_coordination"
-        row.update(status=status, duration=duration, chart_lower_bound=duration and duration - 0.01,
-                   best_baseline=duration and duration + 0.01, lower_bound=duration and duration - 0.05)
+        row.update(
+            status=status,
+            duration=duration,
+            chart_lower_bound=duration and duration - 0.01,
+            best_baseline=duration and duration + 0.01,
+            lower_bound=duration and duration - 0.05,
+        )
         rows.append(row)
     return StudyResult(study, rows, solved=len(rows))
 

@@ -63,8 +63,12 @@ def test_case_2_is_the_half_circle_of_eq_4(seed_arm):
 
 
 @settings(max_examples=300, deadline=None)
-@given(theta1=st.floats(-np.pi, np.pi), theta2=st.floats(-np.pi + 0.01, -0.01), where=st.floats(0.0, 1.0),
-       link=st.sampled_from([0, 1]))
+@given(
+    theta1=st.floats(-np.pi, np.pi),
+    theta2=st.floats(-np.pi + 0.01, -0.01),
+    where=st.floats(0.0, 1.0),
+    link=st.sampled_from([0, 1]),
+)
 def test_every_arm_touching_p_has_its_tip_on_v_p(theta1, theta2, where, link):
     """Theorem 1, other way: a configuration with p on a link has its tip on V(p)'s explicit form.
 

@@ -199,9 +199,7 @@ segment = st.tuples(coordinate, coordinate, coordinate, coordinate).map(lambda v
 def test_signed_separation_is_the_distance_or_minus_the_depth_and_lipschitz(one, two, shift):
     (a, b), (c, d) = one, two
     value = float(signed_segment_distance(a, b, c, d))
-    distance = min(
-        float(point_segment_distance(p, s, e)) for p, s, e in ((a, c, d), (b, c, d), (c, a, b), (d, a, b))
-    )
+    distance = min(float(point_segment_distance(p, s, e)) for p, s, e in ((a, c, d), (b, c, d), (c, a, b), (d, a, b)))
     assert (value < 0.0) == bool(cross_properly(a, b, c, d))
     if value >= 0.0:
         assert value == pytest.approx(distance, abs=1e-9)
