@@ -833,7 +833,10 @@ def replay(
         if np.all(states[-1] >= 1.0 - DONE):
             break
     theta_all, rate_all = (np.array(column) for column in zip(*clock_states, strict=True))
-    return _finish(scenario, clocks, step, _planned_positions(motion, theta_all), (theta_all, rate_all), waits, stops)
+    # Arrived where the runs' own steering says so, so that the cycle ends on the step the loop did.
+    steered = np.array(states)
+    recorded = np.where(steered >= 1.0 - DONE, 1.0, _planned_positions(motion, theta_all))
+    return _finish(scenario, clocks, step, recorded, (theta_all, rate_all), waits, stops)
 
 
 #: An arm within this of s = 1 has arrived (the plan tables end there to rounding).

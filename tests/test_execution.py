@@ -567,6 +567,48 @@ path = { type = "polyline", points = [[75.57, 26.22], [39.68, 30.55], [55.8, 38.
 """
 
 
+#: A fuzzed cell whose handshake plan, replayed with robot 1 slowed to 86 % and paused twice, stops its clock
+#: 1.35 us of plan time short of the end.
+ARRIVAL_CELL = """
+[schedule]
+clearance = 0.3
+[robot1]
+base = [0.0, 0.0]
+links = [37.0, 25.0]
+radius = 1.0
+elbow = -1
+velocity_limit = [5.026, 1.213]
+acceleration_limit = [13.223, 34.996]
+path = { type = "polyline", points = [[-20.28, 44.25], [27.58, 31.96], [10.1, 27.67]], blend = 1.5 }
+[robot2]
+base = [66.37, 1.37]
+links = [37.0, 25.0]
+radius = 1.0
+elbow = 1
+velocity_limit = [0.847, 4.833]
+acceleration_limit = [28.197, 14.135]
+path = { type = "polyline", points = [[76.33, 30.69], [41.07, 26.87], [53.25, 40.62]], blend = 3.0 }
+"""
+
+
+def test_a_run_ends_on_the_step_its_steering_calls_arrived():
+    """There the table the runs steer by has robot 1 arrived (within 1e-9 of s = 1) and the plan itself 1.1e-9
+    short: the loop ended, and with positions recorded from the plan the run's cycle time read inf. Arrival is
+    read from the steering, so every run ends, within the limits."""
+    import tomllib
+
+    from coordchart.chart import parse_scenario
+    from coordchart.schedule import solve
+
+    cell = parse_scenario(tomllib.loads(ARRIVAL_CELL), name="fuzzed")
+    planned = solve(cell, handshake_plan=True)
+    motion = planned.best.motion
+    runs = replay(cell, motion, every_kind_of_fault(motion.duration), handshakes(planned.chart, motion))
+    assert np.all(np.isfinite(runs.cycle_time)) and np.all(runs.s[-1] == 1.0)
+    for run in range(runs.s.shape[1]):
+        assert finite_difference_ratios(cell, runs.trajectory(cell, run)).max() <= 1.0
+
+
 @pytest.mark.parametrize("text", [GRAZING_CELL, CORNER_CELL], ids=["grazing", "corner"])
 def test_fuzzed_cells_get_safe_handshakes_and_a_verified_handshake_plan(text):
     """The side of each obstacle is voted by its cells (one column read through the padding picked the wrong arm
