@@ -923,7 +923,10 @@ def _advance(
     low = _rate_change(clocks, k, c, np.zeros_like(c), step, share)
     c_next = np.maximum(c + change * step, 0.0)
     theta_next = theta + 0.5 * (c + c_next) * step
-    braking = (c_next > ceiling(theta_next)) | (theta_next > stop)
+    # The ceiling is read a step further on: the next check comes only after the next step, by which time a
+    # steep curve has fallen further than the clock can brake in it (fuzz case 9097: a late partner, and the
+    # arm reached its wait point at 0.19 of its rate, the clamp stopping it at 5.8 times its limit).
+    braking = (c_next > ceiling(theta_next + c_next * step)) | (theta_next > stop)
     c_next = np.where(braking, np.maximum(c + low * step, 0.0), c_next)
     # The clamp is the guarantee (an arm never passes its wait point); the curves keep it from binding.
     theta_next = np.minimum(theta + 0.5 * (c + c_next) * step, np.minimum(stop, clocks.table.t[-1]))

@@ -567,8 +567,9 @@ path = { type = "polyline", points = [[75.57, 26.22], [39.68, 30.55], [55.8, 38.
 """
 
 
-#: A fuzzed cell whose handshake plan, replayed with robot 1 slowed to 86 % and paused twice, stops its clock
-#: 1.35 us of plan time short of the end.
+#: Fuzzed cells whose handshake plans, replayed under faults with their handshakes, went wrong. In the first,
+#: with robot 1 slowed to 86 % and paused twice, robot 1's clock stops 1.35 us of plan time short of the end. In
+#: the second, robot 2 runs late and robot 1 must stop at a wait point its plan passes moving.
 ARRIVAL_CELL = """
 [schedule]
 clearance = 0.3
@@ -589,18 +590,40 @@ velocity_limit = [0.847, 4.833]
 acceleration_limit = [28.197, 14.135]
 path = { type = "polyline", points = [[76.33, 30.69], [41.07, 26.87], [53.25, 40.62]], blend = 3.0 }
 """
+LATE_PARTNER_CELL = """
+[schedule]
+clearance = 1.0
+[robot1]
+base = [0.0, 0.0]
+links = [37.0, 25.0]
+elbow = -1
+velocity_limit = [1.365, 7.803]
+acceleration_limit = [18.977, 6.498]
+path = { type = "polyline", points = [[-12.84, 45.05], [29.0, 32.76], [13.5, 24.06]], blend = 3.0 }
+[robot2]
+base = [68.55, -2.44]
+links = [37.0, 25.0]
+radius = 1.0
+elbow = 1
+velocity_limit = [3.325, 5.868]
+acceleration_limit = [5.127, 13.205]
+path = { type = "polyline", points = [[78.82, 33.17], [43.35, 29.02], [51.76, 36.23]], blend = 0.5 }
+"""
 
 
-def test_a_run_ends_on_the_step_its_steering_calls_arrived():
-    """There the table the runs steer by has robot 1 arrived (within 1e-9 of s = 1) and the plan itself 1.1e-9
-    short: the loop ended, and with positions recorded from the plan the run's cycle time read inf. Arrival is
-    read from the steering, so every run ends, within the limits."""
+@pytest.mark.parametrize("text", [ARRIVAL_CELL, LATE_PARTNER_CELL], ids=["arrival", "late-partner"])
+def test_fuzzed_handshake_plans_replay_within_the_limits_under_every_fault(text):
+    """Arrival: the table the runs steer by had robot 1 arrived (within 1e-9 of s = 1) and the plan itself 1.1e-9
+    short, so the loop ended and, with positions recorded from the plan, the cycle time read inf; arrival is read
+    from the steering. Late partner: the stopping curve fell more steeply than the clock could brake within the
+    one step before its next check, the arm reached its wait point at 0.19 of its rate and the clamp stopped it
+    at 5.8 times its acceleration limit; the ceiling is read one step ahead. Every run ends, within the limits."""
     import tomllib
 
     from coordchart.chart import parse_scenario
     from coordchart.schedule import solve
 
-    cell = parse_scenario(tomllib.loads(ARRIVAL_CELL), name="fuzzed")
+    cell = parse_scenario(tomllib.loads(text), name="fuzzed")
     planned = solve(cell, handshake_plan=True)
     motion = planned.best.motion
     runs = replay(cell, motion, every_kind_of_fault(motion.duration), handshakes(planned.chart, motion))
