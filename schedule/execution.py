@@ -914,8 +914,8 @@ def _advance(
 
     The clock rate changes at a constant ``dc/dt`` over the step within
     :meth:`Clocks.rate_change`; where the step would leave the rate above the
-    stopping curve (or pass the wait point), the arm brakes as hard as the
-    limits allow instead. Returns the new clock and its rate.
+    stopping curve one more step on (or pass the wait point), the arm brakes
+    as hard as the limits allow instead. Returns the new clock and its rate.
     """
     spacing = clocks.table.t[1] - clocks.table.t[0]
     k = np.clip((theta / spacing).astype(int), 0, len(clocks.table.t) - 1)
