@@ -760,10 +760,10 @@ def _interval_extremes(
     v, a = v.reshape(-1, 2, 2), a.reshape(-1, 2, 2)
     spacing = table.t[1] - table.t[0]
     k = np.clip(np.floor(times / spacing).astype(int), 0, len(table.t) - 1)
-    speed, push, pull = speed.copy(), signed.copy(), signed.copy()
+    speed, push, pull, read = speed.copy(), signed.copy(), signed.copy(), a * np.sign(v)
     np.maximum.at(speed, k, np.abs(v))
-    np.maximum.at(push, k, a * np.sign(v))
-    np.minimum.at(pull, k, a * np.sign(v))
+    np.maximum.at(push, k, read)
+    np.minimum.at(pull, k, read)
     return speed, push, pull
 
 

@@ -24,7 +24,7 @@ from coordchart.chart.scenario import Scenario, load_scenario
 from coordchart.chart.types import FloatArray
 from coordchart.schedule import baselines
 from coordchart.schedule.bounds import chart_lower_bound
-from coordchart.schedule.motion import Motion, QuadraticCurve, sample, settled, time_curve
+from coordchart.schedule.motion import MonotoneCurve, Motion, QuadraticCurve, sample, settled, time_curve
 from coordchart.schedule.result import Candidate, Result
 from coordchart.schedule.search import Route, find_routes
 from coordchart.schedule.verify import Verification, verify_motion, verify_trajectory
@@ -269,9 +269,8 @@ def _jerk_limited(scenario: Scenario, accepted: tuple[Candidate, ...], dt: float
 def _handshake_plan(scenario: Scenario, chart: CoordinationChart, pool: CandidatePool) -> Candidate:
     """The fastest schedule as run with its handshakes on time, verified like every other candidate.
 
-    Should that plan fail (its clocks brake on a sampled table of the plan,
-    which a law with many acceleration switches can outrun, or its
-    handshakes deadlock), the next fastest verified schedule's is tried, up
+    Should that plan fail verification (or its handshakes deadlock), the
+    next fastest verified schedule's is tried, up
     to :data:`HANDSHAKE_PLAN_TRIES` of them; each failure is recorded in
     ``pool.rejected`` under ``"<name>, handshake plan"``.
 
@@ -396,8 +395,7 @@ class _SearchedRoutes:
 
     def _time(self, scenario: Scenario, stages: _Stages, pool: CandidatePool, route: Route) -> None:
         self.settled.add(route.label)
-        motion = _attempt(stages, "time laws", partial(time_curve, scenario, route.curve))
-        pool.consider(f"search {route.label}", motion, "no time law on the route's curve")
+        _timed(scenario, stages, pool, f"search {route.label}", route.curve, "no time law on the route's curve")
 
 
 def _run_nlp(
@@ -563,10 +561,18 @@ def _screened(scenario: Scenario, stages: _Stages, pool: CandidatePool, name: st
     return slack >= kept
 
 
-def _timed(scenario: Scenario, stages: _Stages, pool: CandidatePool, name: str, curve: QuadraticCurve) -> bool:
-    """Time a curve exactly and offer the schedule to the pool; whether it verified."""
+def _timed(
+    scenario: Scenario,
+    stages: _Stages,
+    pool: CandidatePool,
+    name: str,
+    curve: MonotoneCurve | QuadraticCurve,
+    missing: str = "no time law on the NLP's curve",
+) -> bool:
+    """Time a curve exactly and offer the schedule to the pool (``missing``: why, if it has no law); whether it
+    verified."""
     motion = _attempt(stages, "time laws", partial(time_curve, scenario, curve))
-    return pool.consider(name, motion, "no time law on the NLP's curve")
+    return pool.consider(name, motion, missing)
 
 
 def short_of_margin(scenario: Scenario, verification: Verification) -> str | None:
