@@ -32,8 +32,12 @@ sharp corners at knots of its own, and the chart distance holds at the same
 points. It refines the fastest schedule found: the arms no longer share a
 time law, so one can hurry while the other waits or rests.
 
-Both are built once per scenario and solved from warm starts. Neither's own
-duration is exported: the coordination curve each produces is timed exactly
+Both are built once per scenario and solved from warm starts. Every nonlinear
+row of the time-domain NLP depends only on the few coordinates of one check
+point, which are linear in the variables: its Jacobian and Hessian are
+assembled from each point's small symbolic derivatives (:class:`_SiteRows`),
+faster than CasADi's AD through the table lookups. Neither's own duration is
+exported: the coordination curve each produces is timed exactly
 (:func:`~coordchart.schedule.motion.time_curve`) and verified on the exact geometry.
 """
 
@@ -259,6 +263,12 @@ PENALTY = 100.0
 MOVED = 1e-9
 #: IPOPT iteration cap of the time-domain NLP.
 TIME_ITERATIONS = 150
+#: Rows of the time-domain NLP per site (an interval's check point): per arm the accelerations and the speeds of
+#: both joints, each both ways, then the chart distance.
+_TD_ARM_ROWS = 8
+_TD_ROWS = 2 * _TD_ARM_ROWS + 1
+_TD_SPEED_ROWS = [4, 5, 6, 7, 12, 13, 14, 15]
+_TD_CLEARANCE_ROW = 16
 #: IPOPT options of the time-domain solves after the first. Each starts from the last solution and its
 #: multipliers with a smaller margin, which relaxes the problem: that point is feasible and nearly optimal, so
 #: it is pushed barely off its bounds and the barrier starts small (a cold start took ~60 iterations, this ~12).
@@ -361,59 +371,42 @@ class TimeDomainNlp:
         (self._solver, self._warm_solver), self._constraint_bounds, self._clearance_rows = built
 
     def _build(self, scenario: Scenario, signed: ca.Function):
-        n = self.intervals
-        sd = _columnwise(signed)
-        total = ca.MX.sym("T")
-        w = ca.MX.sym("w", 1, n)
-        s = [ca.MX.sym(f"s{i}", 1, n + 1) for i in range(2)]
-        v = [ca.MX.sym(f"v{i}", 1, n + 1) for i in range(2)]
-        a = [ca.MX.sym(f"a{i}", 2, n) for i in range(2)]  # d2s/dtau2 at each interval's start and end
+        n, shares = self.intervals, len(CHECK_SHARES)
+        total = ca.SX.sym("T")
+        w = ca.SX.sym("w", 1, n)
+        s = [ca.SX.sym(f"s{i}", 1, n + 1) for i in range(2)]
+        v = [ca.SX.sym(f"v{i}", 1, n + 1) for i in range(2)]
+        a = [ca.SX.sym(f"a{i}", 2, n) for i in range(2)]  # d2s/dtau2 at each interval's start and end
         # Elastic slacks (>= 0, penalized): an arm-interval's excess over its limits, an interval's clearance
         # deficit. A warm start that its discretization does not quite fit is then feasible, and IPOPT
         # walks from it instead of wandering; at the solution the exact penalty leaves them at 0.
-        excess = ca.MX.sym("e", 2, n)
-        deficit = ca.MX.sym("d", 1, n)
-        rows = _Rows()
-        inside: list[list] = [[], []]
-        overs: list[list] = [[], []]
-        for i, robot in enumerate(scenario.robots):
+        excess = ca.SX.sym("e", 2, n)
+        deficit = ca.SX.sym("d", 1, n)
+        kinematics, sites = [], []
+        for i in range(2):
             start, end = a[i][0, :], a[i][1, :]
-            rows.bound(v[i][1:] - v[i][:-1] - w * (start + end) / 2, 0.0, 0.0)
-            rows.bound(s[i][1:] - s[i][:-1] - w * v[i][:-1] - w**2 * (2 * start + end) / 6, 0.0, 0.0)
-            derivatives = _columnwise(_derivatives(robot))
-            vlim = np.asarray(robot.arm.velocity_limit)[:, None]
-            alim = np.asarray(robot.arm.acceleration_limit)[:, None]
-            for share in CHECK_SHARES:
-                tau = share * w
-                accel = start + (end - start) * share
-                rate = v[i][:-1] + start * tau + (end - start) * share * tau / 2
-                position = s[i][:-1] + v[i][:-1] * tau + start * tau**2 / 2 + (end - start) * share * tau**2 / 6
-                dq, ddq = derivatives(position)
-                # Rows as shares of the limits times T or T^2: every joint on one scale.
-                speed = dq * ca.repmat(rate, 2, 1) / vlim
-                joint_accel = (ddq * ca.repmat(rate**2, 2, 1) + dq * ca.repmat(accel, 2, 1)) / alim
-                # The end's speed is the next interval's start: imposed once, or the rows would be degenerate.
-                last = share == CHECK_SHARES[-1]
-                limited = ((joint_accel, 2), (-joint_accel, 2)) + ((((speed, 1), (-speed, 1))) if not last else ())
-                for row, power in limited:
-                    overs[i].append(row - total**power)
-                    rows.bound(overs[i][-1] - ca.repmat(excess[i, :], 2, 1), -np.inf, 0.0)
-                inside[i].append(position)
-        clearance_start = rows.count
-        points = [ca.vertcat(first, second) for first, second in zip(*inside, strict=True)]
-        distances = [sd(point) for point in points]
-        clear = []
-        for distance in distances[:-1]:
-            # Between check points the exact verification of the retimed curve decides.
-            clear.append(distance)
-            rows.bound(distance + deficit, 0.0, np.inf)
-        jumps = sum(ca.sumsqr(ai[0, 1:] - ai[1, :-1]) for ai in a)
+            kinematics.append(v[i][1:] - v[i][:-1] - w * (start + end) / 2)
+            kinematics.append(s[i][1:] - s[i][:-1] - w * v[i][:-1] - w**2 * (2 * start + end) / 6)
+        for share in CHECK_SHARES:
+            site = []
+            for i in range(2):
+                start, end, tau = a[i][0, :], a[i][1, :], share * w
+                site.append(s[i][:-1] + v[i][:-1] * tau + start * tau**2 / 2 + (end - start) * share * tau**2 / 6)
+                site.append(v[i][:-1] + start * tau + (end - start) * share * tau / 2)
+                site.append(start + (end - start) * share)
+            sites.append(ca.vertcat(*site, ca.repmat(total, 1, n), excess, deficit))
         core = ca.vertcat(total, *(z.T for z in s), *(z.T for z in v), *(ca.vec(z) for z in a))
         x = ca.vertcat(core, ca.vec(excess), deficit.T)
-        self._violations = ca.Function(
-            "violations", [core, w.T], [ca.vertcat(*overs[0]), ca.vertcat(*overs[1]), ca.vertcat(*clear)]
-        )
-        penalty = PENALTY * (ca.sum1(ca.sum2(excess)) + ca.sum2(deficit))
+        jumps = sum(ca.sumsqr(ai[0, 1:] - ai[1, :-1]) for ai in a)
+        objective = total + PENALTY * (ca.sum1(ca.sum2(excess)) + ca.sum2(deficit)) + JUMP_WEIGHT * jumps
+        rows = _SiteRows(_time_domain_site(scenario), _time_domain_lookups(scenario, signed, n))
+        # Every row of the site function is imposed, except the speeds at the last share (the next interval's
+        # start: imposed twice the rows would be degenerate) and the clearance there (the next knot's is).
+        keep = np.ones((_TD_ROWS, shares, n), dtype=bool)
+        keep[[*_TD_SPEED_ROWS, _TD_CLEARANCE_ROW], -1, :] = False
+        linear = ca.vertcat(*(ca.vec(k.T) for k in kinematics))
+        problem, functions = rows.problem(x, w.T, objective, linear, ca.horzcat(*sites), keep.reshape(_TD_ROWS, -1))
+        self._violations, self._kept = rows.values(x, w.T, core, ca.horzcat(*sites)), keep
         options: dict[str, Any] = {
             "print_time": False,
             "ipopt.sb": "yes",
@@ -424,13 +417,13 @@ class TimeDomainNlp:
             # The start is a verified schedule, close to the optimum: the adaptive barrier update brings mu
             # down in ~25 iterations where the monotone one took ~50-70 (same solutions on every bundled cell).
             "ipopt.mu_strategy": "adaptive",
+            **functions,
         }
-        problem = {"x": x, "p": w.T, "f": total + penalty + JUMP_WEIGHT * jumps, "g": rows.expression()}
         solvers = (
             ca.nlpsol("time_domain", "ipopt", problem, options),
             ca.nlpsol("time_domain_warm", "ipopt", problem, options | WARM_START),
         )
-        return solvers, rows.limits(), slice(clearance_start, rows.count)
+        return solvers, rows.bounds, rows.clearance_rows
 
     def solve(self, warm_start: Motion, margins: tuple[float, ...]) -> list[ArmTimeLaws]:
         """Solve from a schedule for each chart-distance margin in turn (units of s), each from the last.
@@ -446,9 +439,7 @@ class TimeDomainNlp:
         solutions: list[ArmTimeLaws] = []
         multipliers: dict[str, Any] = {}
         for margin in margins:
-            over = [np.asarray(part) for part in self._violations(core, shares)]
-            excess = np.maximum(np.stack([over[0].max(axis=0), over[1].max(axis=0)]), 0.0)
-            deficit = np.maximum(margin - over[2].min(axis=0), 0.0)
+            excess, deficit = self._slacks(core, shares, margin)
             x0 = np.clip(np.concatenate([core, excess.ravel(order="F"), deficit]), lbx, ubx)
             lbg, ubg = (limit.copy() for limit in self._constraint_bounds)
             lbg[self._clearance_rows] = margin
@@ -468,6 +459,15 @@ class TimeDomainNlp:
             laws = self._laws(x, shares, lbx, ubx)
             solutions.append(ArmTimeLaws(success, status, int(stats.get("iter_count", -1)), seconds, float(x[0]), laws))
         return solutions
+
+    def _slacks(self, core: FloatArray, shares: FloatArray, margin: float) -> tuple[FloatArray, FloatArray]:
+        """The least elastic slacks that make ``core`` feasible: each arm-interval's excess (2, N) over its
+        limits, each interval's clearance deficit (N,) below ``margin``."""
+        n = self.intervals
+        rows = np.asarray(self._violations(core, shares)).reshape(_TD_ROWS, len(CHECK_SHARES), n)
+        kept = np.where(self._kept, rows, np.nan)
+        excess = np.stack([np.nanmax(kept[_TD_ARM_ROWS * i : _TD_ARM_ROWS * (i + 1)], axis=(0, 1)) for i in range(2)])
+        return np.maximum(excess, 0.0), np.maximum(margin - np.nanmin(kept[_TD_CLEARANCE_ROW], axis=0), 0.0)
 
     def _start(self, motion: Motion) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
         """Warm start, variable bounds and interval shares from a schedule, on a mesh with a knot at every event."""
@@ -528,6 +528,203 @@ class TimeDomainNlp:
                 return None
             laws.append(law)
         return laws[0], laws[1]
+
+
+def _time_domain_site(scenario: Scenario) -> _Site:
+    """The time-domain NLP's 17 rows at one site (an interval's check point).
+
+    ``z = (s, ds/dtau, d2s/dtau2)`` of each arm, ``T``, both arms' excess and
+    the interval's deficit (10,); ``data`` (22,) holds each arm's
+    ``(dq/ds, d2q/ds2)`` and their slopes in ``s`` at ``z_ref``, then the
+    chart distance, its gradient and its Hessian ``(d11, d12, d22)`` there
+    (see :func:`_time_domain_lookups`). The lookups enter as their local models
+    about ``z_ref``, so at ``z = z_ref`` value, gradient and Hessian are the
+    exact ones (the derivative tables are linear between their samples).
+    """
+    z, reference, data = ca.SX.sym("z", 10), ca.SX.sym("z_ref", 10), ca.SX.sym("data", 22)
+    total, rows = z[6], []
+    for i, robot in enumerate(scenario.robots):
+        position, rate, accel = z[3 * i], z[3 * i + 1], z[3 * i + 2]
+        step = position - reference[3 * i]
+        values, slopes = data[8 * i : 8 * i + 4], data[8 * i + 4 : 8 * i + 8]
+        dq, ddq = values[:2] + slopes[:2] * step, values[2:] + slopes[2:] * step
+        # Rows as shares of the limits times T or T^2: every joint on one scale.
+        speed = dq * rate / np.asarray(robot.arm.velocity_limit)
+        joint_accel = (ddq * rate**2 + dq * accel) / np.asarray(robot.arm.acceleration_limit)
+        slack = z[7 + i]
+        rows += [joint_accel - total**2 - slack, -joint_accel - total**2 - slack]
+        rows += [speed - total - slack, -speed - total - slack]
+    delta = ca.vertcat(z[0] - reference[0], z[3] - reference[3])
+    curvature = data[19] * delta[0] ** 2 + 2.0 * data[20] * delta[0] * delta[1] + data[21] * delta[1] ** 2
+    rows.append(data[16] + ca.dot(data[17:19], delta) + 0.5 * curvature + z[9])
+    limits = 2 * _TD_ARM_ROWS
+    lower, upper = np.append(np.full(limits, -np.inf), 0.0), np.append(np.zeros(limits), np.inf)
+    site = ca.Function("time_domain_site", [z, reference, data], [ca.vertcat(*rows)])
+    return _Site(site, lower, upper, (_TD_CLEARANCE_ROW,))
+
+
+def _time_domain_lookups(scenario: Scenario, signed: ca.Function, intervals: int) -> tuple[ca.Function, ...]:
+    """``Z (10, 4 N) -> data (22, 4 N)`` of :func:`_time_domain_site` at every site, to each order of
+    :func:`_lookup_orders`.
+
+    Sites are share-major (``share * N + interval``); the last share's sites have no clearance row, so
+    their chart distance is not looked up.
+    """
+    count, cleared = len(CHECK_SHARES) * intervals, (len(CHECK_SHARES) - 1) * intervals
+    sites = ca.MX.sym("Z", 10, count)
+    lookups = []
+    for tables, distance in _lookup_orders(scenario, signed):
+        per_arm = [ca.vertcat(*tables[i].map(count)(sites[3 * i, :])) for i in range(2)]
+        clearance = ca.horzcat(distance.map(cleared)(sites[[0, 3], :cleared]), ca.DM.zeros(6, count - cleared))
+        lookups.append(ca.Function("lookups", [sites], [ca.vertcat(*per_arm, clearance)]))
+    return tuple(lookups)
+
+
+def _lookup_orders(scenario: Scenario, signed: ca.Function) -> list[tuple[list[ca.Function], ca.Function]]:
+    """The lookups of the site functions to order 0, 1 and 2, the higher terms zero.
+
+    Per order: each arm's ``s -> ((dq/ds, d2q/ds2) (4,), their slopes in s (4,))`` from
+    :func:`_derivatives`' tables, and ``p -> (chart distance, its gradient (2,), its Hessian
+    (d11, d12, d22))``. The rows need order 0, their Jacobian order 1 and the Hessian order 2.
+    """
+    s, point = ca.MX.sym("s"), ca.MX.sym("p", 2, 1)
+    tables = [ca.vertcat(*_derivatives(robot)(s)) for robot in scenario.robots]
+    value = signed(point)
+    hessian, gradient = ca.hessian(value, point)
+    curvature = ca.vertcat(hessian[0, 0], hessian[0, 1], hessian[1, 1])
+    orders = []
+    for order in range(3):
+        arms = [ca.Function("table", [s], [t, ca.jacobian(t, s) if order else ca.MX.zeros(4, 1)]) for t in tables]
+        terms = ca.vertcat(
+            value, gradient if order else ca.MX.zeros(2, 1), curvature if order > 1 else ca.MX.zeros(3, 1)
+        )
+        orders.append((arms, ca.Function("distance", [point], [terms])))
+    return orders
+
+
+@dataclass(frozen=True)
+class _Site:
+    """The nonlinear rows of one site of a :class:`_SiteRows` NLP.
+
+    Parameters
+    ----------
+    rows : casadi.Function
+        ``(z, z_ref, data) -> rows (R,)``, SX, of the site's coordinates ``z``
+        and the data looked up at ``z_ref``; the lookups enter as their local
+        models about ``z_ref``, so at ``z = z_ref`` value, gradient and Hessian
+        are exact.
+    lower, upper : ndarray, shape (R,)
+        The rows' bounds (a clearance row's lower bound is the margin, set per solve).
+    clearance : tuple of int
+        The clearance rows.
+    """
+
+    rows: ca.Function
+    lower: FloatArray
+    upper: FloatArray
+    clearance: tuple[int, ...]
+
+
+class _SiteRows:
+    """An NLP whose nonlinear rows each depend on the few coordinates of one site, with its derivatives assembled.
+
+    The coordinates of all ``K`` sites are linear in the variables, ``vec(Z)
+    = M(p) x``. The site function gives a site's rows from its coordinates
+    and the data looked up there; its Jacobian ``J_k`` and the Hessian ``H_k``
+    of its rows weighted by their multipliers are small symbolic (SX)
+    functions mapped over the sites, so the NLP's Jacobian is
+    ``blockdiag(J_k) M`` and its Lagrangian Hessian ``M^T blockdiag(H_k) M``
+    plus the objective's. CasADi's own derivatives of the same rows, by AD
+    through the lookups, took two to three times as long to evaluate and to
+    build (time-domain NLP: Hessian 4.2 ms against 1.4 ms per call).
+
+    Parameters
+    ----------
+    site : _Site
+    lookups : tuple of casadi.Function
+        ``Z -> data`` at every site to order 0, 1 and 2 (:func:`_lookup_orders`): for the rows, their
+        Jacobian and the Hessian.
+    """
+
+    def __init__(self, site: _Site, lookups: tuple[ca.Function, ...]):
+        self._site, self._lookups = site, lookups
+        function = site.rows
+        z, reference, data = (ca.SX.sym(function.name_in(k), function.sparsity_in(k)) for k in range(3))
+        rows = function(z, reference, data)
+        weights = ca.SX.sym("lam", rows.shape[0])
+        self._jacobian = ca.Function("site_jacobian", [z, reference, data], [rows, ca.jacobian(rows, z)])
+        weighted = ca.hessian(ca.dot(weights, rows), z)[0]
+        self._hessian = ca.Function("site_hessian", [z, reference, data, weights], [weighted])
+        self.bounds: tuple[FloatArray, FloatArray] = (np.empty(0), np.empty(0))
+        self.clearance_rows: IntArray = np.empty(0, dtype=int)
+
+    def problem(self, x, p, objective, linear, sites, keep: np.ndarray) -> tuple[dict, dict]:
+        """The ``nlpsol`` problem and its ``jac_g`` and ``hess_lag`` options; sets :attr:`bounds` and
+        :attr:`clearance_rows` (indices into ``g``).
+
+        Parameters
+        ----------
+        x, p : casadi.SX
+            Variables and parameters (columns).
+        objective : casadi.SX
+            Of ``x`` and ``p``; its Hessian is taken symbolically.
+        linear : casadi.SX
+            Rows linear in ``x`` (kept at 0), imposed first.
+        sites : casadi.SX, shape (nz, K)
+            Each site's coordinates, linear in ``x``.
+        keep : ndarray of bool, shape (R, K)
+            The site rows imposed (in ``g`` site by site, after ``linear``).
+        """
+        count, n_linear, width = sites.shape[1], linear.shape[0], self._site.lower.size
+        chosen = np.flatnonzero(keep.T)
+        lift, slopes = ca.jacobian(ca.vec(sites), x), ca.jacobian(linear, x)
+        assert not ca.depends_on(lift, x) and not ca.depends_on(slopes, x), "site coordinates and rows must be linear"
+        coordinates = ca.Function("coordinates", [x, p], [sites, lift])
+        linear_rows = ca.Function("linear_rows", [x, p], [linear, slopes])
+        goal = ca.Function("objective", [x, p], [objective, ca.hessian(objective, x)[0]])
+        X, P = ca.MX.sym("x", x.shape[0]), ca.MX.sym("p", p.shape[0])
+        Z, M = coordinates(X, P)
+        values, first, second = (lookup(Z) for lookup in self._lookups)
+        g_linear, J_linear = linear_rows(X, P)
+        g = ca.vertcat(g_linear, ca.vec(self._site.rows.map(count)(Z, Z, values))[chosen])
+        rows, jacobians = self._jacobian.map(count)(Z, Z, first)
+        D = ca.sparsity_cast(jacobians, _repeated(self._jacobian.sparsity_out(1), count))
+        jacobian = ca.vertcat(J_linear, ca.mtimes(D, M)[chosen.tolist(), :])
+        jac_g = ca.Function(
+            "nlp_jac_g", [X, P], [ca.vertcat(g_linear, ca.vec(rows)[chosen]), jacobian], ["x", "p"], ["g", "jac_g_x"]
+        )
+        lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", g.shape[0])
+        scatter = np.full(width * count, len(chosen))  # rows not imposed weigh 0 (the appended entry)
+        scatter[chosen] = np.arange(len(chosen))
+        weights = ca.reshape(ca.vertcat(lam_g[n_linear:], 0.0)[scatter.tolist()], width, count)
+        hessians = self._hessian.map(count)(Z, Z, second, weights)
+        B = ca.sparsity_cast(hessians, _repeated(self._hessian.sparsity_out(0), count))
+        f, objective_hessian = goal(X, P)
+        lagrangian = ca.triu(ca.mtimes(M.T, ca.mtimes(B, M)) + lam_f * objective_hessian)
+        names = ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"]
+        hess_lag = ca.Function("nlp_hess_l", [X, P, lam_f, lam_g], [lagrangian], *names)
+        zeros = np.zeros(n_linear)
+        self.bounds = (
+            np.concatenate([zeros, np.tile(self._site.lower, count)[chosen]]),
+            np.concatenate([zeros, np.tile(self._site.upper, count)[chosen]]),
+        )
+        is_clearance = np.zeros((count, width), dtype=bool)
+        is_clearance[:, list(self._site.clearance)] = True
+        self.clearance_rows = n_linear + np.flatnonzero(is_clearance.ravel()[chosen])
+        return {"x": X, "p": P, "f": f, "g": g}, {"jac_g": jac_g, "hess_lag": hess_lag}
+
+    def values(self, x, p, core, sites) -> ca.Function:
+        """``(core, p) -> site rows (R, K)`` with every variable of ``x`` after ``core`` (the slacks) at 0."""
+        slacks = x[core.shape[0] :]
+        at_zero = ca.substitute(sites, slacks, ca.DM.zeros(slacks.shape))
+        C, P = ca.MX.sym("core", core.shape[0]), ca.MX.sym("p", p.shape[0])
+        Z = ca.Function("coordinates", [core, p], [at_zero])(C, P)
+        return ca.Function("site_values", [C, P], [self._site.rows.map(sites.shape[1])(Z, Z, self._lookups[0](Z))])
+
+
+def _repeated(block: ca.Sparsity, count: int) -> ca.Sparsity:
+    """The block-diagonal sparsity of ``count`` copies of ``block``."""
+    return ca.diagcat(*[ca.DM(block, 1.0)] * count).sparsity()
 
 
 def _corner_decelerations(robot) -> list[tuple[float, float]]:
@@ -676,28 +873,3 @@ def _mesh(
     knots = np.concatenate([[0], np.cumsum(counts)])
     per_arm = [[int(knots[np.argmin(np.abs(edges - t))]) for t in times_i] for times_i in arrivals]
     return times, per_arm
-
-
-class _Rows:
-    """Constraint rows ``lo <= g <= hi`` collected for ``nlpsol``."""
-
-    def __init__(self) -> None:
-        self._g: list = []
-        self._lo: list[FloatArray] = []
-        self._hi: list[FloatArray] = []
-        self.count = 0
-
-    def bound(self, expr, lo, hi) -> None:
-        """Add ``lo <= expr <= hi`` (bounds broadcast to ``expr``'s shape, column-major)."""
-        self._g.append(ca.vec(expr))
-        self._lo.append(np.broadcast_to(lo, expr.shape).ravel(order="F"))
-        self._hi.append(np.broadcast_to(hi, expr.shape).ravel(order="F"))
-        self.count += int(np.prod(expr.shape))
-
-    def expression(self):
-        """All rows as one column."""
-        return ca.vertcat(*self._g)
-
-    def limits(self) -> tuple[FloatArray, FloatArray]:
-        """Lower and upper bounds of all rows."""
-        return np.concatenate(self._lo), np.concatenate(self._hi)

@@ -138,6 +138,35 @@ def test_a_time_law_per_arm_lets_the_other_arm_move_through_a_sharp_corner():
     assert sd[at_corner, 0] < 1e-3 and sd[at_corner, 1] > 0.1, (sd[at_corner], s[at_corner])
 
 
+@pytest.mark.parametrize("name", ["corridor", "swap_a"])
+def test_time_domain_derivatives_are_casadis_ad_of_its_rows(name):
+    """The assembled Jacobian and Lagrangian Hessian (``_SiteRows``) against CasADi's AD of the NLP's
+    own rows, at the warm start of a verified schedule moved off it at random, random multipliers."""
+    import casadi as ca
+    from coordchart.schedule.nlp import TimeDomainNlp
+
+    result = solved(name)
+    nlp = TimeDomainNlp(result.scenario, result.chart)
+    core, _, _, shares = nlp._start(result.best.motion)
+    rng = np.random.default_rng(7)
+    x = np.concatenate([core, np.zeros(3 * nlp.intervals)])
+    x += 1e-3 * rng.standard_normal(x.size) * np.maximum(np.abs(x), 1e-2)
+    solver = nlp._solver
+    X, P = ca.MX.sym("x", x.size), ca.MX.sym("p", shares.size)
+    f, g = solver.oracle()(X, P)[:2]
+    jacobian = np.asarray(ca.densify(ca.Function("ad", [X, P], [ca.jacobian(g, X)])(x, shares)))
+    assembled = np.asarray(ca.densify(solver.get_function("nlp_jac_g")(x, shares)[1]))
+    assert np.allclose(assembled, jacobian, rtol=1e-9, atol=1e-9 * np.abs(jacobian).max())
+    lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", g.shape[0])
+    ad = ca.Function("ad", [X, P, lam_f, lam_g], [ca.hessian(lam_f * f + ca.dot(lam_g, g), X)[0]])
+    # The objective's own (tiny) curvature alone, then with the rows'.
+    for weights in (np.zeros(g.shape[0]), rng.standard_normal(g.shape[0])):
+        hessian = np.triu(np.asarray(ca.densify(ad(x, shares, 0.7, weights))))
+        assembled = np.asarray(ca.densify(solver.get_function("nlp_hess_l")(x, shares, 0.7, weights)))
+        assert np.abs(hessian).max() > 0.0
+        assert np.allclose(assembled, hessian, rtol=1e-8, atol=1e-9 * np.abs(hessian).max())
+
+
 def test_time_domain_curve_stays_off_the_exhaustively_sampled_chart():
     """The time-domain NLP's timed curve against brute-force geometry on 20,001 of its own points."""
     result = solved("corridor")
