@@ -23,10 +23,9 @@ def unit(angle: ArrayLike) -> FloatArray:
     return np.stack([np.sin(angle), np.cos(angle)], axis=-1)
 
 
-def unit_derivative(angle: ArrayLike) -> FloatArray:
-    """Derivative of :func:`unit` with respect to the angle, same shape."""
-    angle = np.asarray(angle, dtype=float)
-    return np.stack([np.cos(angle), -np.sin(angle)], axis=-1)
+def unit_derivative(units: FloatArray) -> FloatArray:
+    """Derivative of :func:`unit` with respect to the angle, from the unit vectors themselves, same shape."""
+    return np.stack([units[..., 1], -units[..., 0]], axis=-1)
 
 
 def clockwise_angle(vector: FloatArray) -> FloatArray:
@@ -104,12 +103,17 @@ class Arm:
         elbow, tip : ndarray, shape (..., 2)
             World positions, length unit.
         """
-        q = np.asarray(q, dtype=float)
         l1, l2 = self.links
-        a1 = self.heading + q[..., 0]
-        elbow = self.base_array + l1 * unit(a1)
-        tip = elbow + l2 * unit(a1 + q[..., 1])
+        first, second = self.link_units(q)
+        elbow = self.base_array + l1 * first
+        tip = elbow + l2 * second
         return elbow, tip
+
+    def link_units(self, q: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """Unit vectors along both links, each shape (..., 2), for joint angles ``q`` (..., 2), rad."""
+        q = np.asarray(q, dtype=float)
+        a1 = self.heading + q[..., 0]
+        return unit(a1), unit(a1 + q[..., 1])
 
     def inverse(self, tip: FloatArray) -> FloatArray:
         """Joint angles placing the tip at ``tip`` on this arm's elbow branch.
@@ -133,13 +137,15 @@ class Arm:
         theta1 = wrap_angle(clockwise_angle(rel) - offset - self.heading)
         return np.stack([theta1, theta2], axis=-1)
 
-    def jacobian(self, q: FloatArray) -> FloatArray:
-        """Tip Jacobian ``d tip / d q``, shape (..., 2, 2) (rows x, y; columns joints)."""
-        q = np.asarray(q, dtype=float)
+    def jacobian(self, q: FloatArray, units: tuple[FloatArray, FloatArray] | None = None) -> FloatArray:
+        """Tip Jacobian ``d tip / d q``, shape (..., 2, 2) (rows x, y; columns joints).
+
+        ``units`` are :meth:`link_units` of ``q``, if the caller has them already.
+        """
+        first, second = self.link_units(q) if units is None else units
         l1, l2 = self.links
-        a1 = self.heading + q[..., 0]
-        d12 = l2 * unit_derivative(a1 + q[..., 1])
-        d1 = l1 * unit_derivative(a1) + d12
+        d12 = l2 * unit_derivative(second)
+        d1 = l1 * unit_derivative(first) + d12
         return np.stack([d1, d12], axis=-1)
 
     def link_segments(self, q: FloatArray) -> tuple[tuple[FloatArray, FloatArray], tuple[FloatArray, FloatArray]]:

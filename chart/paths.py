@@ -12,7 +12,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from coordchart.chart.arm import Arm, unit, wrap_angle
+from coordchart.chart.arm import Arm, wrap_angle
 from coordchart.chart.types import ArrayLike, FloatArray
 from numpy.typing import NDArray
 
@@ -45,16 +45,14 @@ class Piece:
         """Point, unit tangent and curvature vector at arc lengths ``u``, each shape (n, 2)."""
         u = np.asarray(u, dtype=float)
         heading = self.direction + self.curvature * u
-        tangent = np.stack([np.cos(heading), np.sin(heading)], axis=-1)
-        normal = np.stack([-np.sin(heading), np.cos(heading)], axis=-1)
+        cos, sin = np.cos(heading), np.sin(heading)
+        tangent = np.stack([cos, sin], axis=-1)
+        normal = np.stack([-sin, cos], axis=-1)
         if self.curvature == 0.0:
             offset = u[:, None] * tangent
         else:
             k = self.curvature
-            offset = (
-                np.stack([np.sin(heading) - np.sin(self.direction), np.cos(self.direction) - np.cos(heading)], axis=-1)
-                / k
-            )
+            offset = np.stack([sin - np.sin(self.direction), np.cos(self.direction) - cos], axis=-1) / k
         return np.asarray(self.start) + offset, tangent, self.curvature * normal
 
     def radius_range(self, centre: FloatArray) -> tuple[float, float]:
@@ -142,10 +140,12 @@ class CartesianPath:
         p = np.empty((s.size, 2))
         dp = np.empty((s.size, 2))
         ddp = np.empty((s.size, 2))
-        for k in np.unique(index):
-            mask = index == k
-            pk, tk, nk = self.pieces[k].evaluate(arc[mask] - self._breaks[k])
-            p[mask], dp[mask], ddp[mask] = pk, tk * self.length, nk * self.length**2
+        # Sorted parameters (the planner's grids) give each piece one stretch: slices copy much faster than masks.
+        ascending = bool(np.all(index[1:] >= index[:-1]))
+        for k in np.flatnonzero(np.bincount(index, minlength=len(self.pieces))):
+            at = slice(*np.searchsorted(index, [k, k + 1])) if ascending else index == k
+            pk, tk, nk = self.pieces[k].evaluate(arc[at] - self._breaks[k])
+            p[at], dp[at], ddp[at] = pk, tk * self.length, nk * self.length**2
         return p, dp, ddp
 
     def points(self, s: FloatArray) -> FloatArray:
@@ -340,11 +340,11 @@ class JointPath:
         s = np.clip(np.atleast_1d(np.asarray(s, dtype=float)), 0.0, 1.0)
         p, dp, ddp = self.path.evaluate(s)
         q = self._joints_at(s, p)
-        inv = _inverse_2x2(self.arm.jacobian(q))
+        first, second = units = self.arm.link_units(q)
+        inv = _inverse_2x2(self.arm.jacobian(q, units))
         dq = np.einsum("nij,nj->ni", inv, dp)
         l1, l2 = self.arm.links
-        a1 = self.arm.heading + q[:, 0]
-        centripetal = -l1 * unit(a1) * dq[:, :1] ** 2 - l2 * unit(a1 + q[:, 1]) * (dq[:, :1] + dq[:, 1:]) ** 2
+        centripetal = -l1 * first * dq[:, :1] ** 2 - l2 * second * (dq[:, :1] + dq[:, 1:]) ** 2
         ddq = np.einsum("nij,nj->ni", inv, ddp - centripetal)
         return q, dq, ddq
 
