@@ -341,12 +341,11 @@ class JointPath:
         p, dp, ddp = self.path.evaluate(s)
         q = self._joints_at(s, p)
         first, second = units = self.arm.link_units(q)
-        inv = _inverse_2x2(self.arm.jacobian(q, units))
-        dq = np.einsum("nij,nj->ni", inv, dp)
+        solve = _solver_2x2(self.arm.jacobian(q, units))
+        dq = solve(dp)
         l1, l2 = self.arm.links
         centripetal = -l1 * first * dq[:, :1] ** 2 - l2 * second * (dq[:, :1] + dq[:, 1:]) ** 2
-        ddq = np.einsum("nij,nj->ni", inv, ddp - centripetal)
-        return q, dq, ddq
+        return q, dq, solve(ddp - centripetal)
 
     def positions(self, s: ArrayLike) -> FloatArray:
         """``q(s)``, shape (n, 2), rad (no derivatives: the chart's hot path)."""
@@ -361,11 +360,16 @@ class JointPath:
         return q
 
 
-def _inverse_2x2(matrices: FloatArray) -> FloatArray:
-    """Inverses of 2 x 2 matrices, shape (n, 2, 2), by the adjugate (batched LAPACK is slower here)."""
+def _solver_2x2(matrices: FloatArray):
+    """``v (n, 2) -> M^-1 v`` for 2 x 2 matrices ``M`` (n, 2, 2), by the adjugate (batched LAPACK is slower here)."""
     a, b, c, d = matrices[:, 0, 0], matrices[:, 0, 1], matrices[:, 1, 0], matrices[:, 1, 1]
-    inverse = np.stack([np.stack([d, -b], axis=-1), np.stack([-c, a], axis=-1)], axis=-2)
-    return inverse / (a * d - b * c)[:, None, None]
+    determinant = a * d - b * c
+    rows = (d / determinant, -b / determinant), (-c / determinant, a / determinant)
+
+    def solve(v: FloatArray) -> FloatArray:
+        return np.stack([first * v[:, 0] + second * v[:, 1] for first, second in rows], axis=-1)
+
+    return solve
 
 
 def _point(p: FloatArray) -> tuple[float, float]:
