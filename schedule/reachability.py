@@ -352,12 +352,17 @@ def _scan_from(slope: FloatArray, offset: FloatArray, cap: FloatArray, start: fl
 
 def _recursion_by_steps(slope: FloatArray, offset: FloatArray, cap: FloatArray, start: float) -> FloatArray:
     """:func:`_recursion` from ``z_0 = start`` one step at a time, shape (M + 1,)."""
-    z = np.empty(len(cap) + 1)
-    current = z[0] = start
-    for k, (slopes, offsets, ceiling) in enumerate(zip(slope.tolist(), offset.tolist(), cap.tolist(), strict=True)):
-        current = max(min([ceiling] + [current * s + o for s, o in zip(slopes, offsets, strict=True)]), 0.0)
-        z[k + 1] = current
-    return z
+    values, current = [start], start
+    # Plain loops over Python floats: this recursion is sequential, and numpy's per-call cost would dominate.
+    for slopes, offsets, ceiling in zip(slope.tolist(), offset.tolist(), cap.tolist(), strict=True):
+        least = ceiling
+        for s, o in zip(slopes, offsets, strict=True):
+            value = current * s + o
+            if value < least:
+                least = value
+        current = 0.0 if 0.0 > least else least
+        values.append(current)
+    return np.array(values)
 
 
 def _affine_scan(a: FloatArray, b: FloatArray, start: float) -> FloatArray:
