@@ -173,14 +173,15 @@ class MonotoneCurve:
         """``sigma`` where ``s_arm`` first reaches each level in ``levels`` (inside (0, 1)), sorted."""
         sigma = np.linspace(0.0, 1.0, 4001)
         s = self.evaluate(sigma)[0][:, arm]
-        found = []
+        spline, found = self._splines[arm], []
         for level in levels:
             k = int(np.searchsorted(s, level, side="left"))
             if 0 < k < len(sigma):
                 lo, hi = sigma[k - 1], sigma[k]
                 for _ in range(50):
+                    # Inside (0, 1) evaluate's s is the spline's value clipped to [0, 1].
                     mid = 0.5 * (lo + hi)
-                    lo, hi = (mid, hi) if self.evaluate(mid)[0][0, arm] < level else (lo, mid)
+                    lo, hi = (mid, hi) if min(max(float(spline(mid)), 0.0), 1.0) < level else (lo, mid)
                 found.append(0.5 * (lo + hi))
         return np.unique(np.asarray(found, dtype=float))
 
