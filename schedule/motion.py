@@ -179,9 +179,10 @@ class MonotoneCurve:
             if 0 < k < len(sigma):
                 lo, hi = sigma[k - 1], sigma[k]
                 for _ in range(50):
-                    # Inside (0, 1) evaluate's s is the spline's value clipped to [0, 1].
+                    # Inside (0, 1) evaluate's s is the spline's value clipped to [0, 1]; an array of one, as
+                    # there, since numpy's scalar and array arithmetic may round differently.
                     mid = 0.5 * (lo + hi)
-                    lo, hi = (mid, hi) if min(max(float(spline(mid)), 0.0), 1.0) < level else (lo, mid)
+                    lo, hi = (mid, hi) if min(max(float(spline(np.array([mid]))[0]), 0.0), 1.0) < level else (lo, mid)
                 found.append(0.5 * (lo + hi))
         return np.unique(np.asarray(found, dtype=float))
 
