@@ -400,8 +400,9 @@ class TimeDomainNlp:
         jumps = sum(ca.sumsqr(ai[0, 1:] - ai[1, :-1]) for ai in a)
         objective = total + PENALTY * (ca.sum1(ca.sum2(excess)) + ca.sum2(deficit)) + JUMP_WEIGHT * jumps
         rows = _SiteRows(_time_domain_site(scenario), _time_domain_lookups(scenario, signed, n))
-        # Every row of the site function is imposed, except the speeds at the last share (the next interval's
-        # start: imposed twice the rows would be degenerate) and the clearance there (the next knot's is).
+        # Every row of the site function is imposed except at the last share, just before the next knot: its
+        # speeds there would repeat the next interval's first share's (degenerate rows), and its clearance is
+        # not looked up (:func:`_time_domain_lookups`); the exact verification covers what lies between.
         keep = np.ones((_TD_ROWS, shares, n), dtype=bool)
         keep[[*_TD_SPEED_ROWS, _TD_CLEARANCE_ROW], -1, :] = False
         linear = ca.vertcat(*(ca.vec(k.T) for k in kinematics))
@@ -564,8 +565,8 @@ def _time_domain_site(scenario: Scenario) -> _Site:
 
 
 def _time_domain_lookups(scenario: Scenario, signed: ca.Function, intervals: int) -> tuple[ca.Function, ...]:
-    """``Z (10, 4 N) -> data (22, 4 N)`` of :func:`_time_domain_site` at every site, to each order of
-    :func:`_lookup_orders`.
+    """``Z (10, S N) -> data (22, S N)`` of :func:`_time_domain_site` at every site (``S`` check shares), to
+    each order of :func:`_lookup_orders`.
 
     Sites are share-major (``share * N + interval``); the last share's sites have no clearance row, so
     their chart distance is not looked up.
@@ -634,16 +635,16 @@ class _SiteRows:
     of its rows weighted by their multipliers are small symbolic (SX)
     functions mapped over the sites, so the NLP's Jacobian is
     ``blockdiag(J_k) M`` and its Lagrangian Hessian ``M^T blockdiag(H_k) M``
-    plus the objective's. CasADi's own derivatives of the same rows, by AD
-    through the lookups, took two to three times as long to evaluate and to
-    build (time-domain NLP: Hessian 4.2 ms against 1.4 ms per call).
+    plus the objective's. CasADi's AD through the lookups took longer to
+    evaluate and to build (time-domain NLP per call: Hessian 2.8 against 1.4
+    ms, Jacobian 1.2 against 1.1 ms; build 0.12 against 0.07 s).
 
     Parameters
     ----------
     site : _Site
     lookups : tuple of casadi.Function
-        ``Z -> data`` at every site to order 0, 1 and 2 (:func:`_lookup_orders`): for the rows, their
-        Jacobian and the Hessian.
+        ``Z -> data`` at every site to order 0, 1 and 2, for the rows, their Jacobian and the Hessian
+        (as :func:`_time_domain_lookups` builds them from :func:`_lookup_orders`).
     """
 
     def __init__(self, site: _Site, lookups: tuple[ca.Function, ...]):

@@ -167,6 +167,36 @@ def test_time_domain_derivatives_are_casadis_ad_of_its_rows(name):
         assert np.allclose(assembled, hessian, rtol=1e-8, atol=1e-9 * np.abs(hessian).max())
 
 
+@pytest.mark.parametrize("name", ["corridor", "swap_c"])
+def test_time_domain_limit_rows_are_the_joint_kinematics(name):
+    """The time-domain NLP's limit rows against the exact joint path (``JointPath.evaluate``) on a law written
+    by hand: both arms at ``s = tau^2``, so ``ds/dtau = 2 tau`` and ``d2s/dtau2 = 2`` at every check point,
+    and each row plus ``T`` (or ``T^2``) is a joint's speed (or acceleration) over its limit."""
+    from coordchart.schedule.nlp import _TD_ARM_ROWS, _TD_ROWS, CHECK_SHARES, TimeDomainNlp
+
+    result = solved(name)
+    nlp = TimeDomainNlp(result.scenario, result.chart)
+    n, total = nlp.intervals, 1.3
+    shares = np.random.default_rng(3).uniform(0.5, 1.5, n)
+    shares /= shares.sum()
+    knots = np.concatenate([[0.0], np.cumsum(shares)])
+    core = np.concatenate([[total], knots**2, knots**2, 2 * knots, 2 * knots, np.full(4 * n, 2.0)])
+    rows = np.asarray(nlp._violations(core, shares)).reshape(_TD_ROWS, len(CHECK_SHARES), n)
+    for i, robot in enumerate(result.scenario.robots):
+        arm = robot.arm
+        for k, share in enumerate(CHECK_SHARES):
+            tau = knots[:-1] + share * shares
+            _, dq, ddq = robot.evaluate(tau**2)
+            speed = dq * (2 * tau)[:, None] / np.asarray(arm.velocity_limit)
+            accel = (ddq * (2 * tau)[:, None] ** 2 + 2 * dq) / np.asarray(arm.acceleration_limit)
+            block = rows[_TD_ARM_ROWS * i : _TD_ARM_ROWS * (i + 1), k].T  # accel +, accel -, speed +, speed -
+            scale = np.abs(accel).max()
+            assert np.allclose(block[:, 0:2] + total**2, accel, atol=2e-3 * scale)
+            assert np.allclose(block[:, 2:4] + total**2, -accel, atol=2e-3 * scale)
+            assert np.allclose(block[:, 4:6] + total, speed, atol=2e-3 * np.abs(speed).max())
+            assert np.allclose(block[:, 6:8] + total, -speed, atol=2e-3 * np.abs(speed).max())
+
+
 def test_time_domain_curve_stays_off_the_exhaustively_sampled_chart():
     """The time-domain NLP's timed curve against brute-force geometry on 20,001 of its own points."""
     result = solved("corridor")
