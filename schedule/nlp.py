@@ -267,7 +267,7 @@ TIME_ITERATIONS = 150
 #: both joints, each both ways, then the chart distance.
 _TD_ARM_ROWS = 8
 _TD_ROWS = 2 * _TD_ARM_ROWS + 1
-_TD_SPEED_ROWS = [4, 5, 6, 7, 12, 13, 14, 15]
+_TD_SPEED_ROWS = [arm * _TD_ARM_ROWS + row for arm in range(2) for row in range(4, 8)]
 _TD_CLEARANCE_ROW = 16
 #: IPOPT options of the time-domain solves after the first. Each starts from the last solution and its
 #: multipliers with a smaller margin, which relaxes the problem: that point is feasible and nearly optimal, so
@@ -406,8 +406,9 @@ class TimeDomainNlp:
         keep = np.ones((_TD_ROWS, shares, n), dtype=bool)
         keep[[*_TD_SPEED_ROWS, _TD_CLEARANCE_ROW], -1, :] = False
         linear = ca.vertcat(*(ca.vec(k.T) for k in kinematics))
-        problem, functions = rows.problem(x, w.T, objective, linear, ca.horzcat(*sites), keep.reshape(_TD_ROWS, -1))
-        self._violations, self._kept = rows.values(x, w.T, core, ca.horzcat(*sites)), keep
+        coordinates, imposed = ca.horzcat(*sites), keep.reshape(_TD_ROWS, -1)
+        problem, functions = rows.problem(x, w.T, objective, linear, coordinates, imposed)
+        self._violations, self._kept = rows.values(x, w.T, core, coordinates), keep
         options: dict[str, Any] = {
             "print_time": False,
             "ipopt.sb": "yes",
@@ -424,7 +425,8 @@ class TimeDomainNlp:
             ca.nlpsol("time_domain", "ipopt", problem, options),
             ca.nlpsol("time_domain_warm", "ipopt", problem, options | WARM_START),
         )
-        return solvers, rows.bounds, rows.clearance_rows
+        lbg, ubg, clearance_rows = rows.bounds(linear.shape[0], imposed)
+        return solvers, (lbg, ubg), clearance_rows
 
     def solve(self, warm_start: Motion, margins: tuple[float, ...]) -> list[ArmTimeLaws]:
         """Solve from a schedule for each chart-distance margin in turn (units of s), each from the last.
@@ -656,12 +658,9 @@ class _SiteRows:
         self._jacobian = ca.Function("site_jacobian", [z, reference, data], [rows, ca.jacobian(rows, z)])
         weighted = ca.hessian(ca.dot(weights, rows), z)[0]
         self._hessian = ca.Function("site_hessian", [z, reference, data, weights], [weighted])
-        self.bounds: tuple[FloatArray, FloatArray] = (np.empty(0), np.empty(0))
-        self.clearance_rows: IntArray = np.empty(0, dtype=int)
 
     def problem(self, x, p, objective, linear, sites, keep: np.ndarray) -> tuple[dict, dict]:
-        """The ``nlpsol`` problem and its ``jac_g`` and ``hess_lag`` options; sets :attr:`bounds` and
-        :attr:`clearance_rows` (indices into ``g``).
+        """The ``nlpsol`` problem and its ``jac_g`` and ``hess_lag`` options.
 
         Parameters
         ----------
@@ -704,15 +703,22 @@ class _SiteRows:
         lagrangian = ca.triu(ca.mtimes(M.T, ca.mtimes(B, M)) + lam_f * objective_hessian)
         names = ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"]
         hess_lag = ca.Function("nlp_hess_l", [X, P, lam_f, lam_g], [lagrangian], *names)
-        zeros = np.zeros(n_linear)
-        self.bounds = (
+        return {"x": X, "p": P, "f": f, "g": g}, {"jac_g": jac_g, "hess_lag": hess_lag}
+
+    def bounds(self, n_linear: int, keep: np.ndarray) -> tuple[FloatArray, FloatArray, IntArray]:
+        """Lower and upper bounds of :meth:`problem`'s ``g``, and its clearance rows (indices into ``g``).
+
+        ``n_linear`` and ``keep`` are :meth:`problem`'s: the number of linear rows, and the site rows imposed.
+        """
+        chosen, zeros = np.flatnonzero(keep.T), np.zeros(n_linear)
+        count = keep.shape[1]
+        is_clearance = np.zeros((count, self._site.lower.size), dtype=bool)
+        is_clearance[:, list(self._site.clearance)] = True
+        return (
             np.concatenate([zeros, np.tile(self._site.lower, count)[chosen]]),
             np.concatenate([zeros, np.tile(self._site.upper, count)[chosen]]),
+            n_linear + np.flatnonzero(is_clearance.ravel()[chosen]),
         )
-        is_clearance = np.zeros((count, width), dtype=bool)
-        is_clearance[:, list(self._site.clearance)] = True
-        self.clearance_rows = n_linear + np.flatnonzero(is_clearance.ravel()[chosen])
-        return {"x": X, "p": P, "f": f, "g": g}, {"jac_g": jac_g, "hess_lag": hess_lag}
 
     def values(self, x, p, core, sites) -> ca.Function:
         """``(core, p) -> site rows (R, K)`` with every variable of ``x`` after ``core`` (the slacks) at 0."""
