@@ -264,11 +264,11 @@ MOVED = 1e-9
 #: IPOPT iteration cap of the time-domain NLP.
 TIME_ITERATIONS = 150
 #: Rows of the time-domain NLP per site (an interval's check point): per arm the accelerations and the speeds of
-#: both joints, each both ways, then the chart distance.
+#: both joints, each both ways (the speeds the second half), then the chart distance.
 _TD_ARM_ROWS = 8
-_TD_ROWS = 2 * _TD_ARM_ROWS + 1
-_TD_SPEED_ROWS = [arm * _TD_ARM_ROWS + row for arm in range(2) for row in range(4, 8)]
-_TD_CLEARANCE_ROW = 16
+_TD_CLEARANCE_ROW = 2 * _TD_ARM_ROWS
+_TD_ROWS = _TD_CLEARANCE_ROW + 1
+_TD_SPEED_ROWS = [arm * _TD_ARM_ROWS + row for arm in range(2) for row in range(_TD_ARM_ROWS // 2, _TD_ARM_ROWS)]
 #: IPOPT options of the time-domain solves after the first. Each starts from the last solution and its
 #: multipliers with a smaller margin, which relaxes the problem: that point is feasible and nearly optimal, so
 #: it is pushed barely off its bounds and the barrier starts small (a cold start took ~60 iterations, this ~12).
