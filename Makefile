@@ -1,12 +1,14 @@
-# coordchart: `make demo` and `make test` work on a fresh machine with Python 3.11 and make.
+# coordchart: `make demo` and `make test` work on a fresh machine with Python 3.11+ and make.
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 TEST_STAMP := $(VENV)/.installed-test
 OUT ?= out/demo
+# Everything ruff checks and formats; mypy checks the package as configured in pyproject.toml.
+SOURCES := __init__.py __main__.py errors.py version.py chart schedule tests examples docs
 
-.PHONY: demo test lint bench pictures clean
+.PHONY: demo test test-fast lint docs bench bench-study pictures clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -17,27 +19,28 @@ $(STAMP): pyproject.toml | $(BIN)/python
 	touch $@
 
 $(TEST_STAMP): pyproject.toml | $(BIN)/python
-	$(BIN)/python -m pip install --quiet --quiet -e ".[test]"
+	$(BIN)/python -m pip install --quiet --quiet -e ".[test,docs]"
 	$(BIN)/python -m ipykernel install --sys-prefix --name python3 >/dev/null
 	touch $(STAMP) $@
 
 demo: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/coordchart solve --out $(OUT)
 
-# mypy cannot follow the editable install's package-dir mapping, so it checks a tree of links laid
-# out as the installed package (coordchart/chart -> chart, coordchart/schedule -> schedule).
-TYPECHECK := build/typecheck
-
-test: lint
+test: lint docs
 	MPLBACKEND=Agg $(BIN)/python -m pytest -q
 
+# The edit loop: everything but the tests marked slow (whole-suite solves, notebooks, examples).
+test-fast: $(TEST_STAMP)
+	MPLBACKEND=Agg $(BIN)/python -m pytest -q -m "not slow"
+
 lint: $(TEST_STAMP)
-	$(BIN)/ruff check coordchart chart schedule tests examples docs
-	$(BIN)/ruff format --check coordchart chart schedule tests examples docs
-	rm -rf $(TYPECHECK) && mkdir -p $(TYPECHECK)/coordchart
-	ln -s $(CURDIR)/coordchart/__init__.py $(CURDIR)/coordchart/__main__.py $(CURDIR)/coordchart/py.typed $(TYPECHECK)/coordchart/
-	ln -s $(CURDIR)/chart $(CURDIR)/schedule $(TYPECHECK)/coordchart/
-	cd $(TYPECHECK) && $(CURDIR)/$(BIN)/mypy --config-file $(CURDIR)/pyproject.toml -p coordchart
+	$(BIN)/ruff check $(SOURCES)
+	$(BIN)/ruff format --check $(SOURCES)
+	$(BIN)/mypy
+	$(BIN)/lint-imports
+
+docs: $(TEST_STAMP)
+	$(BIN)/mkdocs build --strict --quiet
 
 pictures: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/python docs/make_pictures.py
@@ -45,9 +48,8 @@ pictures: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python -m coordchart.schedule.bench
 
-clean:
-	rm -rf $(VENV) out
-
-.PHONY: bench-study
 bench-study: $(STAMP)
-	$(BIN)/python -m coordchart.schedule.study_bench
+	$(BIN)/python -m coordchart.schedule.study.bench
+
+clean:
+	rm -rf $(VENV) out site notebooks/out

@@ -3,11 +3,11 @@
 numpy only; plotting lives in :mod:`coordchart.chart.plot` and imports matplotlib lazily.
 """
 
-from coordchart.chart.arm import Arm
-from coordchart.chart.coordination import Connectivity, CoordinationChart, build_chart, monotone_reachable
-from coordchart.chart.errors import CoordChartError, NoCoordinationError, PlanningError, ScenarioError, ScenarioWarning
-from coordchart.chart.paths import CartesianPath, JointPath, arc_path, line_path, polyline_path
-from coordchart.chart.scenario import (
+from ..errors import CoordChartError, NoCoordinationError, PlanningError, ScenarioError, ScenarioWarning
+from .arm import Arm
+from .coordination import Connectivity, CoordinationChart, build_chart, monotone_reachable
+from .paths import CartesianPath, JointPath, arc_path, line_path, polyline_path
+from .scenario import (
     Scenario,
     bundled_scenario_path,
     bundled_scenarios,
@@ -15,7 +15,7 @@ from coordchart.chart.scenario import (
     load_scenario,
     parse_scenario,
 )
-from coordchart.chart.virtual import (
+from .virtual import (
     Obstacle,
     PointVirtualObstacle,
     VirtualObstacle,

@@ -14,7 +14,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from coordchart.chart.types import ArrayLike, FloatArray
+
+from .types import ArrayLike, FloatArray
 
 
 def unit(angle: ArrayLike) -> FloatArray:
@@ -54,7 +55,8 @@ class Arm:
     velocity_limit, acceleration_limit : tuple of float
         Per joint, rad/s and rad/s^2.
     jerk_limit : tuple of float or None
-        Optional per joint, rad/s^3: when given, the exported motion is jerk-limited (:mod:`coordchart.schedule.jerk`).
+        Optional per joint, rad/s^3: when given, the exported motion is jerk-limited
+        (:mod:`coordchart.schedule.planning.jerk`).
     joint_limits : tuple of (lo, hi) pairs or None
         Optional position limits per joint, rad.
     joint_names : tuple of str

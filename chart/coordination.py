@@ -22,10 +22,11 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from coordchart.chart.scenario import Scenario
-from coordchart.chart.types import BoolArray, FloatArray
-from coordchart.chart.virtual import Obstacle, VirtualObstacle, links_obstacle
 from numpy.typing import NDArray
+
+from .scenario import Scenario
+from .types import BoolArray, FloatArray
+from .virtual import Obstacle, VirtualObstacle, links_obstacle
 
 #: Interval ends are bisected to this width in s2.
 END_TOLERANCE = 1e-9

@@ -8,8 +8,9 @@ scenario's length unit.
 from __future__ import annotations
 
 import numpy as np
-from coordchart.chart.types import FloatArray
 from numpy.typing import NDArray
+
+from .types import FloatArray
 
 
 def point_segment_distance(p: FloatArray, a: FloatArray, b: FloatArray) -> FloatArray:

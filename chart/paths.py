@@ -12,9 +12,10 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from coordchart.chart.arm import Arm, wrap_angle
-from coordchart.chart.types import ArrayLike, FloatArray
 from numpy.typing import NDArray
+
+from .arm import Arm, wrap_angle
+from .types import ArrayLike, FloatArray
 
 #: Turning angles below this (rad) are no corner: the points are collinear.
 COLLINEAR_TURN = 1e-9

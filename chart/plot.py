@@ -11,10 +11,11 @@ import textwrap
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from coordchart.chart.coordination import CoordinationChart
-from coordchart.chart.scenario import Scenario
-from coordchart.chart.types import FloatArray
-from coordchart.chart.virtual import Obstacle, VirtualObstacle, point_virtual_obstacle
+
+from .coordination import CoordinationChart
+from .scenario import Scenario
+from .types import FloatArray
+from .virtual import Obstacle, VirtualObstacle, point_virtual_obstacle
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes

@@ -2,7 +2,7 @@
 
 :func:`load_scenario` reads and validates a file; :func:`parse_scenario` does
 the same for an already-parsed mapping. Every problem raises
-:class:`~coordchart.chart.errors.ScenarioError` with one sentence naming the robot, the
+:class:`~coordchart.errors.ScenarioError` with one sentence naming the robot, the
 key and the value.
 """
 
@@ -19,11 +19,12 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from coordchart.chart.arm import Arm
-from coordchart.chart.errors import ScenarioError, ScenarioWarning
-from coordchart.chart.paths import CartesianPath, JointPath, arc_path, line_path, polyline_path
-from coordchart.chart.types import ArrayLike, FloatArray
-from coordchart.chart.virtual import (
+
+from ..errors import ScenarioError, ScenarioWarning
+from .arm import Arm
+from .paths import CartesianPath, JointPath, arc_path, line_path, polyline_path
+from .types import ArrayLike, FloatArray
+from .virtual import (
     Obstacle,
     VirtualObstacle,
     disc_obstacle,
@@ -51,6 +52,9 @@ PATH_KEYS = {"line": {"start", "end"}, "arc": {"start", "via", "end"}, "polyline
 OBSTACLE_KEYS = {"point": {"at"}, "segment": {"start", "end"}, "polygon": {"points"}, "disc": {"centre", "radius"}}
 #: Samples of ``s`` used to check joint limits and static obstacles along a path.
 CHECK_SAMPLES = 2001
+#: Link-surface gaps within this share of the longer arm's reach of zero count as touching, not as a
+#: collision (:attr:`Scenario.contact_tolerance`).
+CONTACT_TOLERANCE_PER_REACH = 1e-9
 #: Largest scenario file read, bytes (1 MiB). Scenarios take a few kB; the cap refuses devices
 #: such as /dev/zero and runaway files before they fill the memory.
 MAX_FILE_BYTES = 2**20
@@ -97,6 +101,18 @@ class Scenario:
     def safe_distance(self) -> float:
         """Least allowed distance between link centre lines: both radii plus the clearance."""
         return self.arms[0].radius + self.arms[1].radius + self.clearance
+
+    @property
+    def contact_tolerance(self) -> float:
+        """Link-surface gaps within this of zero count as touching, length unit.
+
+        :data:`CONTACT_TOLERANCE_PER_REACH` of the longer arm's reach
+        (``l1 + l2``): far above the round-off of the link geometry (about
+        1e-15 of the reach) and far below the standoff every returned schedule
+        keeps (1e-5 of the reach at most), so whether arms at rest touch or
+        collide never depends on the last bits of the arithmetic.
+        """
+        return CONTACT_TOLERANCE_PER_REACH * max(sum(arm.links) for arm in self.arms)
 
     def margin(self, s1: ArrayLike, s2: ArrayLike) -> FloatArray:
         """Signed gap between link surfaces minus the clearance at ``(s1, s2)`` (broadcast), length unit.
@@ -305,7 +321,7 @@ def _check_obstacles(robot: JointPath, obstacles: tuple[Obstacle, ...]) -> None:
 def _check_ends(scenario: Scenario) -> None:
     for label, s in (("start (s1, s2) = (0, 0)", 0.0), ("goal (s1, s2) = (1, 1)", 1.0)):
         margin = float(scenario.margin(s, s))
-        if margin < 0.0:
+        if margin < -scenario.contact_tolerance:
             gap = margin + scenario.clearance
             apart = f"are {gap:.4g} apart" if gap >= 0.0 else f"overlap by {-gap:.4g}"
             raise ScenarioError(

@@ -13,10 +13,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from coordchart.chart.arm import Arm, unit
-from coordchart.chart.geometry import point_segment_distance, signed_segment_distance
-from coordchart.chart.types import ArrayLike, FloatArray
 from numpy.typing import NDArray
+
+from .arm import Arm, unit
+from .geometry import point_segment_distance, signed_segment_distance
+from .types import ArrayLike, FloatArray
 
 
 @dataclass(frozen=True)

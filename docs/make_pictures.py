@@ -10,8 +10,8 @@ from pathlib import Path
 
 from coordchart.chart import bundled_scenario_path, load_scenario
 from coordchart.schedule import solve
-from coordchart.schedule.animate import draw_frame
-from coordchart.schedule.export import commit_all, figure_writer
+from coordchart.schedule.io.files import commit_all, figure_writer
+from coordchart.schedule.report.animation import draw_frame
 
 HERE = Path(__file__).parent
 

@@ -3,7 +3,7 @@
 import sys
 
 from coordchart.chart import bundled_scenario_path
-from coordchart.schedule.cli import main
+from coordchart.schedule.cli.main import main
 
 if __name__ == "__main__":
     scenario = sys.argv[1] if len(sys.argv) > 1 else str(bundled_scenario_path("swap_c"))

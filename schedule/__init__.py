@@ -5,11 +5,15 @@
 >>> result.duration, result.method  # doctest: +SKIP
 """
 
-from coordchart.chart.errors import NoCoordinationError, PlanningError, ScenarioError
-from coordchart.schedule.motion import CurveMotion, IndependentMotion, MonotoneCurve, QuadraticCurve, Trajectory
-from coordchart.schedule.result import Candidate, Result
-from coordchart.schedule.solve import solve
-from coordchart.schedule.verify import Verification, verify_trajectory
+from ..errors import NoCoordinationError, PlanningError, ScenarioError
+from .checking.verify import verify_trajectory
+from .model.candidate import Candidate
+from .model.curves import MonotoneCurve, QuadraticCurve
+from .model.motion import CurveMotion, IndependentMotion
+from .model.trajectory import Trajectory
+from .model.verification import Verification
+from .pipeline.solve import solve
+from .report.result import Result
 
 __all__ = [
     "Candidate",

@@ -5,18 +5,60 @@ Speed is measured here, never asserted in tests.
 
 from __future__ import annotations
 
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ..chart.scenario import load_scenario
+from ..chart.types import FloatArray
+
+if TYPE_CHECKING:
+    from .report.result import Result
 import argparse
 import statistics
 import subprocess
 import sys
 import tempfile
 import time
-from pathlib import Path
 
-from coordchart.chart.scenario import bundled_scenario_path, bundled_scenarios, load_scenario
-from coordchart.schedule.best_known import BEST_KNOWN
-from coordchart.schedule.result import Result
-from coordchart.schedule.solve import solve
+from ..chart.scenario import bundled_scenario_path, bundled_scenarios
+from .best_known import BEST_KNOWN
+from .execution.handshakes import handshakes
+from .execution.plan import handshake_plan
+from .execution.practice import practice
+from .execution.replay import Faults, replay
+from .pipeline.solve import solve
+from .report.result import Result
+
+
+def execution_row(result: Result) -> str:
+    """One ``make bench`` row: the plan, its margin, and its cycle times replayed with handshakes, as the
+    handshake plan (:func:`handshake_plan`) and as practice.
+
+    Each runs on time and with either arm 100 ms late; practice is :func:`practice`. Every cycle time is
+    followed by its cost over the minimum-time plan, ms; the handshake plan's on-time run also by its cost
+    over the handshake plan itself and its waits.
+    """
+    faults = Faults(np.array([[0.0, 0.0], [0.1, 0.0], [0.0, 0.1]]), np.ones((3, 2)), np.zeros((3, 2, 0, 2)))
+    motion = result.best.motion
+    conditions = handshakes(result.chart, motion)
+    guarded = replay(result.scenario, motion, faults, conditions).cycle_time
+    ready = handshake_plan(result.scenario, result.chart, motion)
+    planned = replay(result.scenario, ready.motion, faults, ready.conditions)
+    own, rule = practice(result.scenario, result.chart)
+    baseline = replay(result.scenario, own, faults, rule).cycle_time
+
+    def cells(values: FloatArray) -> str:
+        return " | ".join(f"{v:.4f} ({1000 * (v - motion.duration):+.0f})" for v in values)
+
+    itself = f"{1000 * (planned.cycle_time[0] - ready.motion.duration):+.0f} ms, {planned.waits[0].sum():.3f} s"
+    return (
+        f"| {result.scenario.name} | {motion.duration:.4f} | {1000 * result.timing_margin:.4f} | {len(conditions)} "
+        f"| {cells(guarded)} | {ready.motion.duration:.4f} | {itself} | {cells(planned.cycle_time)} "
+        f"| {cells(baseline)} |"
+    )
+
 
 #: The bundled scenarios that have a schedule (``deadlock`` has none by design).
 FEASIBLE = tuple(name for name in bundled_scenarios() if name != "deadlock")
@@ -83,7 +125,7 @@ def _process_wall(argv: list[str], runs: int) -> float:
 
 def _start_up(runs: int) -> None:
     """Start-up: the whole ``check`` process, and ``solve --no-figures`` above the solve itself (default scenario)."""
-    from coordchart.chart.scenario import default_scenario_path
+    from ..chart.scenario import default_scenario_path
 
     scenario = load_scenario(default_scenario_path())
     solves = []
@@ -158,7 +200,6 @@ def _nlp_row(result: Result) -> str:
 
 def _execution_table() -> None:
     """Cycle times replayed with handshakes against the interlock baseline: on time and with one arm 100 ms late."""
-    from coordchart.schedule.execution import execution_row
 
     print()
     print(

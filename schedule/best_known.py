@@ -20,7 +20,6 @@ BEST_KNOWN: dict[str, tuple[float, str]] = {
     "transit_b": (0.9819, "minimum delay"),
     "transit_c": (1.0594, "minimum delay"),
 }
-
 #: Scenario -> each arm's converged time-optimal duration alone, s.
 ARM_OPTIMA: dict[str, tuple[float, float]] = {
     "corridor": (1.1327, 0.7762),

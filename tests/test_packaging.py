@@ -9,15 +9,15 @@ import sys
 import zipfile
 from pathlib import Path
 
-import pytest
-
 import coordchart
-
-ROOT = Path(__file__).resolve().parents[1]
-
+import pytest
+from support.cells import ROOT
 
 #: What the distribution is built from (a copy, so that no earlier build/ folder can leak into it).
-SOURCES = ("pyproject.toml", "README.md", "coordchart", "chart", "schedule")
+SOURCES = (
+    *("pyproject.toml", "README.md", "__init__.py", "__main__.py", "py.typed", "errors.py", "version.py"),
+    *("chart", "schedule"),
+)
 
 
 @pytest.fixture(scope="module")
@@ -43,15 +43,15 @@ def test_the_wheel_installs_nothing_but_coordchart(wheel: Path):
         "coordchart/__init__.py",
         "coordchart/__main__.py",
         "coordchart/py.typed",
-        "coordchart/chart/py.typed",
         "coordchart/chart/scenario.py",
         "coordchart/chart/scenarios/swap_b.toml",
-        "coordchart/schedule/py.typed",
-        "coordchart/schedule/cli.py",
+        "coordchart/errors.py",
+        "coordchart/schedule/cli/main.py",
+        "coordchart/schedule/planning/nlp/time_domain.py",
     ):
         assert expected in names
     entry_points = zipfile.ZipFile(wheel).read(f"coordchart-{coordchart.__version__}.dist-info/entry_points.txt")
-    assert b"coordchart = coordchart.schedule.cli:main" in entry_points
+    assert b"coordchart = coordchart.schedule.cli.main:main" in entry_points
 
 
 def test_the_installed_wheel_runs_from_anywhere(wheel: Path, tmp_path: Path):
@@ -83,19 +83,19 @@ def test_the_installed_wheel_runs_from_anywhere(wheel: Path, tmp_path: Path):
 
 
 def test_one_import_exposes_the_api():
-    from coordchart.chart.errors import NoCoordinationError
+    from coordchart.errors import NoCoordinationError
 
     assert coordchart.NoCoordinationError is NoCoordinationError
     scenario = coordchart.load_scenario(coordchart.bundled_scenario_path("swap_b"))
     assert isinstance(scenario, coordchart.Scenario)
-    assert coordchart.solve.__module__ == "coordchart.schedule.solve"
+    assert coordchart.solve.__module__ == "coordchart.schedule.pipeline.solve"
     assert set(coordchart.__all__) <= set(dir(coordchart))
     with pytest.raises(AttributeError, match="no attribute 'nothing'"):
         coordchart.nothing  # noqa: B018
 
 
 def test_version_on_the_command_line():
-    for command in (["-m", "coordchart", "--version"], ["-m", "coordchart.schedule.cli", "--version"]):
+    for command in (["-m", "coordchart", "--version"], ["-m", "coordchart.schedule.cli.main", "--version"]):
         shown = subprocess.run([sys.executable, *command], capture_output=True, text=True, check=True)
         assert shown.stdout.strip() == f"coordchart {coordchart.__version__}"
     assert coordchart.__version__ != "unknown"

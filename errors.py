@@ -1,0 +1,30 @@
+"""Exception hierarchy of coordchart, importable from every layer.
+
+One root, :class:`CoordChartError`; each subclass also derives from the
+matching built-in so that callers who only know ``ValueError`` still catch it.
+"""
+
+from __future__ import annotations
+
+
+class CoordChartError(Exception):
+    """Root of every error raised on purpose by coordchart."""
+
+
+class ScenarioError(CoordChartError, ValueError):
+    """The scenario is invalid: a key, a value, reach, limits or a collision.
+
+    The message is one sentence naming the robot, the key and the value.
+    """
+
+
+class ScenarioWarning(UserWarning):
+    """The scenario is valid but a value looks like a mistake (a heading in degrees)."""
+
+
+class NoCoordinationError(CoordChartError, RuntimeError):
+    """The scenario is valid but no monotone collision-free coordination exists."""
+
+
+class PlanningError(CoordChartError, RuntimeError):
+    """A planning stage failed to produce any verified schedule."""

@@ -1,0 +1,1 @@
+"""The ``coordchart`` command line: ``check``, ``chart``, ``solve``, ``replay`` and ``study``."""

@@ -1,0 +1,307 @@
+"""The ``coordchart`` command line: ``solve``, ``chart``, ``check`` and ``replay`` (see SCENARIO.md).
+
+Exit status: 0 success; 2 invalid scenario (or option); 3 no monotone collision-free
+coordination exists; 1 planning failed otherwise, the outputs cannot be written, or an internal error;
+130 interrupted. Errors are one sentence on stderr, never a traceback, and no output file of a failed
+run is written: every output of a run goes through one atomic commit.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import warnings
+from pathlib import Path
+from typing import Any
+
+from ...chart.scenario import Scenario, default_scenario_path, load_scenario
+from ...errors import CoordChartError, NoCoordinationError, ScenarioError
+
+EXIT_INVALID = 2
+EXIT_NO_COORDINATION = 3
+EXIT_PLANNING = 1
+EXIT_INTERRUPTED = 130
+#: Outputs ``solve`` writes only when asked; those a run does not write are removed with its commit.
+OPTIONAL_OUTPUTS = ("chart.png", "joints.png", "animation.gif", "handshakes.json", "trajectory_smooth.csv")
+
+
+class _Version(argparse.Action):
+    """``--version``: the installed version, looked up only when asked (it costs start-up)."""
+
+    def __init__(self, option_strings: list[str], dest: str, **kwargs: Any) -> None:
+        super().__init__(option_strings, dest, nargs=0, help="show the version and exit")
+
+    def __call__(self, parser: argparse.ArgumentParser, *args: Any) -> None:
+        from ... import __version__
+
+        print(f"coordchart {__version__}")
+        parser.exit()
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="coordchart", description=__doc__.splitlines()[0])
+    parser.add_argument("--version", action=_Version)
+    commands = parser.add_subparsers(dest="command", required=True)
+    for name, text in (
+        ("solve", "plan the minimum-time collision-free coordination"),
+        ("chart", "write the coordination chart"),
+        ("check", "validate a scenario without planning"),
+    ):
+        command = commands.add_parser(name, help=text, description=text)
+        command.add_argument(
+            "scenario", nargs="?", type=Path, help="scenario TOML file (default: the built-in default scenario)"
+        )
+        if name != "check":
+            command.add_argument("--out", type=Path, required=True, help="output folder")
+            command.add_argument("--no-figures", action="store_true", help="write no PNG figures")
+        if name == "solve":
+            command.add_argument("--dt", type=float, default=1e-3, help="sample step of trajectory.csv, s")
+            command.add_argument("--animate", action="store_true", help="also write animation.gif")
+            command.add_argument("--handshakes", action="store_true", help="also write handshakes.json")
+            command.add_argument("--handshake-plan", action="store_true", help=HANDSHAKE_PLAN_HELP)
+            command.add_argument(
+                "--smooth",
+                action="store_true",
+                help="also write trajectory_smooth.csv, jerk-limited (the scenario's jerk_limit, or each joint's "
+                "acceleration limit over 50 ms)",
+            )
+            command.add_argument(
+                "--ros",
+                type=Path,
+                metavar="DIR",
+                help="also write DIR/robot1.yaml, DIR/robot2.yaml (trajectory_msgs/JointTrajectory) and the "
+                "rosbag2 DIR/bag (needs the ros extra)",
+            )
+    _add_replay(commands)
+    _add_study_parser(commands)
+    return parser
+
+
+#: The ``coordchart replay`` fault flags: the fields after ``robotN:`` and what they are.
+FAULT_FLAGS = {"delay": ("SECONDS", "late start"), "pause": ("AT:FOR", "pause"), "slow": ("SHARE", "share of speed")}
+
+
+def parse_fault(flag: str, text: str) -> tuple[int, tuple[float, ...]]:
+    """One ``coordchart replay`` fault: ``--delay robot2:0.2``, ``--pause robot1:0.4:0.1``, ``--slow robot2:0.7``.
+
+    Returns the arm (0 or 1) and the numbers: the late start (s); the pause's
+    start time since the cycle began and its length (s); the share of speed.
+
+    Raises
+    ------
+    ValueError
+        One sentence naming the flag and the value.
+    """
+    fields, meaning = FAULT_FLAGS[flag]
+    robot, *parts = text.split(":")
+    try:
+        numbers = tuple(float(part) for part in parts)
+    except ValueError:
+        numbers = ()
+    valid = robot in ("robot1", "robot2") and len(numbers) == fields.count(":") + 1
+    valid = valid and all(math.isfinite(v) for v in numbers)
+    valid = valid and (0.0 < numbers[0] <= 1.0 if flag == "slow" else min(numbers) >= 0.0)
+    if not valid:
+        rule = "in (0, 1]" if flag == "slow" else "seconds >= 0"
+        raise ValueError(f"--{flag} must be robot1:{fields} or robot2:{fields} ({meaning}, {rule}), got {text!r}")
+    return int(robot[-1]) - 1, numbers
+
+
+def _fault(flag: str):
+    """The argparse type of one ``replay`` fault flag (a one-sentence error naming the flag and the value)."""
+
+    def parse(text: str) -> tuple[int, tuple[float, ...]]:
+        try:
+            return parse_fault(flag, text)
+        except ValueError as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from None
+
+    return parse
+
+
+HANDSHAKE_PLAN_HELP = (
+    "plan for handshakes: trajectory.csv is the fastest schedule as run with its handshakes on time "
+    "(safe whatever the timing, it never waits for one on time; the next fastest one's if that plan fails "
+    "verification); implies --handshakes"
+)
+
+
+def _add_replay(commands) -> None:
+    """``replay``: solve, then run the schedule under timing faults (timed, or with handshakes)."""
+    text = "replay the solved schedule under timing faults and write the replayed trajectory.csv"
+    command = commands.add_parser("replay", help=text, description=text)
+    command.add_argument(
+        "scenario", nargs="?", type=Path, help="scenario TOML file (default: the built-in default scenario)"
+    )
+    command.add_argument("--out", type=Path, required=True, help="output folder")
+    examples = {"delay": "robot2:0.2", "pause": "robot1:0.4:0.1 (at 0.4 s, for 0.1 s)", "slow": "robot2:0.7"}
+    for flag, (fields, meaning) in FAULT_FLAGS.items():
+        command.add_argument(
+            f"--{flag}",
+            action="append",
+            default=[],
+            type=_fault(flag),
+            metavar=f"ROBOT:{fields}",
+            help=f"{meaning}, e.g. {examples[flag]}; repeatable",
+        )
+    command.add_argument("--handshakes", action="store_true", help="stop at the handshakes' wait points when needed")
+    command.add_argument("--handshake-plan", action="store_true", help="replay the handshake plan (see solve)")
+
+
+def _add_study_parser(commands) -> None:
+    text = "solve every case of a study (a scenario with keys varied); resumable"
+    command = commands.add_parser("study", help=text, description=text)
+    command.add_argument("study", type=Path, help="study TOML file")
+    command.add_argument("--out", type=Path, required=True, help="output folder (cases/, results.parquet, ...)")
+    command.add_argument("--workers", type=int, default=None, help="local worker processes (default: CPU count)")
+    command.add_argument("--scheduler", default=None, help="Dask scheduler address, tcp://HOST:PORT")
+    command.add_argument("--no-figures", action="store_true", help="write no PNG figures")
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the command line; returns the exit status."""
+    # Warnings (a heading in degrees, say) as one line of their own, not Python's source path and code line;
+    # restored on return, so that a caller's own warning display stays as it was.
+    with warnings.catch_warnings():
+        warnings.showwarning = _show_warning
+        return _run(argv)
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    print(f"coordchart: warning: {message}", file=sys.stderr)
+
+
+def _run(argv: list[str] | None) -> int:
+    args = _parser().parse_args(argv)
+    if args.command == "study":
+        from ..study.command import run
+
+        return run(args)
+    if args.command == "solve":
+        from ..model.trajectory import check_dt
+
+        try:
+            check_dt(args.dt)
+        except ScenarioError as exc:
+            return _fail(EXIT_INVALID, str(exc))
+        if args.ros is not None:
+            from ..io.ros import require_rosbags
+
+            try:
+                require_rosbags()
+            except ImportError as exc:
+                return _fail(EXIT_INVALID, str(exc))
+    try:
+        scenario = _load(args.scenario)
+        if args.command == "check":
+            print(f"ok: {scenario.name} is a valid scenario")
+            return 0
+        if args.command == "chart":
+            return _chart(scenario, args)
+        if args.command == "replay":
+            return _replay(scenario, args)
+        return _solve(scenario, args)
+    except ScenarioError as exc:
+        return _fail(EXIT_INVALID, f"invalid scenario: {exc}")
+    except NoCoordinationError as exc:
+        where = "SCENARIO.toml" if args.scenario is None else str(args.scenario)
+        return _fail(EXIT_NO_COORDINATION, f"{exc}; `coordchart chart {where} --out DIR` draws the chart to see why")
+    except CoordChartError as exc:
+        return _fail(EXIT_PLANNING, f"planning failed: {exc}")
+    except OSError as exc:
+        return _fail(EXIT_PLANNING, f"cannot write the outputs: {exc.strerror}: {exc.filename}")
+    except KeyboardInterrupt:
+        # Every output goes through one atomic commit, so nothing partial is left behind.
+        return _fail(EXIT_INTERRUPTED, "interrupted; no output of this run was written")
+    except Exception as exc:
+        return _fail(EXIT_PLANNING, f"internal error ({type(exc).__name__}): {exc}")
+
+
+def _fail(code: int, message: str) -> int:
+    print(f"coordchart: {message}", file=sys.stderr)
+    return code
+
+
+def _load(path: Path | None) -> Scenario:
+    if path is None:
+        path = default_scenario_path()
+        print(f"using the built-in default scenario {path.stem} ({path})")
+    return load_scenario(path)
+
+
+def _chart(scenario: Scenario, args: argparse.Namespace) -> int:
+    from ...chart.coordination import build_chart
+    from ...chart.plot import draw_chart
+    from ..io.files import commit_all, figure_writer, json_writer
+
+    chart = build_chart(scenario)
+    connectivity = chart.connectivity()
+    files = [(args.out / "chart.json", json_writer(chart.to_json()))]
+    if not args.no_figures:
+        files.append((args.out / "chart.png", figure_writer(lambda ax: draw_chart(chart, ax))))
+    written = commit_all(files, stale=[args.out / "chart.png"])
+    print(connectivity.message)
+    _report(written)
+    return 0
+
+
+def _solve(scenario: Scenario, args: argparse.Namespace) -> int:
+    from ..io.files import commit_all, figure_writer
+    from ..pipeline.solve import solve
+
+    result = solve(scenario, dt=args.dt, smooth=args.smooth, handshake_plan=args.handshake_plan)
+    with_handshakes = args.handshakes or args.handshake_plan
+    files = result.outputs(args.out, handshakes=with_handshakes, ros=args.ros, smooth=args.smooth)
+    if not args.no_figures:
+        files.append((args.out / "chart.png", figure_writer(result.plot_chart, size=(9.5, 6))))
+        files.append((args.out / "joints.png", figure_writer(result.plot_joints, shape=(3, 2), size=(11, 8.5))))
+    if args.animate:
+        from ..report.animation import animation_writer, frame_count
+
+        # The GIF takes a while (a fraction of a second per frame): say so before the commit draws it.
+        print(f"drawing animation.gif: {frame_count(result)} frames", flush=True)
+        files.append((args.out / "animation.gif", animation_writer(result)))
+    # An optional output this run does not write must not stay beside its outputs from an earlier run.
+    written = commit_all(files, stale=[args.out / name for name in OPTIONAL_OUTPUTS])
+    print(
+        f"{scenario.name}: {result.duration:.4f} s by {result.method} "
+        f"(max(T1*, T2*) {result.lower_bound:.4f} s, chart lower bound {result.chart_bound:.4f} s, "
+        f"gap {100 * result.optimality_gap:.2f} %, best baseline {_best_baseline(result)}), "
+        f"min clearance {result.verification.min_clearance:.4g}, timing margin {1000 * result.timing_margin:.4g} ms"
+    )
+    if result.jerk is not None:
+        jerk = result.jerk
+        print(
+            f"jerk-limited ({jerk.source}): {jerk.candidate.duration:.4f} s, {1000 * jerk.extra_time:+.1f} ms against "
+            f"{jerk.unlimited.duration:.4f} s without a jerk limit"
+        )
+    _report(written)
+    return 0
+
+
+def _replay(scenario: Scenario, args: argparse.Namespace) -> int:
+    from .replay import command_faults, describe_faults, replay_command
+
+    faults = command_faults(args.delay, args.pause, args.slow)
+    described = describe_faults(args.delay, args.pause, args.slow)
+    message, written = replay_command(scenario, args.out, faults, described, args.handshakes, args.handshake_plan)
+    print(message)
+    _report(written)
+    return 0
+
+
+def _best_baseline(result) -> str:
+    durations = [(d, name) for name, d in result.baselines.items() if d is not None]
+    if not durations:
+        return "none possible"
+    duration, name = min(durations)
+    return f"{duration:.4f} s by {name}"
+
+
+def _report(paths: list[Path]) -> None:
+    print("wrote " + ", ".join(str(p) for p in paths))
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

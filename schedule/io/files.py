@@ -1,0 +1,233 @@
+"""Writing outputs atomically: every file goes to a temporary name first, then is renamed into place.
+
+A failed run leaves no partial file, and an earlier run's file survives until
+the new one is complete.
+"""
+
+from __future__ import annotations
+
+import errno
+import io
+import json
+import os
+import shutil
+import tempfile
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import IO, Any
+
+import numpy as np
+
+from ..model.trajectory import Trajectory
+
+CSV_COLUMNS = (
+    "t,s1,s2,robot1_q1,robot1_q2,robot2_q1,robot2_q2,robot1_qd1,robot1_qd2,robot2_qd1,robot2_qd2,"
+    "robot1_qdd1,robot1_qdd2,robot2_qdd1,robot2_qdd2"
+)
+#: A writer fills one output file through its (binary) handle.
+Writer = Callable[[IO[bytes]], None]
+
+
+@dataclass(frozen=True)
+class FolderWriter:
+    """Fills one output folder: ``write(path)`` creates the folder ``path`` (absent until then) and its files.
+
+    The folder is built under a temporary parent, so the name ``path.name`` it sees is its final one
+    (rosbags names a bag's storage file after its folder).
+    """
+
+    write: Callable[[Path], None]
+
+
+#: What :func:`commit_all` writes: a file through a :data:`Writer`, or a folder through a :class:`FolderWriter`.
+Output = tuple[Path, Writer | FolderWriter]
+
+
+def commit_all(files: Iterable[Output], stale: Iterable[Path] = ()) -> list[Path]:
+    """Write several files and folders to unique temporaries, and rename them into place only once all succeeded.
+
+    Parameters
+    ----------
+    files : iterable of (Path, Writer or FolderWriter)
+    stale : iterable of Path
+        Earlier output files this run replaces by nothing (a figure not drawn this time): removed
+        after the renames, so a folder never mixes two runs.
+
+    Returns
+    -------
+    list of Path
+        The files and folders written.
+    """
+    staged: list[tuple[str, Path]] = []
+    roots: list[str] = []  # every temporary file and folder made, removed whatever happens
+    try:
+        for path, write in files:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            root, temporary = _reserve(path, isinstance(write, FolderWriter))
+            roots.append(root)
+            _fill(temporary, write)
+            staged.append((temporary, path))
+        _replace_all(staged)
+        written = {path for _, path in staged}
+        for path in stale:
+            if path not in written and path.is_file():
+                path.unlink()
+    finally:
+        for root in roots:
+            _remove(root)
+    return [path for _, path in staged]
+
+
+def _reserve(path: Path, folder: bool) -> tuple[str, str]:
+    """A unique temporary name beside ``path``: ``(what to remove at the end, where to write)``.
+
+    A folder is staged as ``.NAME.XXXX.tmp/NAME``, inside the target's own parent, so that the
+    final rename stays on one file system even when that parent is a mount point.
+    """
+    if folder:
+        root = tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+        return root, os.path.join(root, path.name)
+    fd, root = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    return root, root
+
+
+def _fill(temporary: str, write: Writer | FolderWriter) -> None:
+    """Write one output at its temporary name (a folder's writer creates it; mkstemp made a file private)."""
+    if isinstance(write, FolderWriter):
+        write.write(Path(temporary))
+        return
+    with open(temporary, "wb") as handle:
+        write(handle)
+    os.chmod(temporary, 0o666 & ~_umask())
+
+
+def _replace_all(staged: list[tuple[str, Path]]) -> None:
+    """Rename every temporary onto its target, or none: on a failure the earlier targets are restored.
+
+    A file never replaces a folder, nor a folder a file (neither is an earlier output). An earlier
+    folder is moved aside whole before its new one takes its name, so no folder mixes two runs.
+    """
+    replaced: list[tuple[Path, str | None]] = []
+    try:
+        for temporary, path in staged:
+            backup = None
+            _check_kind(Path(temporary).is_dir(), path)
+            if path.exists():
+                backup = _aside(path, ".old")
+            replaced.append((path, backup))
+            os.replace(temporary, path)
+    except BaseException:
+        for path, backup in reversed(replaced):
+            if path.exists() or path.is_symlink():
+                _remove(_aside(path, ".new"))
+            if backup is not None:
+                os.replace(backup, path)
+        raise
+    finally:
+        for _, backup in replaced:
+            if backup is not None:
+                _remove(backup)
+
+
+def _check_kind(folder: bool, path: Path) -> None:
+    """Refuse to replace a folder by a file or a file by a folder."""
+    if path.is_dir() and not folder:
+        raise IsADirectoryError(errno.EISDIR, os.strerror(errno.EISDIR), str(path))
+    if path.exists() and not path.is_dir() and folder:
+        raise NotADirectoryError(errno.ENOTDIR, os.strerror(errno.ENOTDIR), str(path))
+
+
+def _aside(path: Path, suffix: str) -> str:
+    """Move ``path`` (a file or a folder) to a fresh hidden name beside it; returns that name."""
+    if path.is_dir():
+        # rename(2) may replace an empty folder: the fresh one reserves the name.
+        aside = tempfile.mkdtemp(prefix=f".{path.name}.", suffix=suffix, dir=path.parent)
+    else:
+        fd, aside = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix, dir=path.parent)
+        os.close(fd)
+    os.replace(path, aside)
+    return aside
+
+
+def _remove(path: str) -> None:
+    """Remove a temporary file or folder (its whole tree) if it is still there."""
+    if os.path.isdir(path) and not os.path.islink(path):
+        shutil.rmtree(path)
+    elif os.path.lexists(path):
+        os.unlink(path)
+
+
+def text_writer(write_text: Callable[[IO[str]], None]) -> Writer:
+    """A :data:`Writer` from a function that writes UTF-8 text (newlines as ``\\n``)."""
+
+    def write(handle: IO[bytes]) -> None:
+        text = io.TextIOWrapper(handle, encoding="utf-8", newline="\n")
+        write_text(text)
+        text.flush()
+        text.detach()  # the caller closes the file
+
+    return write
+
+
+def _umask() -> int:
+    """The process umask (mkstemp creates files private; outputs get the usual permissions)."""
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def trajectory_writer(trajectory: Trajectory) -> Writer:
+    """A writer of ``trajectory.csv``: the contract's columns, 17 significant digits (lossless doubles)."""
+    # Adding 0.0 turns -0.0 into 0.0, so a controller reading "at rest" sees plain zeros.
+    table = np.column_stack([trajectory.t, trajectory.s, trajectory.q, trajectory.qd, trajectory.qdd]) + 0.0
+
+    def write(handle: IO[str]) -> None:
+        handle.write(CSV_COLUMNS + "\n")
+        np.savetxt(handle, table, delimiter=",", fmt="%.17g")
+
+    return text_writer(write)
+
+
+def json_writer(document: Any) -> Writer:
+    """A writer of a JSON document (NaN written as null)."""
+
+    def write(handle: IO[str]) -> None:
+        json.dump(_finite(document), handle, indent=2)
+        handle.write("\n")
+
+    return text_writer(write)
+
+
+def figure_writer(draw: Callable[[Any], Any], shape: tuple[int, int] = (1, 1), size=(6.5, 6)) -> Writer:
+    """A :data:`Writer` of a PNG: ``draw`` fills a new figure's Axes (one, or an array for ``shape``)."""
+
+    def write(handle: IO[bytes]) -> None:
+        from matplotlib.figure import Figure  # no pyplot: no global backend or figure manager
+
+        fig = Figure(figsize=size, layout="constrained")
+        axes = fig.subplots(*shape)
+        draw(axes)
+        # A tight bounding box keeps a legend placed beside its Axes inside the picture.
+        fig.savefig(handle, format="png", dpi=110, bbox_inches="tight", pad_inches=0.1)
+
+    return write
+
+
+def _finite(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {k: _finite(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_finite(v) for v in value]
+    if isinstance(value, (float, np.floating)):
+        return float(value) if np.isfinite(value) else None
+    if isinstance(value, np.integer):
+        return int(value)
+    return value
+
+
+def read_trajectory(path: str | Path) -> Trajectory:
+    """Read a ``trajectory.csv`` back into a :class:`Trajectory` (the first 15 columns)."""
+    table = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    return Trajectory(table[:, 0], table[:, 1:3], table[:, 3:7], table[:, 7:11], table[:, 11:15])

@@ -1,0 +1,195 @@
+"""ROS 2 export: each arm's motion as one ``trajectory_msgs/msg/JointTrajectory``, in YAML and in a rosbag2.
+
+The layout is a contract that tools outside the project read (docs/SCENARIO.md): in the folder
+given to ``--ros``, ``robot1.yaml`` and ``robot2.yaml`` (the message in its own field names) and
+the bag folder ``bag``, whose topics ``/robot1/joint_trajectory`` and ``/robot2/joint_trajectory``
+hold one message each. Every point is a row of ``trajectory.csv``: the same positions, velocities
+and accelerations, and its time rounded to the nanosecond by :func:`nanoseconds`.
+
+The bag is written by the pure-Python ``rosbags`` library (the ``ros`` extra), imported only
+here, so the base install never needs it. Its storage is MCAP, because rosbags writes an MCAP
+file with a plain exclusive ``open``, whereas its sqlite3 writer opens the database through an
+SQLite URI (``file:PATH``): a folder name holding ``#`` or ``?`` silently puts the database
+outside the bag, which is then left without one (rosbags 0.11.9). MCAP is also rosbag2's default
+storage since ROS 2 Iron. The metadata is version 8, the oldest rosbags writes: version 9 lists
+QoS profiles in a form older rosbag2 readers (Humble's) fail to parse. The messages carry the
+Jazzy type definitions.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import IO, Any, Final, Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ...chart.scenario import ROBOTS, Scenario
+from ...chart.types import FloatArray
+from ..model.trajectory import Trajectory
+from .files import FolderWriter, Output, Writer, text_writer
+
+#: The message type of every topic.
+MESSAGE_TYPE = "trajectory_msgs/msg/JointTrajectory"
+#: The bag folder's name inside the ROS output folder.
+BAG_NAME = "bag"
+#: rosbag2 metadata version written (see the module docstring).
+BAG_VERSION: Final[Literal[8]] = 8
+#: The one sentence that tells how to get the library the export needs.
+MISSING_ROSBAGS = "--ros needs the rosbags library, which the ros extra installs: pip install 'coordchart[ros]'"
+NANOSECONDS = 10**9
+
+
+@dataclass(frozen=True)
+class JointTrajectory:
+    """One arm's exported motion, as the fields of a ``trajectory_msgs/JointTrajectory``.
+
+    Parameters
+    ----------
+    robot : str
+        ``"robot1"`` or ``"robot2"``: the topic is ``/ROBOT/joint_trajectory``.
+    joint_names : tuple of str
+        The arm's two joint names.
+    time_from_start : ndarray of int64, shape (n,)
+        Each point's time, ns.
+    positions, velocities, accelerations : ndarray, shape (n, 2)
+        rad, rad/s, rad/s^2.
+    """
+
+    robot: str
+    joint_names: tuple[str, ...]
+    time_from_start: NDArray[np.int64]
+    positions: FloatArray
+    velocities: FloatArray
+    accelerations: FloatArray
+
+    @property
+    def topic(self) -> str:
+        """The bag topic of this arm."""
+        return f"/{self.robot}/joint_trajectory"
+
+    def sec_nanosec(self) -> tuple[list[int], list[int]]:
+        """``time_from_start`` as the message's ``sec`` and ``nanosec`` (``0 <= nanosec < 1e9``), each of length n."""
+        seconds, nanos = np.divmod(self.time_from_start, NANOSECONDS)
+        return seconds.tolist(), nanos.tolist()
+
+
+def nanoseconds(t: FloatArray) -> NDArray[np.int64]:
+    """Times in s to whole nanoseconds: ``t * 1e9`` in double precision, rounded half to even.
+
+    The product's rounding error (below 2e-4 ns for any motion of less than a day) matters
+    only within that distance of a half nanosecond; the function is deterministic, and the
+    YAML files and the bag take their times from it alike.
+    """
+    return np.rint(np.asarray(t, dtype=float) * NANOSECONDS).astype(np.int64)
+
+
+def joint_trajectories(scenario: Scenario, trajectory: Trajectory) -> tuple[JointTrajectory, ...]:
+    """Both arms' messages from the exported samples (``-0.0`` written as ``0.0``, as in the CSV)."""
+    times = nanoseconds(trajectory.t)
+    return tuple(
+        JointTrajectory(
+            robot=name,
+            joint_names=robot.arm.joint_names,
+            time_from_start=times,
+            positions=trajectory.q[:, 2 * k : 2 * k + 2] + 0.0,
+            velocities=trajectory.qd[:, 2 * k : 2 * k + 2] + 0.0,
+            accelerations=trajectory.qdd[:, 2 * k : 2 * k + 2] + 0.0,
+        )
+        for k, (name, robot) in enumerate(zip(ROBOTS, scenario.robots, strict=True))
+    )
+
+
+def require_rosbags() -> None:
+    """Import rosbags, or raise :class:`ImportError` with :data:`MISSING_ROSBAGS`."""
+    try:
+        import rosbags.rosbag2
+        import rosbags.typesys  # noqa: F401
+    except ImportError:
+        raise ImportError(MISSING_ROSBAGS) from None
+
+
+def ros_outputs(scenario: Scenario, trajectory: Trajectory, folder: str | Path) -> list[Output]:
+    """``robot1.yaml``, ``robot2.yaml`` and the bag folder in ``folder``, for :func:`~.export.commit_all`.
+
+    Raises
+    ------
+    ImportError
+        If rosbags is not installed (before anything is written).
+    """
+    require_rosbags()
+    folder = Path(folder)
+    messages = joint_trajectories(scenario, trajectory)
+    files: list[Output] = [(folder / f"{m.robot}.yaml", yaml_writer(m)) for m in messages]
+    files.append((folder / BAG_NAME, FolderWriter(lambda path: write_bag(path, messages))))
+    return files
+
+
+def yaml_writer(message: JointTrajectory) -> Writer:
+    """A writer of the message as YAML in the message's field names; floats lossless (shortest ``repr``).
+
+    Written by hand rather than by a YAML library: an export may hold two million points.
+    """
+
+    def write(handle: IO[str]) -> None:
+        names = "".join(f"- {json.dumps(name, ensure_ascii=False)}\n" for name in message.joint_names)
+        handle.write(f"header:\n  stamp: {{sec: 0, nanosec: 0}}\n  frame_id: ''\njoint_names:\n{names}points:\n")
+        point = (
+            "- positions: [%s, %s]\n  velocities: [%s, %s]\n  accelerations: [%s, %s]\n  effort: []\n"
+            "  time_from_start: {sec: %d, nanosec: %d}\n"
+        )
+        rows = _yaml_rows(np.column_stack([message.positions, message.velocities, message.accelerations]))
+        for row, sec, nanosec in zip(rows, *message.sec_nanosec(), strict=True):
+            handle.write(point % (*row, sec, nanosec))
+
+    return text_writer(write)
+
+
+def _yaml_rows(table: FloatArray) -> list[list[float | str]]:
+    """The table's rows as Python floats, except those whose ``repr`` has no decimal point, as fixed text.
+
+    ``repr`` writes ``1e-05`` and ``2e+16``, which YAML 1.1 readers (PyYAML, used by ROS 2's own tools)
+    take for strings; only magnitudes below 1e-4 or from 1e16 on can be written so.
+    """
+    rows: list[list[float | str]] = table.tolist()
+    magnitude = np.abs(table)
+    for i, j in np.argwhere(((magnitude < 1e-4) & (magnitude > 0.0)) | (magnitude >= 1e16)).tolist():
+        text = repr(rows[i][j])
+        if "." not in text:
+            rows[i][j] = text.replace("e", ".0e")
+    return rows
+
+
+def write_bag(path: Path, messages: tuple[JointTrajectory, ...]) -> None:
+    """Create the rosbag2 folder ``path`` (MCAP storage): one message per arm on its topic, received at t = 0."""
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    store = get_typestore(Stores.ROS2_JAZZY)
+    with Writer(path, version=BAG_VERSION, storage_plugin=StoragePlugin.MCAP) as bag:
+        for message in messages:
+            connection = bag.add_connection(message.topic, MESSAGE_TYPE, typestore=store)
+            # A receive time of 0 keeps the bag the same from run to run; both arms start together.
+            bag.write(connection, 0, store.serialize_cdr(_message(store, message), MESSAGE_TYPE))
+
+
+def _message(store: Any, message: JointTrajectory) -> Any:
+    """The rosbags message object; a zero header stamp tells a controller to start on receipt."""
+    types = store.types
+    stamp = types["builtin_interfaces/msg/Time"](sec=0, nanosec=0)
+    point, duration = types["trajectory_msgs/msg/JointTrajectoryPoint"], types["builtin_interfaces/msg/Duration"]
+    no_effort = np.empty(0)  # one array for every point: a bag of two million points is held in memory
+    points = [
+        point(
+            positions=message.positions[k],
+            velocities=message.velocities[k],
+            accelerations=message.accelerations[k],
+            effort=no_effort,
+            time_from_start=duration(sec=sec, nanosec=nanosec),
+        )
+        for k, (sec, nanosec) in enumerate(zip(*message.sec_nanosec(), strict=True))
+    ]
+    header = types["std_msgs/msg/Header"](stamp=stamp, frame_id="")
+    return types[MESSAGE_TYPE](header=header, joint_names=list(message.joint_names), points=points)

@@ -1,0 +1,86 @@
+"""Sampled joint trajectories, and sampling a motion onto a uniform time grid.
+
+The exported trajectory is the plan stretched by less than one step so that
+its last row falls on the grid: the plan is the same at every ``dt``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ...chart.scenario import Scenario
+from ...chart.types import FloatArray
+from ...errors import ScenarioError
+from .motion import Motion, joint_motion
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """Joint trajectories of both arms sampled uniformly in time.
+
+    Parameters
+    ----------
+    t : ndarray, shape (n,)
+        Times, s, step ``dt`` from 0; ``t[-1]`` is the duration.
+    s : ndarray, shape (n, 2)
+        Normalized travelled distance of each arm.
+    q, qd, qdd : ndarray, shape (n, 4)
+        ``(robot1_q1, robot1_q2, robot2_q1, robot2_q2)`` in rad, rad/s, rad/s^2.
+    """
+
+    t: FloatArray
+    s: FloatArray
+    q: FloatArray
+    qd: FloatArray
+    qdd: FloatArray
+
+    @property
+    def duration(self) -> float:
+        """Last sample time, s."""
+        return float(self.t[-1])
+
+    @property
+    def dt(self) -> float:
+        """Sample step, s."""
+        return float(self.t[1] - self.t[0])
+
+
+def sample(scenario: Scenario, motion: Motion, dt: float) -> tuple[Trajectory, Motion]:
+    """Sample a coordination every ``dt`` seconds, ending exactly at its duration.
+
+    The motion is first slowed by the least factor >= 1 that makes its
+    duration a whole number of steps (so it lasts at most one step longer),
+    the last row falls on the grid, and the limits hold all the more.
+
+    Returns
+    -------
+    Trajectory, Motion
+        The samples and the (slightly slowed) motion they were taken from.
+    """
+    steps = max(int(np.ceil(motion.duration / dt - 1e-9)), 1)
+    motion = motion.scaled(steps * dt / motion.duration)
+    t: FloatArray = np.arange(steps + 1, dtype=float) * dt
+    t[-1] = motion.duration  # equal up to rounding; exact so the arms are exactly at rest in the last row
+    s, sd, sdd = motion.progress(t)
+    s[0], s[-1] = 0.0, 1.0
+    return Trajectory(t, s, *joint_motion(scenario, s, sd, sdd)), motion
+
+
+#: Sample steps of the exported trajectory allowed, s.
+DT_RANGE = (1e-4, 0.05)
+#: Most rows an exported trajectory may have.
+MAX_ROWS = 2_000_000
+
+
+def check_dt(dt: float) -> None:
+    """Refuse a sample step outside :data:`DT_RANGE` with a sentence naming ``--dt``.
+
+    Raises
+    ------
+    ScenarioError
+    """
+    low, high = DT_RANGE
+    if not (isinstance(dt, (int, float)) and low <= dt <= high):
+        raise ScenarioError(f"--dt must be between {low:g} and {high:g} s, got {dt!r}")

@@ -1,0 +1,90 @@
+"""The pool of candidate schedules: each verified as it is offered, the fastest kept, why others failed recorded."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+from ...chart.scenario import Scenario
+from ...errors import PlanningError, ScenarioError
+from ..checking.acceptance import realize, short_of_margin
+from ..model.candidate import Candidate
+from ..model.motion import Motion
+from ..model.trajectory import MAX_ROWS
+
+
+@dataclass
+class _Stages:
+    """Wall time per pipeline stage, s."""
+
+    seconds: dict[str, float] = field(default_factory=dict)
+
+    def timed(self, stage: str, work: Callable):
+        started = time.perf_counter()
+        try:
+            return work()
+        finally:
+            self.seconds[stage] = self.seconds.get(stage, 0.0) + time.perf_counter() - started
+
+
+@dataclass
+class CandidatePool:
+    """Every schedule tried: the verified ones and why the others were not.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    dt : float
+        Sample step of the exported trajectories, s.
+    stages : _Stages
+        Where verification time is booked.
+    """
+
+    scenario: Scenario
+    dt: float
+    stages: _Stages
+    accepted: list[Candidate] = field(default_factory=list)
+    rejected: dict[str, str] = field(default_factory=dict)
+
+    def consider(
+        self, name: str, motion: Motion | None, reason: str = "the rule gives no collision-free schedule"
+    ) -> bool:
+        """Verify a motion and keep it if it passes; ``None`` records ``reason``. Whether it verified."""
+        if motion is None:
+            self.rejected[name] = reason
+            return False
+        if motion.duration / self.dt > MAX_ROWS:
+            raise ScenarioError(
+                f"the motion takes {motion.duration:.6g} s, so --dt {self.dt:g} would export more than {MAX_ROWS} "
+                "rows: choose a larger --dt"
+            )
+        candidate = self.stages.timed("verification", lambda: realize(self.scenario, name, motion, self.dt))
+        if isinstance(candidate, str):
+            self.rejected[name] = candidate
+            return False
+        shortfall = short_of_margin(self.scenario, candidate.verification)
+        if shortfall is not None:
+            self.rejected[name] = shortfall
+            return False
+        self.accepted.append(candidate)
+        # A searched route is recorded rejected while it seems too slow to time; once timed it is judged anew.
+        self.rejected.pop(name, None)
+        return True
+
+    @property
+    def best(self) -> Candidate | None:
+        """The fastest verified candidate, by its planned duration.
+
+        Exported durations are the planned ones rounded up to whole steps, so
+        the choice is the same at every ``dt`` (ties at a coarse step do not
+        flip it) and the fastest plan is also the fastest export.
+        """
+        return min(self.accepted, key=lambda c: c.planned_duration, default=None)
+
+
+def _attempt(stages: _Stages, stage: str, make: Callable[[], Motion | None]) -> Motion | None:
+    try:
+        return stages.timed(stage, make)
+    except PlanningError:
+        return None

@@ -1,0 +1,200 @@
+"""Baseline coordinations: what practice does without a coordination chart.
+
+Each rule returns a complete :class:`~coordchart.schedule.model.motion.Motion` or ``None``
+when it gives no collision-free schedule here. All are verified later like
+any other candidate. :data:`BASELINES` registers them once, name to rule;
+results, the bench and the command line read the names from there.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from functools import partial
+
+import numpy as np
+
+from ...chart.coordination import CoordinationChart
+from ...chart.scenario import Scenario
+from ...chart.types import FloatArray
+from ..checking.acceptance import plan_margin
+from ..model.curves import MonotoneCurve
+from ..model.motion import IndependentMotion, Motion
+from ..model.timelaw import TimeLaw
+from ..timing.arms import ArmProfiles, arm_law, time_curve
+
+#: Time samples per second used to check a planned motion against the chart's margin.
+CHECK_RATE = 1000.0
+#: Time samples per second of the exact-geometry checks while a delay is bisected.
+DELAY_CHECK_RATE = 10000.0
+#: Refinement share of the waiting arm's laws in an interlock (practice's baseline, timed to about 0.1 %).
+INTERLOCK_CONVERGENCE = 1e-3
+#: A least safe delay is bisected to this width, s.
+DELAY_TOLERANCE = 1e-6
+
+
+def least_margin(scenario: Scenario, motion: Motion, rate: float = CHECK_RATE) -> float:
+    """Least chart margin (link gap minus clearance) over the motion, sampled at ``rate`` per second."""
+    times = np.linspace(0.0, motion.duration, max(int(motion.duration * rate), 2) + 1)
+    s = motion.progress(times)[0]
+    return float(scenario.margin(s[:, 0], s[:, 1]).min())
+
+
+def _ordered(first: int, lead: TimeLaw, follow: TimeLaw) -> IndependentMotion:
+    return IndependentMotion((lead, follow) if first == 0 else (follow, lead))
+
+
+def screened_delay(chart: CoordinationChart, laws: tuple[TimeLaw, TimeLaw], first: int) -> float:
+    """Least delay of the other arm that the chart, read conservatively between its columns, calls safe, s.
+
+    From the arrival-time tables: robot 1 is between columns ``k`` and
+    ``k + 1`` from ``A = t1(s1_k)`` to ``B = t1(s1_{k+1})``; robot 2 is inside
+    a collision interval ``[lo, hi]`` of either column from ``L = t2(lo)`` to
+    ``H = t2(hi)``. Delaying robot 2 by ``d`` collides for ``d`` in
+    ``(A - H, B - L)``; delaying robot 1, for ``d`` in ``(L - B, H - A)``.
+    An arm rests at ``s = 0`` before it starts and at ``s = 1`` after it ends:
+    robot 1's first span starts at minus infinity, its last column lasts to
+    plus infinity, and so do robot 2's intervals that reach 0 or 1. The least
+    ``d >= 0`` outside every such open interval is returned.
+    """
+    arrive1 = np.array([laws[0].time_at(float(v)) for v in chart.s1])
+    arrive1[0] = -np.inf
+    spans = [(arrive1[k], arrive1[k + 1], np.concatenate(chart.intervals[k : k + 2])) for k in range(chart.columns - 1)]
+    spans.append((arrive1[-1], np.inf, chart.intervals[-1]))
+    unsafe = []
+    for a, b, intervals in spans:
+        for lo, hi in intervals.reshape(-1, 2):
+            low, high = _arrivals(laws[1], np.array([lo, hi]))
+            unsafe.append((a - high, b - low) if first == 0 else (low - b, high - a))
+    delay = 0.0
+    for start, end in sorted(unsafe):
+        if start >= delay:
+            break
+        delay = max(delay, end)
+    return delay
+
+
+def _arrivals(law: TimeLaw, s: FloatArray) -> FloatArray:
+    """First time the law reaches each ``s``; ``-inf`` at ``s = 0`` and ``+inf`` at ``s = 1`` (it rests there)."""
+    times = np.array([law.time_at(float(v)) for v in s])
+    return np.where(s <= 0.0, -np.inf, np.where(s >= 1.0, np.inf, times))
+
+
+def min_delay(scenario: Scenario, chart: CoordinationChart, profiles: ArmProfiles, first: int) -> Motion | None:
+    """Robot ``first`` runs its own optimal motion; the other the same, the least safe delay later.
+
+    The delay the chart screen calls safe is confirmed on the exact geometry,
+    then the least exactly safe delay below it is bisected to
+    :data:`DELAY_TOLERANCE`. Each exact check covers only the time window in
+    which the leading arm is inside the shared zone; the chosen motion is
+    verified whole later, like every candidate.
+    """
+    lead, follow = profiles.laws[first], profiles.laws[1 - first]
+    zones = shared_zones(chart)
+    if zones is None:
+        return _ordered(first, lead, follow)
+    lead_window = (lead.time_at(zones[first][0]), lead.time_at(zones[first][1]))
+    follow_window = (follow.time_at(zones[1 - first][0]), follow.time_at(zones[1 - first][1]))
+
+    def motion(delay: float) -> IndependentMotion:
+        return _ordered(first, lead, follow.delayed(delay))
+
+    def clear(delay: float) -> bool:
+        # The arms can meet only while both are in their zones.
+        start, end = max(lead_window[0], follow_window[0] + delay), min(lead_window[1], follow_window[1] + delay)
+        if end <= start:
+            return True
+        times = np.linspace(start, end, max(int((end - start) * DELAY_CHECK_RATE), 2) + 1)
+        s = motion(delay).progress(times)[0]
+        return bool(scenario.margin(s[:, 0], s[:, 1]).min() >= plan_margin(scenario))
+
+    safe = screened_delay(chart, profiles.laws, first)
+    if not np.isfinite(safe):
+        return None
+    step = 2.0 * max(lead.duration, follow.duration) / (chart.columns - 1)
+    # The screen is conservative between columns: settle upward if it was not, then step down to a bracket.
+    while not clear(safe):
+        safe += step
+        if safe > lead.duration:
+            return None
+    unsafe = max(safe - step, 0.0)
+    while unsafe > 0.0 and clear(unsafe):
+        safe, unsafe = unsafe, max(unsafe - step, 0.0)
+    if unsafe == 0.0 and clear(0.0):
+        return motion(0.0)
+    return motion(_least(clear, unsafe, safe))
+
+
+def _least(holds: Callable[[float], bool], lo: float, hi: float, tolerance: float = DELAY_TOLERANCE) -> float:
+    """Bisect to the least value in ``(lo, hi]`` where ``holds`` (true at ``hi``, false at ``lo``)."""
+    while hi - lo > tolerance:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if holds(mid) else (mid, hi)
+    return hi
+
+
+def sequential(scenario: Scenario, chart: CoordinationChart, profiles: ArmProfiles, first: int) -> Motion | None:
+    """Robot ``first`` completes its motion, then the other starts (if even that is collision-free)."""
+    lead, follow = profiles.laws[first], profiles.laws[1 - first]
+    return _if_clear(scenario, _ordered(first, lead, follow.delayed(lead.end)))
+
+
+def shared_zones(chart: CoordinationChart) -> tuple[tuple[float, float], tuple[float, float]] | None:
+    """Each arm's interlock zone: the ``s`` range of its path in which it can meet the other arm.
+
+    The projections of the chart obstacles onto each axis, widened by one
+    column in ``s1``; ``None`` when the chart is free.
+    """
+    occupied = [k for k, iv in enumerate(chart.intervals) if len(iv)]
+    if not occupied:
+        return None
+    s1 = chart.s1
+    zone1 = (float(s1[max(occupied[0] - 1, 0)]), float(s1[min(occupied[-1] + 1, len(s1) - 1)]))
+    ends = np.concatenate([chart.intervals[k] for k in occupied])
+    zone2 = (max(float(ends[:, 0].min()) - 1e-6, 0.0), min(float(ends[:, 1].max()) + 1e-6, 1.0))
+    return zone1, zone2
+
+
+def interlock(scenario: Scenario, chart: CoordinationChart, profiles: ArmProfiles, first: int) -> Motion | None:
+    """Industrial interlock: the other arm waits at the edge of its zone until ``first`` has left its own."""
+    zones = shared_zones(chart)
+    if zones is None:
+        return None
+    lead = profiles.laws[first]
+    exit_time = lead.time_at(zones[first][1])
+    entry = zones[1 - first][0]
+    own = profiles.laws[1 - first]
+    if own.time_at(entry) >= exit_time:
+        motion = _ordered(first, lead, own)
+    elif entry <= 0.0:
+        motion = _ordered(first, lead, own.delayed(exit_time))
+    else:
+        approach = arm_law(scenario, 1 - first, (0.0, entry), INTERLOCK_CONVERGENCE)
+        wait = TimeLaw.hold(entry, approach.end, max(exit_time, approach.end))
+        leave = arm_law(scenario, 1 - first, (entry, 1.0), INTERLOCK_CONVERGENCE)
+        motion = _ordered(first, lead, approach.then(wait).then(leave))
+    return _if_clear(scenario, motion)
+
+
+def synchronized(scenario: Scenario, chart: CoordinationChart, profiles: ArmProfiles) -> Motion | None:
+    """Both arms on one common time law along the chart's diagonal, if that is collision-free."""
+    diagonal = np.linspace(0.0, 1.0, 401)
+    if scenario.margin(diagonal, diagonal).min() < plan_margin(scenario):
+        return None
+    return time_curve(scenario, MonotoneCurve(np.array([[0.0, 0.0], [1.0, 1.0]])))
+
+
+def _if_clear(scenario: Scenario, motion: Motion) -> Motion | None:
+    """The motion if the chart margin says it is collision-free, else ``None``."""
+    return motion if least_margin(scenario, motion) >= plan_margin(scenario) else None
+
+
+#: Every baseline, name to rule ``(scenario, chart, profiles) -> Motion | None``.
+BASELINES: dict[str, Callable[[Scenario, CoordinationChart, ArmProfiles], Motion | None]] = {
+    "min_delay_robot1_first": partial(min_delay, first=0),
+    "min_delay_robot2_first": partial(min_delay, first=1),
+    "sequential_robot1_first": partial(sequential, first=0),
+    "sequential_robot2_first": partial(sequential, first=1),
+    "interlock_robot1_first": partial(interlock, first=0),
+    "interlock_robot2_first": partial(interlock, first=1),
+    "synchronized": synchronized,
+}

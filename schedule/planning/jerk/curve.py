@@ -1,0 +1,250 @@
+"""A chart curve smooth enough to be followed with bounded jerk, and the motion along it.
+
+The chosen schedule's chart curve is only C1 (its knots, the corners where
+one arm starts while the other moves), and any motion that passes a jump of
+curvature at speed jumps in acceleration. :class:`SmoothCurve` replaces it
+by the uniform quintic B-spline whose coefficients are the schedule's own
+``s_i(t)`` every ``W`` seconds (Schoenberg's variation-diminishing spline):
+C4, monotone in both arms wherever the schedule is, exactly at rest at both
+ends, and within about ``W^2 |s''| / 4`` of the schedule. Its parameter
+``u`` is the schedule's own time shifted by ``2 W``, so ``u(t) = t`` is the
+chosen law itself along the smoothed curve. :class:`HermiteLaw` integrates a
+time law along it exactly; :class:`RetimedMotion` is the resulting motion.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from math import comb
+
+import numpy as np
+
+from ....chart.paths import JointPath
+from ....chart.scenario import Scenario
+from ....chart.types import FloatArray
+from ...model.motion import Motion
+
+#: Step in ``s`` of the central difference giving ``d3q/ds3`` from the exact ``d2q/ds2``.
+DERIVATIVE_STEP = 1e-4
+#: Quintic B-spline degree (C4: the joint jerk is continuous, its derivative bounded).
+DEGREE = 5
+
+
+def _pieces() -> FloatArray:
+    """Coefficients of the cardinal quintic B-spline on each unit piece, shape (6, 6): ``[m, p]`` of ``t**p``."""
+    table = np.zeros((DEGREE + 1, DEGREE + 1))
+    for m in range(DEGREE + 1):
+        poly = np.polynomial.Polynomial([0.0])
+        for i in range(m + 1):
+            poly = poly + (-1) ** i * comb(DEGREE + 1, i) * np.polynomial.Polynomial([m - i, 1.0]) ** DEGREE
+        table[m] = np.asarray(poly.coef, dtype=float) / 120.0
+    return table
+
+
+PIECES = _pieces()
+
+
+@dataclass(frozen=True)
+class SmoothCurve:
+    """A monotone C4 coordination curve: a uniform quintic B-spline of ``(s1, s2)`` in ``u``.
+
+    Parameters
+    ----------
+    coefficients : ndarray, shape (K, 2)
+        B-spline coefficients, non-decreasing from five zeros to five ones.
+    width : float
+        Knot spacing ``W``, s of ``u``.
+    """
+
+    coefficients: FloatArray
+    width: float
+
+    @classmethod
+    def of(cls, motion: Motion, width: float) -> SmoothCurve:
+        """Schoenberg's spline of a schedule: coefficients ``s(j W)``, ``W`` the nearest divisor of its duration."""
+        steps = max(int(np.ceil(motion.duration / width)), 1)
+        width = motion.duration / steps
+        s = motion.progress(np.arange(steps + 1, dtype=float) * width)[0]
+        s[0], s[-1] = 0.0, 1.0
+        s = np.maximum.accumulate(np.clip(s, 0.0, 1.0), axis=0)
+        padded = np.concatenate([np.zeros((DEGREE, 2)), s, np.ones((DEGREE, 2))])
+        return cls(padded, width)
+
+    @property
+    def end(self) -> float:
+        """Last ``u``, where both arms rest at s = 1 (``T + 4 W``), s."""
+        return (len(self.coefficients) - DEGREE - 2) * self.width
+
+    def derivatives(self, u: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """``s`` and its first three derivatives in ``u`` at ``u`` (shape (n,)), each shape (n, 2)."""
+        x = np.clip(np.asarray(u, dtype=float), 0.0, self.end) / self.width + DEGREE + 1
+        first = np.clip(np.floor(x).astype(int), DEGREE + 1, len(self.coefficients) - 2)
+        t = x - first
+        # Offsets from the piece's first coefficient: exactly zero derivatives where all are equal (rests).
+        base = self.coefficients[first - DEGREE]
+        active = np.stack([self.coefficients[first - m] - base for m in range(DEGREE + 1)], axis=1)
+        out = []
+        for order in range(4):
+            basis = np.stack([_piece_value(PIECES[m], t, order) for m in range(DEGREE + 1)], axis=1)
+            value = np.einsum("nm,nmi->ni", basis, active) / self.width**order
+            out.append(np.clip(value + base, 0.0, 1.0) if order == 0 else value)
+        at_end = np.asarray(u) >= self.end
+        out[0][at_end] = 1.0
+        return out[0], out[1], out[2], out[3]
+
+    def first_reach(self, arm: int, level: float) -> float:
+        """Least ``u`` where ``s_arm`` reaches ``level`` (bisection on the monotone spline), s."""
+        lo, hi = 0.0, self.end
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if self.derivatives(np.array([mid]))[0][0, arm] < level else (lo, mid)
+        return hi
+
+
+def _piece_value(coef: FloatArray, t: FloatArray, order: int) -> FloatArray:
+    """A piece polynomial's ``order``-th derivative at ``t`` (Horner)."""
+    poly = np.polynomial.polynomial.polyder(coef, order) if order else coef
+    return np.asarray(np.polynomial.polynomial.polyval(t, poly), dtype=float)
+
+
+def joint_path_derivatives(robot: JointPath, s: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """``q(s)`` and its first three derivatives in ``s`` (each shape (n, 2)).
+
+    The third is the central difference of the exact second (error about
+    ``h^2 q^(5) / 6``), one-sided where a piece joint or an end lies within the
+    stencil, so it never differences across a jump of curvature.
+    """
+    q, dq, ddq = robot.evaluate(s)
+    h = DERIVATIVE_STEP
+    breaks = np.concatenate([[0.0], robot.path.joints, [1.0]])
+    k = np.clip(np.searchsorted(breaks, s, side="right") - 1, 0, len(breaks) - 2)
+    lo, hi = breaks[k], breaks[k + 1]
+    forward, backward = s - h < lo, s + h > hi
+    centre = np.where(forward, s + h, np.where(backward, s - h, s))
+    # Nudged off the piece ends so the evaluation stays on this piece.
+    points = np.clip(centre[:, None] + h * np.array([-1.0, 0.0, 1.0]), lo[:, None] + 1e-12, hi[:, None] - 1e-12)
+    curvature = robot.evaluate(points.ravel())[2].reshape(len(s), 3, 2)
+    central = (curvature[:, 2] - curvature[:, 0]) / (2.0 * h)
+    slope2 = (curvature[:, 2] - 2.0 * curvature[:, 1] + curvature[:, 0]) / h**2
+    shift = (s - centre)[:, None]
+    return q, dq, ddq, central + slope2 * shift
+
+
+def combined_derivatives(
+    scenario: Scenario, curve: SmoothCurve, u: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """The four-joint path ``Q(u) = q(s(u))`` and its first three derivatives in ``u``, each shape (n, 4)."""
+    s, s1, s2, s3 = curve.derivatives(u)
+    parts = []
+    for i, robot in enumerate(scenario.robots):
+        q, dq, ddq, dddq = joint_path_derivatives(robot, s[:, i])
+        a, b, c = s1[:, i : i + 1], s2[:, i : i + 1], s3[:, i : i + 1]
+        parts.append((q, dq * a, ddq * a**2 + dq * b, dddq * a**3 + 3.0 * ddq * a * b + dq * c))
+    return tuple(np.hstack([p[k] for p in parts]) for k in range(4))  # type: ignore[return-value]
+
+
+def _hermite_basis() -> FloatArray:
+    """Quintic Hermite basis on [0, 1] (rows: value 0, slope 0, curvature 0, value 1, slope 1, curvature 1)."""
+    return np.array(
+        [
+            [1, 0, 0, -10, 15, -6],
+            [0, 1, 0, -6, 8, -3],
+            [0, 0, 0.5, -1.5, 1.5, -0.5],
+            [0, 0, 0, 10, -15, 6],
+            [0, 0, 0, -4, 7, -3],
+            [0, 0, 0, 0.5, -1, 0.5],
+        ],
+        dtype=float,
+    )
+
+
+HERMITE = _hermite_basis()
+
+
+@dataclass(frozen=True)
+class HermiteLaw:
+    """A time law ``u(t)``: the quintic Hermite interpolant (C2) of exact ``u``, ``du/dt``, ``d2u/dt2`` at nodes.
+
+    Parameters
+    ----------
+    t : ndarray, shape (m + 1,)
+        Node times, s, increasing from 0.
+    u, v, a : ndarray, shape (m + 1,)
+        ``u``, ``du/dt`` and ``d2u/dt2`` at the nodes.
+    """
+
+    t: FloatArray
+    u: FloatArray
+    v: FloatArray
+    a: FloatArray
+
+    @property
+    def end(self) -> float:
+        """Duration, s."""
+        return float(self.t[-1])
+
+    def scaled(self, factor: float) -> HermiteLaw:
+        """Slowed uniformly by ``factor`` about t = 0."""
+        return HermiteLaw(self.t * factor, self.u, self.v / factor, self.a / factor**2)
+
+    def evaluate(self, times: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """``u`` and its first three time derivatives at ``times`` (clamped: at rest outside the law)."""
+        times = np.asarray(times, dtype=float)
+        k = np.clip(np.searchsorted(self.t, times, side="right") - 1, 0, len(self.t) - 2)
+        h = self.t[k + 1] - self.t[k]
+        tau = np.clip((times - self.t[k]) / h, 0.0, 1.0)
+        data = np.stack(
+            [self.u[k], h * self.v[k], h**2 * self.a[k], self.u[k + 1], h * self.v[k + 1], h**2 * self.a[k + 1]],
+            axis=1,
+        )
+        out = []
+        for order in range(4):
+            basis = np.stack([_piece_value(row, tau, order) for row in HERMITE], axis=1)
+            out.append(np.einsum("nm,nm->n", basis, data) / h**order)
+        before, after = times <= self.t[0], times >= self.t[-1]
+        u = np.where(before, self.u[0], np.where(after, self.u[-1], out[0]))
+        rest = before | after
+        return u, np.where(rest, 0.0, out[1]), np.where(rest, 0.0, out[2]), np.where(rest, 0.0, out[3])
+
+    def then(self, other: HermiteLaw) -> HermiteLaw:
+        """This law followed by ``other`` (both at rest where they meet)."""
+        return HermiteLaw(
+            np.concatenate([self.t, other.t[1:] + self.end]),
+            np.concatenate([self.u, other.u[1:]]),
+            np.concatenate([self.v, other.v[1:]]),
+            np.concatenate([self.a, other.a[1:]]),
+        )
+
+
+@dataclass(frozen=True)
+class RetimedMotion:
+    """Both arms along a :class:`SmoothCurve`, timed by a :class:`HermiteLaw` (a :data:`~.motion.Motion`)."""
+
+    curve: SmoothCurve
+    law: HermiteLaw
+
+    @property
+    def duration(self) -> float:
+        """Time until both arms rest at ``s = 1``, s."""
+        return self.law.end
+
+    def progress(self, times: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """``s``, ``ds/dt``, ``d2s/dt2`` at ``times`` (shape (n,)), each shape (n, 2)."""
+        u, v, a, _ = self.law.evaluate(times)
+        s, s1, s2, _ = self.curve.derivatives(u)
+        return s, s1 * v[:, None], s2 * v[:, None] ** 2 + s1 * a[:, None]
+
+    def knot_times(self) -> FloatArray:
+        """The law's node times, s (its ``d2s/dt2`` is continuous; between nodes it is smooth)."""
+        return self.law.t
+
+    def scaled(self, factor: float) -> RetimedMotion:
+        """Slowed uniformly by ``factor`` about t = 0."""
+        return RetimedMotion(self.curve, self.law.scaled(factor))
+
+    def joint_rates(self, scenario: Scenario, times: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Exact joint velocity, acceleration and jerk at ``times``, each shape (n, 4) (rad/s, /s^2, /s^3)."""
+        u, v, a, j = self.law.evaluate(times)
+        _, q1, q2, q3 = combined_derivatives(scenario, self.curve, u)
+        v, a, j = v[:, None], a[:, None], j[:, None]
+        return q1 * v, q2 * v**2 + q1 * a, q3 * v**3 + 3.0 * q2 * v * a + q1 * j

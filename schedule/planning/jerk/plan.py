@@ -1,0 +1,226 @@
+"""The jerk-limited schedule: smooth the chosen curve, cut it at its rests, time each segment, verify.
+
+Where a designated path turns a sharp corner the tangent jumps, and where a
+blend meets a segment the curvature jumps: a bounded-jerk motion passes
+either only at rest with zero acceleration, so the smoothed curve is cut
+there into segments timed each from rest to rest. The result is verified like
+any schedule, and its exact joint jerk and the third differences of its
+samples against the jerk limit (:func:`~coordchart.schedule.checking.verify.jerk_ratio`).
+A motion that exceeds a limit between the checked points is slowed uniformly
+by the measured ratio; a smoothed curve that loses the clearance is built again
+with a smaller ``W`` (:data:`SMOOTHING_WIDTHS`), and then from the next fastest
+verified schedule.
+
+No library does this: toppra bounds velocity and acceleration only
+(hungpham2511/toppra#133), ruckig times point-to-point motions in joint
+space, not a given path.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from ....chart.scenario import Scenario
+from ....chart.types import FloatArray
+from ....errors import PlanningError
+from ...checking.verify import MOTION_CHECK_RATE, MOTION_CHECK_SAMPLES, jerk_ratio
+from ...model.candidate import Candidate
+from ...model.motion import Motion
+from .curve import RetimedMotion, SmoothCurve
+from .segment import Limits, SegmentNlp, jerk_limits, scenario_limits
+
+#: Knot spacings ``W`` of the smoothed curve tried, s of the chosen law's time, widest (smoothest) first.
+SMOOTHING_WIDTHS = (0.02, 0.01, 0.005)
+
+
+def rest_points(scenario: Scenario, curve: SmoothCurve) -> FloatArray:
+    """``u`` of the segment ends: 0, each place an arm reaches a piece joint of its path, and the end."""
+    found = [0.0, curve.end]
+    for i, robot in enumerate(scenario.robots):
+        found.extend(curve.first_reach(i, float(c)) for c in robot.path.joints)
+    points: FloatArray = np.unique(np.clip(found, 0.0, curve.end))
+    return points[np.concatenate([[True], np.diff(points) > 1e-9])]
+
+
+@dataclass(frozen=True)
+class JerkPlan:
+    """A verified jerk-limited schedule and what it cost.
+
+    Parameters
+    ----------
+    candidate : Candidate
+        The jerk-limited schedule, verified and sampled.
+    unlimited : Candidate
+        The chosen schedule it re-times (no jerk limit).
+    limits : ndarray, shape (4,)
+        Jerk limits of the four joints, rad/s^3.
+    source : str
+        Where the limits come from (``"scenario"``, or the default's rule).
+    width : float
+        Knot spacing of the smoothed curve, s.
+    deviation : float
+        Largest distance in the chart (units of s) between the smoothed curve and the chosen schedule at the same time.
+    rests : int
+        Inner rests (path joints passed at rest).
+    jerk_ratio : float
+        Largest third difference of the exported positions over its limit (:func:`~.verify.jerk_ratio`).
+    motion_ratios : tuple of float
+        Largest velocity, acceleration and jerk over their limits on the continuous motion, densely.
+    solver : list of dict
+        IPOPT figures per segment.
+    """
+
+    candidate: Candidate
+    unlimited: Candidate
+    limits: FloatArray
+    source: str
+    width: float
+    deviation: float
+    rests: int
+    jerk_ratio: float
+    motion_ratios: tuple[float, float, float]
+    solver: list[dict]
+
+    @property
+    def extra_time(self) -> float:
+        """What the jerk limit costs: the jerk-limited duration minus the unlimited one, s."""
+        return self.candidate.duration - self.unlimited.duration
+
+    def as_dict(self) -> dict:
+        """The ``summary.json`` ``jerk`` block (durations rounded to 1e-9 s)."""
+        return {
+            "limit": {"robot1": self.limits[:2].tolist(), "robot2": self.limits[2:].tolist()},
+            "source": self.source,
+            "duration": round(self.candidate.duration, 9),
+            "unlimited_duration": round(self.unlimited.duration, 9),
+            "extra_time": round(self.extra_time, 9),
+            "method": self.candidate.name,
+            "third_difference_ratio": self.jerk_ratio,
+            "motion_ratios": {
+                "velocity": self.motion_ratios[0],
+                "acceleration": self.motion_ratios[1],
+                "jerk": self.motion_ratios[2],
+            },
+            "min_clearance": self.candidate.verification.min_clearance,
+            "smoothing_width": self.width,
+            "curve_deviation": self.deviation,
+            "rests": self.rests,
+            "nlp": self.solver,
+        }
+
+
+def jerk_limited(scenario: Scenario, candidates: tuple[Candidate, ...], dt: float) -> JerkPlan:
+    """The fastest verified schedule re-timed within the jerk limits (see the module notes), verified.
+
+    The schedules are tried fastest first, each smoothed with the widths of
+    :data:`SMOOTHING_WIDTHS` in turn; a smoothed curve that comes closer than
+    the kept margin to the clearance is not timed (a schedule that grazes a
+    chart obstacle, as a minimum delay does, loses its clearance when its
+    corner is rounded). The cost is reported against the fastest schedule.
+
+    Raises
+    ------
+    PlanningError
+        No smoothed schedule passed verification.
+    """
+    from ...checking.acceptance import kept_margin
+
+    limits = scenario_limits(scenario)
+    kept = kept_margin(scenario)
+    reasons = []
+    for unlimited in candidates:
+        for width in SMOOTHING_WIDTHS:
+            curve = SmoothCurve.of(unlimited.motion, width)
+            slack = _curve_clearance(scenario, curve) - scenario.clearance
+            if slack < kept:
+                reasons.append(f"{unlimited.name} smoothed over {1000 * width:g} ms keeps only {slack:.3g}")
+                continue
+            plan = _plan(scenario, unlimited, curve, limits, dt)
+            if isinstance(plan, str):
+                reasons.append(f"{unlimited.name} smoothed over {1000 * width:g} ms: {plan}")
+                continue
+            return replace(plan, unlimited=candidates[0])
+    raise PlanningError("no jerk-limited schedule passed verification: " + "; ".join(reasons))
+
+
+def _plan(scenario: Scenario, unlimited: Candidate, curve: SmoothCurve, limits: Limits, dt: float) -> JerkPlan | str:
+    """Time a smoothed curve segment by segment and verify it; the plan, or why it failed."""
+    rests = rest_points(scenario, curve)
+    law, solver = None, []
+    for start, stop in itertools.pairwise(rests):
+        piece, figures = SegmentNlp(scenario, curve, float(start), float(stop), limits).solve()
+        law = piece if law is None else law.then(piece)
+        solver.append(figures)
+    assert law is not None
+    motion, ratios = _within_limits(scenario, RetimedMotion(curve, law), limits)
+    verified = _verified(scenario, unlimited, motion, dt, limits)
+    if isinstance(verified, str):
+        return verified
+    candidate, third = verified
+    return JerkPlan(
+        candidate,
+        unlimited,
+        limits.jerk,
+        jerk_limits(scenario)[1],
+        curve.width,
+        _deviation(unlimited.motion, curve),
+        len(rests) - 2,
+        third,
+        ratios,
+        solver,
+    )
+
+
+def _curve_clearance(scenario: Scenario, curve: SmoothCurve) -> float:
+    """Least link-surface gap along the smoothed curve, sampled every 0.1 ms of ``u`` (the timing cannot change it)."""
+    from ...checking.verify import link_surface_distance
+
+    u = np.linspace(0.0, curve.end, max(int(curve.end / 1e-4), 2) + 1)
+    s = curve.derivatives(u)[0]
+    q = np.hstack([robot.positions(s[:, i]) for i, robot in enumerate(scenario.robots)])
+    return float(link_surface_distance(scenario, q).min())
+
+
+def _within_limits(
+    scenario: Scenario, motion: RetimedMotion, limits: Limits
+) -> tuple[RetimedMotion, tuple[float, float, float]]:
+    """Slow the motion uniformly by the least factor that brings its exact rates within the limits, checked densely.
+
+    A factor ``f`` divides velocities by ``f``, accelerations by ``f^2`` and jerks by ``f^3``.
+    """
+    count = min(max(int(motion.duration * MOTION_CHECK_RATE), 2), MOTION_CHECK_SAMPLES)
+    times = np.linspace(0.0, motion.duration, count + 1)
+    ratios = limits.ratios(*motion.joint_rates(scenario, times))
+    factor = max(1.0, ratios[0], np.sqrt(ratios[1]), np.cbrt(ratios[2]))
+    if factor > 1.0:
+        motion = motion.scaled(factor * (1.0 + 1e-9))
+        ratios = limits.ratios(*motion.joint_rates(scenario, times * factor * (1.0 + 1e-9)))
+    return motion, ratios
+
+
+def _verified(
+    scenario: Scenario, unlimited: Candidate, motion: RetimedMotion, dt: float, limits: Limits
+) -> tuple[Candidate, float] | str:
+    """The sampled, verified candidate and its third-difference jerk ratio, or why it failed."""
+    from ...checking.acceptance import realize, short_of_margin
+
+    candidate = realize(scenario, f"jerk-limited {unlimited.name}", motion, dt)
+    if isinstance(candidate, str):
+        return candidate
+    shortfall = short_of_margin(scenario, candidate.verification)
+    if shortfall is not None:
+        return shortfall
+    third = jerk_ratio(candidate.trajectory, limits.jerk)
+    if third > 1.0:
+        return f"a third difference of the exported positions reaches {third:.9f} of the jerk limit"
+    return candidate, third
+
+
+def _deviation(motion: Motion, curve: SmoothCurve) -> float:
+    """Largest chart distance between the smoothed curve at ``u`` and the schedule at ``u - 2 W``."""
+    u = np.linspace(0.0, curve.end, 4001)
+    original = motion.progress(np.clip(u - 2.0 * curve.width, 0.0, motion.duration))[0]
+    return float(np.max(np.hypot(*(curve.derivatives(u)[0] - original).T)))

@@ -1,0 +1,603 @@
+"""The time-domain NLP: a time law per arm on a shared mesh in normalized time.
+
+Each arm has a piecewise-linear path acceleration and the final time ``T``
+is free; the limits hold at four points of every interval, each arm passes
+its path joints and rests at its sharp corners at knots of its own, and the
+chart distance holds at the same points. It refines the fastest schedule
+found: the arms no longer share a time law, so one can hurry while the other
+waits or rests.
+
+Every nonlinear row depends only on the few coordinates of one check point,
+which are linear in the variables: the Jacobian and Hessian are assembled
+from each point's small symbolic derivatives (:class:`_SiteRows`) and handed
+to IPOPT, rather than taken by CasADi's AD through the table lookups.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import casadi as ca
+import numpy as np
+
+from ....chart.coordination import CoordinationChart
+from ....chart.scenario import Scenario
+from ....chart.types import FloatArray, IntArray
+from ...model.curves import QuadraticCurve
+from ...model.motion import Motion
+from ...model.timelaw import TimeLaw
+from .common import _derivatives, chart_distance
+
+#: Time intervals of the time-domain NLP, shared by both arms.
+INTERVALS = 48
+#: Where in each time interval (share of its length) limits and clearance are imposed. The ends are
+#: taken just inside, so that at a knot on a path joint each side sees its own curvature.
+CHECK_SHARES = (1e-3, 1.0 / 3.0, 2.0 / 3.0, 1.0 - 1e-3)
+#: Shortest interval of the fitted mesh, share of the mean (events closer than this share a knot).
+SHORTEST_INTERVAL = 0.25
+#: Weight of the acceleration jumps at knots (keeps the exported accelerations from chattering; negligible
+#: in time).
+JUMP_WEIGHT = 1e-7
+#: Constant-acceleration steps per interval in the laws and curve taken from a solution.
+SUBSTEPS = 16
+#: Weight of the elastic slacks against the duration (s per unit of slack): large enough to be exact.
+PENALTY = 100.0
+#: Progress at which an arm counts as set off, units of s.
+MOVED = 1e-9
+#: IPOPT iteration cap of the time-domain NLP.
+TIME_ITERATIONS = 150
+#: Rows of the time-domain NLP per site (an interval's check point): per arm the accelerations and the speeds of
+#: both joints, each both ways (the speeds the second half), then the chart distance.
+_TD_ARM_ROWS = 8
+_TD_CLEARANCE_ROW = 2 * _TD_ARM_ROWS
+_TD_ROWS = _TD_CLEARANCE_ROW + 1
+_TD_SPEED_ROWS = [arm * _TD_ARM_ROWS + row for arm in range(2) for row in range(_TD_ARM_ROWS // 2, _TD_ARM_ROWS)]
+#: IPOPT options of the time-domain solves after the first. Each starts from the last solution and its
+#: multipliers with a smaller margin, which relaxes the problem: that point is feasible and nearly optimal, so
+#: it is pushed barely off its bounds and the barrier starts small (a cold start took ~60 iterations, this ~12).
+#: The barrier then decreases monotonically: the adaptive update of the first solve stopped these after 3-9
+#: iterations, short of the optimum (corridor 1.2480 s instead of 1.2470 s).
+WARM_START: dict[str, Any] = {
+    "ipopt.mu_strategy": "monotone",
+    "ipopt.warm_start_init_point": "yes",
+    "ipopt.warm_start_bound_push": 1e-8,
+    "ipopt.warm_start_slack_bound_push": 1e-8,
+    "ipopt.warm_start_mult_bound_push": 1e-8,
+    "ipopt.mu_init": 1e-6,
+}
+
+
+@dataclass(frozen=True)
+class ArmTimeLaws:
+    """One time-domain NLP solve.
+
+    Parameters
+    ----------
+    success, status, iterations, seconds, duration
+        As in :class:`NlpSolution` (``duration`` the NLP's own, s).
+    laws : tuple of TimeLaw or None
+        Each arm's ``s_i(t)``, piecewise-constant path acceleration on the NLP's knots.
+    """
+
+    success: bool
+    status: str
+    iterations: int
+    seconds: float
+    duration: float
+    laws: tuple[TimeLaw, TimeLaw] | None
+    formulation: ClassVar[str] = "time-domain"
+
+    @property
+    def curve(self) -> QuadraticCurve | None:
+        """The coordination the laws trace in the chart, parametrized by normalized time ``t / T``."""
+        if self.laws is None:
+            return None
+        first, second = self.laws
+        total = first.end
+        points, rates = np.column_stack([first.x, second.x]), np.column_stack([first.v, second.v])
+        return QuadraticCurve(first.t / total, points, rates * total)
+
+
+def blended(clear: QuadraticCurve, bolder: QuadraticCurve, share: float) -> QuadraticCurve:
+    """``(1 - share) clear + share bolder``, knot by knot (both on the same knots).
+
+    A mix of two monotone curves from (0, 0) to (1, 1) is one too, and an arm at
+    rest at a knot in both (a sharp corner) rests there in the mix.
+    """
+    return QuadraticCurve(
+        clear.sigma,
+        (1.0 - share) * clear.points + share * bolder.points,
+        (1.0 - share) * clear.slopes + share * bolder.slopes,
+    )
+
+
+class TimeDomainNlp:
+    """Minimum time with a time law per arm, built once per scenario.
+
+    In normalized time ``tau = t / T`` on a mesh of ``N`` intervals of fixed
+    lengths ``w_k`` (a parameter: chosen per warm start so that a knot falls
+    on every corner arrival, departure and arrival), each arm has ``s_i`` and
+    ``ds_i/dtau`` at the knots and a linear ``d2s_i/dtau2`` in each interval
+    (its two end values are free, so a bang-bang switch or a start from rest
+    sits on a knot). The kinematics are then linear in the variables and the
+    final time ``T`` enters only the limits::
+
+        |q_i'(s) ds/dtau| <= vmax T,    |q_i''(s) (ds/dtau)^2 + q_i'(s) d2s/dtau2| <= amax T^2,
+
+    imposed with the chart's signed distance (at least a margin) at
+    :data:`CHECK_SHARES` of every interval. An arm meets each of its sharp
+    corners at a knot, at rest there, while the other arm keeps moving.
+    Minimizing ``T`` (plus a negligible weight on acceleration jumps) gives
+    each arm its own time law; the laws are exported once they verify.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    chart : CoordinationChart
+    intervals : int
+        ``N``.
+    distance : casadi.Function, optional
+        The chart's :func:`chart_distance`, if already built.
+    """
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        chart: CoordinationChart,
+        intervals: int = INTERVALS,
+        distance: ca.Function | None = None,
+    ):
+        self.intervals = intervals
+        self.corners = [np.asarray(robot.corners, dtype=float) for robot in scenario.robots]
+        self.joints = [np.asarray(robot.path.joints, dtype=float) for robot in scenario.robots]
+        built = self._build(scenario, distance or chart_distance(chart))
+        (self._solver, self._warm_solver), self._constraint_bounds, self._clearance_rows = built
+
+    def _build(self, scenario: Scenario, signed: ca.Function):
+        n, shares = self.intervals, len(CHECK_SHARES)
+        total = ca.SX.sym("T")
+        w = ca.SX.sym("w", 1, n)
+        s = [ca.SX.sym(f"s{i}", 1, n + 1) for i in range(2)]
+        v = [ca.SX.sym(f"v{i}", 1, n + 1) for i in range(2)]
+        a = [ca.SX.sym(f"a{i}", 2, n) for i in range(2)]  # d2s/dtau2 at each interval's start and end
+        # Elastic slacks (>= 0, penalized): an arm-interval's excess over its limits, an interval's clearance
+        # deficit. A warm start that its discretization does not quite fit is then feasible, and IPOPT
+        # walks from it instead of wandering; at the solution the exact penalty leaves them at 0.
+        excess = ca.SX.sym("e", 2, n)
+        deficit = ca.SX.sym("d", 1, n)
+        kinematics, sites = [], []
+        for i in range(2):
+            start, end = a[i][0, :], a[i][1, :]
+            kinematics.append(v[i][1:] - v[i][:-1] - w * (start + end) / 2)
+            kinematics.append(s[i][1:] - s[i][:-1] - w * v[i][:-1] - w**2 * (2 * start + end) / 6)
+        for share in CHECK_SHARES:
+            site = []
+            for i in range(2):
+                start, end, tau = a[i][0, :], a[i][1, :], share * w
+                site.append(s[i][:-1] + v[i][:-1] * tau + start * tau**2 / 2 + (end - start) * share * tau**2 / 6)
+                site.append(v[i][:-1] + start * tau + (end - start) * share * tau / 2)
+                site.append(start + (end - start) * share)
+            sites.append(ca.vertcat(*site, ca.repmat(total, 1, n), excess, deficit))
+        core = ca.vertcat(total, *(z.T for z in s), *(z.T for z in v), *(ca.vec(z) for z in a))
+        x = ca.vertcat(core, ca.vec(excess), deficit.T)
+        jumps = sum(ca.sumsqr(ai[0, 1:] - ai[1, :-1]) for ai in a)
+        objective = total + PENALTY * (ca.sum1(ca.sum2(excess)) + ca.sum2(deficit)) + JUMP_WEIGHT * jumps
+        rows = _SiteRows(_time_domain_site(scenario), _time_domain_lookups(scenario, signed, n))
+        # Every row of the site function is imposed except at the last share, just before the next knot: its
+        # speeds there would repeat the next interval's first share's (degenerate rows), and its clearance is
+        # not looked up (:func:`_time_domain_lookups`); the exact verification covers what lies between.
+        keep = np.ones((_TD_ROWS, shares, n), dtype=bool)
+        keep[[*_TD_SPEED_ROWS, _TD_CLEARANCE_ROW], -1, :] = False
+        linear = ca.vertcat(*(ca.vec(k.T) for k in kinematics))
+        coordinates, imposed = ca.horzcat(*sites), keep.reshape(_TD_ROWS, -1)
+        problem, functions = rows.problem(x, w.T, objective, linear, coordinates, imposed)
+        self._violations, self._kept = rows.values(x, w.T, core, coordinates), keep
+        options: dict[str, Any] = {
+            "print_time": False,
+            "ipopt.sb": "yes",
+            "ipopt.max_iter": TIME_ITERATIONS,
+            "ipopt.print_level": 0,
+            "ipopt.tol": 1e-7,
+            "ipopt.acceptable_tol": 1e-5,
+            # The start is a verified schedule, close to the optimum: the adaptive barrier update brings mu
+            # down in ~25 iterations where the monotone one took ~50-70 (same solutions on every bundled cell).
+            "ipopt.mu_strategy": "adaptive",
+            **functions,
+        }
+        solvers = (
+            ca.nlpsol("time_domain", "ipopt", problem, options),
+            ca.nlpsol("time_domain_warm", "ipopt", problem, options | WARM_START),
+        )
+        lbg, ubg, clearance_rows = rows.bounds(linear.shape[0], imposed)
+        return solvers, (lbg, ubg), clearance_rows
+
+    def solve(self, warm_start: Motion, margins: tuple[float, ...]) -> list[ArmTimeLaws]:
+        """Solve from a schedule for each chart-distance margin in turn (units of s), each from the last.
+
+        The first solve starts from the schedule on a mesh fitted to it; every
+        later one from the previous solution itself and its multipliers, on the
+        same mesh, which is an exact warm start of the discretized problem
+        (:data:`WARM_START`).
+        """
+        core, lbx, ubx, shares = self._start(warm_start)
+        slack_bounds = np.zeros(3 * self.intervals), np.full(3 * self.intervals, np.inf)
+        lbx, ubx = np.concatenate([lbx, slack_bounds[0]]), np.concatenate([ubx, slack_bounds[1]])
+        solutions: list[ArmTimeLaws] = []
+        multipliers: dict[str, Any] = {}
+        for margin in margins:
+            excess, deficit = self._slacks(core, shares, margin)
+            x0 = np.clip(np.concatenate([core, excess.ravel(order="F"), deficit]), lbx, ubx)
+            lbg, ubg = (limit.copy() for limit in self._constraint_bounds)
+            lbg[self._clearance_rows] = margin
+            solver = self._warm_solver if multipliers else self._solver
+            started = time.perf_counter()
+            result = solver(x0=x0, p=shares, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, **multipliers)
+            seconds = time.perf_counter() - started
+            stats = solver.stats()
+            status = str(stats.get("return_status", "unknown"))
+            success = bool(stats.get("success", False)) or status == "Solved_To_Acceptable_Level"
+            x = np.asarray(result["x"]).ravel()
+            if not np.all(np.isfinite(x)):
+                solutions.append(ArmTimeLaws(False, status, int(stats.get("iter_count", -1)), seconds, np.nan, None))
+                break
+            core = x[: len(core)]
+            multipliers = {"lam_x0": result["lam_x"], "lam_g0": result["lam_g"]}
+            laws = self._laws(x, shares, lbx, ubx)
+            solutions.append(ArmTimeLaws(success, status, int(stats.get("iter_count", -1)), seconds, float(x[0]), laws))
+        return solutions
+
+    def _slacks(self, core: FloatArray, shares: FloatArray, margin: float) -> tuple[FloatArray, FloatArray]:
+        """The least elastic slacks that make ``core`` feasible: each arm-interval's excess (2, N) over its
+        limits, each interval's clearance deficit (N,) below ``margin``."""
+        n = self.intervals
+        rows = np.asarray(self._violations(core, shares)).reshape(_TD_ROWS, len(CHECK_SHARES), n)
+        kept = np.where(self._kept, rows, np.nan)
+        excess = np.stack([np.nanmax(kept[_TD_ARM_ROWS * i : _TD_ARM_ROWS * (i + 1)], axis=(0, 1)) for i in range(2)])
+        return np.maximum(excess, 0.0), np.maximum(margin - np.nanmin(kept[_TD_CLEARANCE_ROW], axis=0), 0.0)
+
+    def _start(self, motion: Motion) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """Warm start, variable bounds and interval shares from a schedule, on a mesh with a knot at every event."""
+        n, duration = self.intervals, motion.duration
+        # Each arm reaches its sharp corners (at rest) and its path joints (where d2q/ds2 jumps) at knots
+        # pinned there, so that no check point ever straddles a jump; knots where an arm sets off or
+        # arrives let the piecewise-linear law follow the start closely.
+        pins = [np.concatenate([self.corners[i], self.joints[i]]) for i in range(2)]
+        arrivals = [[_arrival(motion, i, level) for level in pins[i]] for i in range(2)]
+        moves = [_arrival(motion, i, level) for i in range(2) for level in (MOVED, 1.0)]
+        times, pinned_knots = _mesh(duration, n, arrivals, moves)
+        shares = np.diff(times) / duration
+        s, rate, _ = motion.progress(times)
+        s, rate = s.copy(), np.maximum(rate, 0.0) * duration
+        accel = _matching_accelerations(s, rate, shares)
+        lo = {"s": np.zeros((n + 1, 2)), "v": np.zeros((n + 1, 2))}
+        hi = {"s": np.ones((n + 1, 2)), "v": np.full((n + 1, 2), np.inf)}
+        for z in ("s", "v"):
+            lo[z][[0, -1]] = hi[z][[0, -1]] = [[0.0, 0.0], [1.0, 1.0] if z == "s" else [0.0, 0.0]]
+        for i, knots in enumerate(pinned_knots):
+            for j, (k, level) in enumerate(zip(knots, pins[i], strict=True)):
+                s[k, i] = lo["s"][k, i] = hi["s"][k, i] = level
+                if j < len(self.corners[i]):
+                    rate[k, i] = lo["v"][k, i] = hi["v"][k, i] = 0.0
+        free = np.full((2, n, 2), np.inf)
+        lbx = _pack(0.8 * duration, lo["s"], lo["v"], -free)
+        ubx = _pack(1.05 * duration, hi["s"], hi["v"], free)
+        x0 = _pack(duration, s, rate, accel)
+        return np.clip(x0, lbx, ubx), lbx, ubx, shares
+
+    def _laws(
+        self, x: FloatArray, shares: FloatArray, lbx: FloatArray, ubx: FloatArray
+    ) -> tuple[TimeLaw, TimeLaw] | None:
+        """Each arm's law from a solution, as a fine piecewise-constant-acceleration :class:`TimeLaw`.
+
+        The rates are taken exactly at :data:`SUBSTEPS` points per interval and
+        the positions integrated again from them, so position, rate and time
+        agree exactly; each stretch between fixed positions (the ends and the
+        corners) is scaled to end exactly where it must.
+        """
+        n, total = self.intervals, x[0]
+        knots = n + 1
+        within = np.linspace(0.0, 1.0, SUBSTEPS, endpoint=False)
+        tau = (np.concatenate([[0.0], np.cumsum(shares)])[:-1, None] + shares[:, None] * within).ravel()
+        tau = np.append(tau, 1.0)
+        laws = []
+        for i in range(2):
+            positions = slice(1 + i * knots, 1 + (i + 1) * knots)
+            rates = slice(1 + (2 + i) * knots, 1 + (3 + i) * knots)
+            at_rest = (lbx[positions] == ubx[positions]) & (lbx[rates] == ubx[rates])
+            v = x[rates]
+            accel = x[1 + 4 * knots + 2 * i * n : 1 + 4 * knots + 2 * (i + 1) * n].reshape(n, 2)
+            step = shares[:, None] * within
+            rate = v[:-1, None] + accel[:, :1] * step + (accel[:, 1:] - accel[:, :1]) * step**2 / (2 * shares[:, None])
+            rate = np.maximum(np.append(rate.ravel(), v[-1]), 0.0) / total
+            law = _anchored(tau * total, rate, np.flatnonzero(at_rest) * SUBSTEPS, lbx[positions][at_rest])
+            if law is None:
+                return None
+            laws.append(law)
+        return laws[0], laws[1]
+
+
+def _time_domain_site(scenario: Scenario) -> _Site:
+    """The time-domain NLP's 17 rows at one site (an interval's check point).
+
+    ``z = (s, ds/dtau, d2s/dtau2)`` of each arm, ``T``, both arms' excess and
+    the interval's deficit (10,); ``data`` (22,) holds each arm's
+    ``(dq/ds, d2q/ds2)`` and their slopes in ``s`` at ``z_ref``, then the
+    chart distance, its gradient and its Hessian ``(d11, d12, d22)`` there
+    (see :func:`_time_domain_lookups`). The lookups enter as their local models
+    about ``z_ref``, so at ``z = z_ref`` value, gradient and Hessian are the
+    exact ones (the derivative tables are linear between their samples).
+    """
+    z, reference, data = ca.SX.sym("z", 10), ca.SX.sym("z_ref", 10), ca.SX.sym("data", 22)
+    total, rows = z[6], []
+    for i, robot in enumerate(scenario.robots):
+        position, rate, accel = z[3 * i], z[3 * i + 1], z[3 * i + 2]
+        step = position - reference[3 * i]
+        values, slopes = data[8 * i : 8 * i + 4], data[8 * i + 4 : 8 * i + 8]
+        dq, ddq = values[:2] + slopes[:2] * step, values[2:] + slopes[2:] * step
+        # Rows as shares of the limits times T or T^2: every joint on one scale.
+        speed = dq * rate / np.asarray(robot.arm.velocity_limit)
+        joint_accel = (ddq * rate**2 + dq * accel) / np.asarray(robot.arm.acceleration_limit)
+        slack = z[7 + i]
+        rows += [joint_accel - total**2 - slack, -joint_accel - total**2 - slack]
+        rows += [speed - total - slack, -speed - total - slack]
+    delta = ca.vertcat(z[0] - reference[0], z[3] - reference[3])
+    curvature = data[19] * delta[0] ** 2 + 2.0 * data[20] * delta[0] * delta[1] + data[21] * delta[1] ** 2
+    rows.append(data[16] + ca.dot(data[17:19], delta) + 0.5 * curvature + z[9])
+    limits = 2 * _TD_ARM_ROWS
+    lower, upper = np.append(np.full(limits, -np.inf), 0.0), np.append(np.zeros(limits), np.inf)
+    site = ca.Function("time_domain_site", [z, reference, data], [ca.vertcat(*rows)])
+    return _Site(site, lower, upper, (_TD_CLEARANCE_ROW,))
+
+
+def _time_domain_lookups(scenario: Scenario, signed: ca.Function, intervals: int) -> tuple[ca.Function, ...]:
+    """``Z (10, S N) -> data (22, S N)`` of :func:`_time_domain_site` at every site (``S`` check shares), to
+    each order of :func:`_lookup_orders`.
+
+    Sites are share-major (``share * N + interval``); the last share's sites have no clearance row, so
+    their chart distance is not looked up.
+    """
+    count, cleared = len(CHECK_SHARES) * intervals, (len(CHECK_SHARES) - 1) * intervals
+    sites = ca.MX.sym("Z", 10, count)
+    lookups = []
+    for tables, distance in _lookup_orders(scenario, signed):
+        per_arm = [ca.vertcat(*tables[i].map(count)(sites[3 * i, :])) for i in range(2)]
+        clearance = ca.horzcat(distance.map(cleared)(sites[[0, 3], :cleared]), ca.DM.zeros(6, count - cleared))
+        lookups.append(ca.Function("lookups", [sites], [ca.vertcat(*per_arm, clearance)]))
+    return tuple(lookups)
+
+
+def _lookup_orders(scenario: Scenario, signed: ca.Function) -> list[tuple[list[ca.Function], ca.Function]]:
+    """The lookups of the site functions to order 0, 1 and 2, the higher terms zero.
+
+    Per order: each arm's ``s -> ((dq/ds, d2q/ds2) (4,), their slopes in s (4,))`` from
+    :func:`_derivatives`' tables, and ``p -> (chart distance, its gradient (2,), its Hessian
+    (d11, d12, d22))``. The rows need order 0, their Jacobian order 1 and the Hessian order 2.
+    """
+    s, point = ca.MX.sym("s"), ca.MX.sym("p", 2, 1)
+    tables = [ca.vertcat(*_derivatives(robot)(s)) for robot in scenario.robots]
+    value = signed(point)
+    hessian, gradient = ca.hessian(value, point)
+    curvature = ca.vertcat(hessian[0, 0], hessian[0, 1], hessian[1, 1])
+    orders = []
+    for order in range(3):
+        arms = [ca.Function("table", [s], [t, ca.jacobian(t, s) if order else ca.MX.zeros(4, 1)]) for t in tables]
+        terms = ca.vertcat(
+            value, gradient if order else ca.MX.zeros(2, 1), curvature if order > 1 else ca.MX.zeros(3, 1)
+        )
+        orders.append((arms, ca.Function("distance", [point], [terms])))
+    return orders
+
+
+@dataclass(frozen=True)
+class _Site:
+    """The nonlinear rows of one site of a :class:`_SiteRows` NLP.
+
+    Parameters
+    ----------
+    rows : casadi.Function
+        ``(z, z_ref, data) -> rows (R,)``, SX, of the site's coordinates ``z``
+        and the data looked up at ``z_ref``; the lookups enter as their local
+        models about ``z_ref``, so at ``z = z_ref`` value, gradient and Hessian
+        are exact.
+    lower, upper : ndarray, shape (R,)
+        The rows' bounds (a clearance row's lower bound is the margin, set per solve).
+    clearance : tuple of int
+        The clearance rows.
+    """
+
+    rows: ca.Function
+    lower: FloatArray
+    upper: FloatArray
+    clearance: tuple[int, ...]
+
+
+class _SiteRows:
+    """An NLP whose nonlinear rows each depend on the few coordinates of one site, with its derivatives assembled.
+
+    The coordinates of all ``K`` sites are linear in the variables, ``vec(Z)
+    = M(p) x``. The site function gives a site's rows from its coordinates
+    and the data looked up there; its Jacobian ``J_k`` and the Hessian ``H_k``
+    of its rows weighted by their multipliers are small symbolic (SX)
+    functions mapped over the sites, so the NLP's Jacobian is
+    ``blockdiag(J_k) M`` and its Lagrangian Hessian ``M^T blockdiag(H_k) M``
+    plus the objective's. CasADi's AD through the lookups took longer to
+    evaluate and to build (time-domain NLP per call: Hessian 2.8 against 1.4
+    ms, Jacobian 1.2 against 1.1 ms; build 0.12 against 0.07 s).
+
+    Parameters
+    ----------
+    site : _Site
+    lookups : tuple of casadi.Function
+        ``Z -> data`` at every site to order 0, 1 and 2, for the rows, their Jacobian and the Hessian
+        (as :func:`_time_domain_lookups` builds them from :func:`_lookup_orders`).
+    """
+
+    def __init__(self, site: _Site, lookups: tuple[ca.Function, ...]):
+        self._site, self._lookups = site, lookups
+        function = site.rows
+        z, reference, data = (ca.SX.sym(function.name_in(k), function.sparsity_in(k)) for k in range(3))
+        rows = function(z, reference, data)
+        weights = ca.SX.sym("lam", rows.shape[0])
+        self._jacobian = ca.Function("site_jacobian", [z, reference, data], [rows, ca.jacobian(rows, z)])
+        weighted = ca.hessian(ca.dot(weights, rows), z)[0]
+        self._hessian = ca.Function("site_hessian", [z, reference, data, weights], [weighted])
+
+    def problem(self, x, p, objective, linear, sites, keep: np.ndarray) -> tuple[dict, dict]:
+        """The ``nlpsol`` problem and its ``jac_g`` and ``hess_lag`` options.
+
+        Parameters
+        ----------
+        x, p : casadi.SX
+            Variables and parameters (columns).
+        objective : casadi.SX
+            Of ``x`` and ``p``; its Hessian is taken symbolically.
+        linear : casadi.SX
+            Rows linear in ``x`` (kept at 0), imposed first.
+        sites : casadi.SX, shape (nz, K)
+            Each site's coordinates, linear in ``x``.
+        keep : ndarray of bool, shape (R, K)
+            The site rows imposed (in ``g`` site by site, after ``linear``).
+        """
+        count, n_linear, width = sites.shape[1], linear.shape[0], self._site.lower.size
+        chosen = np.flatnonzero(keep.T)
+        lift, slopes = ca.jacobian(ca.vec(sites), x), ca.jacobian(linear, x)
+        assert not ca.depends_on(lift, x) and not ca.depends_on(slopes, x), "site coordinates and rows must be linear"
+        coordinates = ca.Function("coordinates", [x, p], [sites, lift])
+        linear_rows = ca.Function("linear_rows", [x, p], [linear, slopes])
+        goal = ca.Function("objective", [x, p], [objective, ca.hessian(objective, x)[0]])
+        X, P = ca.MX.sym("x", x.shape[0]), ca.MX.sym("p", p.shape[0])
+        Z, M = coordinates(X, P)
+        values, first, second = (lookup(Z) for lookup in self._lookups)
+        g_linear, J_linear = linear_rows(X, P)
+        g = ca.vertcat(g_linear, ca.vec(self._site.rows.map(count)(Z, Z, values))[chosen])
+        rows, jacobians = self._jacobian.map(count)(Z, Z, first)
+        D = ca.sparsity_cast(jacobians, _repeated(self._jacobian.sparsity_out(1), count))
+        jacobian = ca.vertcat(J_linear, ca.mtimes(D, M)[chosen.tolist(), :])
+        jac_g = ca.Function(
+            "nlp_jac_g", [X, P], [ca.vertcat(g_linear, ca.vec(rows)[chosen]), jacobian], ["x", "p"], ["g", "jac_g_x"]
+        )
+        lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", g.shape[0])
+        scatter = np.full(width * count, len(chosen))  # rows not imposed weigh 0 (the appended entry)
+        scatter[chosen] = np.arange(len(chosen))
+        weights = ca.reshape(ca.vertcat(lam_g[n_linear:], 0.0)[scatter.tolist()], width, count)
+        hessians = self._hessian.map(count)(Z, Z, second, weights)
+        B = ca.sparsity_cast(hessians, _repeated(self._hessian.sparsity_out(0), count))
+        f, objective_hessian = goal(X, P)
+        lagrangian = ca.triu(ca.mtimes(M.T, ca.mtimes(B, M)) + lam_f * objective_hessian)
+        names = ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"]
+        hess_lag = ca.Function("nlp_hess_l", [X, P, lam_f, lam_g], [lagrangian], *names)
+        return {"x": X, "p": P, "f": f, "g": g}, {"jac_g": jac_g, "hess_lag": hess_lag}
+
+    def bounds(self, n_linear: int, keep: np.ndarray) -> tuple[FloatArray, FloatArray, IntArray]:
+        """Lower and upper bounds of :meth:`problem`'s ``g``, and its clearance rows (indices into ``g``).
+
+        ``n_linear`` and ``keep`` are :meth:`problem`'s: the number of linear rows, and the site rows imposed.
+        """
+        chosen, zeros = np.flatnonzero(keep.T), np.zeros(n_linear)
+        count = keep.shape[1]
+        is_clearance = np.zeros((count, self._site.lower.size), dtype=bool)
+        is_clearance[:, list(self._site.clearance)] = True
+        return (
+            np.concatenate([zeros, np.tile(self._site.lower, count)[chosen]]),
+            np.concatenate([zeros, np.tile(self._site.upper, count)[chosen]]),
+            n_linear + np.flatnonzero(is_clearance.ravel()[chosen]),
+        )
+
+    def values(self, x, p, core, sites) -> ca.Function:
+        """``(core, p) -> site rows (R, K)`` with every variable of ``x`` after ``core`` (the slacks) at 0."""
+        slacks = x[core.shape[0] :]
+        at_zero = ca.substitute(sites, slacks, ca.DM.zeros(slacks.shape))
+        C, P = ca.MX.sym("core", core.shape[0]), ca.MX.sym("p", p.shape[0])
+        Z = ca.Function("coordinates", [core, p], [at_zero])(C, P)
+        return ca.Function("site_values", [C, P], [self._site.rows.map(sites.shape[1])(Z, Z, self._lookups[0](Z))])
+
+
+def _repeated(block: ca.Sparsity, count: int) -> ca.Sparsity:
+    """The block-diagonal sparsity of ``count`` copies of ``block``."""
+    return ca.diagcat(*[ca.DM(block, 1.0)] * count).sparsity()
+
+
+def _pack(total: float, s: FloatArray, v: FloatArray, accel: FloatArray) -> FloatArray:
+    """The variable vector from ``T``, ``s`` and ``ds/dtau`` (N + 1, 2), and ``d2s/dtau2`` (2, N, 2).
+
+    ``accel[e, k, i]``: arm ``i``'s acceleration at the start (``e = 0``) or end of interval ``k``.
+    """
+    per_arm = [accel[:, :, i].T.ravel() for i in range(2)]  # (N, 2) per arm, column-major as ca.vec of (2, N)
+    return np.concatenate([[total], s.T.ravel(), v.T.ravel(), *per_arm])
+
+
+def _matching_accelerations(s: FloatArray, rate: FloatArray, shares: FloatArray) -> FloatArray:
+    """Start and end accelerations (2, N, 2) of each interval's linear law that meets ``s`` and ``rate`` exactly.
+
+    With ``dv = w (a0 + a1) / 2`` and ``ds - w v0 = w^2 (2 a0 + a1) / 6`` the
+    warm start satisfies the NLP's kinematics to rounding, wherever the
+    schedule switched inside an interval.
+    """
+    w = shares[:, None]
+    mean = 2.0 * np.diff(rate, axis=0) / w
+    weighted = 6.0 * (np.diff(s, axis=0) - w * rate[:-1]) / w**2
+    return np.stack([weighted - mean, 2.0 * mean - weighted])
+
+
+def _anchored(t: FloatArray, rate: FloatArray, anchors: IntArray, target: FloatArray) -> TimeLaw | None:
+    """A law through ``(t, rate)`` whose positions are integrated and equal ``target`` at ``anchors``.
+
+    ``anchors`` index the samples where the arm rests at a known position (its
+    ends and sharp corners). Each stretch between them is scaled to end exactly
+    at its position; the rates vanish at both ends, so the scaling keeps rates
+    and positions consistent. ``None`` if a stretch that must move does not.
+    """
+    steps = np.diff(t) * (rate[:-1] + rate[1:]) / 2
+    rate = rate.copy()
+    for first, last, start, end in zip(anchors[:-1], anchors[1:], target[:-1], target[1:], strict=True):
+        travelled = steps[first:last].sum()
+        if end > start and travelled <= 0.0:
+            return None
+        scale = (end - start) / travelled if travelled > 0.0 else 0.0
+        steps[first:last] *= scale
+        rate[first + 1 : last] *= scale
+    position = np.concatenate([[0.0], np.cumsum(steps)])
+    position[anchors] = target
+    return TimeLaw(t, position, rate)
+
+
+def _arrival(motion: Motion, arm: int, level: float) -> float:
+    """First time arm ``arm`` of ``motion`` reaches ``s = level``, s (to 1e-12 of the duration)."""
+    times = np.linspace(0.0, motion.duration, 2001)
+    reached = motion.progress(times)[0][:, arm] >= level
+    k = int(np.argmax(reached))
+    lo, hi = times[max(k - 1, 0)], times[k]
+    while hi - lo > 1e-12 * motion.duration:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if motion.progress(np.array([mid]))[0][0, arm] >= level else (mid, hi)
+    return float(hi)
+
+
+def _mesh(
+    duration: float, n: int, arrivals: list[list[float]], moves: list[float]
+) -> tuple[FloatArray, list[list[int]]]:
+    """``n + 1`` knot times over ``[0, duration]`` with a knot at every corner arrival, and those knots per arm.
+
+    Arrivals closer than the shortest allowed interval share a knot; the
+    stretches between them get knots in proportion to their length.
+    """
+    shortest = SHORTEST_INTERVAL * duration / n
+    events: list[float] = []
+    for t in sorted([*moves, *(t for times in arrivals for t in times)]):
+        if (not events or t - events[-1] >= shortest) and duration - t >= shortest:
+            events.append(t)
+    edges = np.array([0.0, *events, duration])
+    ideal = np.diff(edges) / duration * n
+    counts = np.maximum(np.floor(ideal).astype(int), 1)
+    while counts.sum() < n:
+        counts[int(np.argmax(ideal - counts))] += 1
+    while counts.sum() > n:
+        counts[int(np.argmax(np.where(counts > 1, counts - ideal, -np.inf)))] -= 1
+    stretches = zip(edges[:-1], edges[1:], counts, strict=True)
+    times = np.concatenate([np.linspace(a, b, c, endpoint=False) for a, b, c in stretches])
+    times = np.append(times, duration)
+    knots = np.concatenate([[0], np.cumsum(counts)])
+    per_arm = [[int(knots[np.argmin(np.abs(edges - t))]) for t in times_i] for times_i in arrivals]
+    return times, per_arm

@@ -1,0 +1,303 @@
+"""The result of :func:`~coordchart.schedule.pipeline.solve.solve`: the chosen schedule, its alternatives and bounds.
+
+A :class:`Result` also writes its outputs and draws its figures.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+from functools import cached_property
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from ...chart.coordination import CoordinationChart
+from ...chart.scenario import Scenario
+from ...version import coordchart_version
+from ..execution import handshakes as handshake_rules
+from ..execution.margin import timing_margin
+from ..io.files import Output, commit_all, json_writer, trajectory_writer
+from ..model.candidate import Candidate
+from ..model.trajectory import Trajectory
+from ..model.verification import Verification
+from ..planning.baselines import BASELINES
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+
+    from ..planning.jerk.plan import JerkPlan
+    from ..planning.nlp.common import NlpSolution
+    from ..planning.nlp.time_domain import ArmTimeLaws
+
+#: Colours of the schedules not chosen (the chosen one alone is red).
+OTHER_COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:purple", "tab:brown", "tab:pink", "tab:olive", "tab:cyan")
+
+#: Version of the ``summary.json`` layout: 2 adds ``optimality_gap``, the versions and rounded durations.
+SCHEMA_VERSION = 2
+
+
+def _rounded(duration: float | None) -> float | None:
+    """A duration to 1e-9 s (its float noise is not information)."""
+    return None if duration is None else round(duration, 9)
+
+
+@dataclass(frozen=True)
+class Result:
+    """The fastest verified coordination of a scenario, in the scipy ``OptimizeResult`` spirit.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    chart : CoordinationChart
+    best : Candidate
+        The returned schedule (jerk-limited when the scenario has a ``jerk_limit``).
+    robot_durations : tuple of float
+        ``(T1*, T2*)``, each arm's own time-optimal duration, s (within 0.01 % of the continuous optimum).
+    chart_bound : float
+        A provable lower bound on every schedule from the chart obstacles
+        (:func:`coordchart.schedule.planning.chart_bound.chart_lower_bound`), s.
+    candidates : tuple of Candidate
+        Every verified schedule, fastest first.
+    rejected : dict
+        Name -> why the candidate gave no verified schedule.
+    nlp : tuple of NlpSolution
+        Solver statistics of each NLP solve.
+    stages : dict
+        Wall time per stage (chart, toppra, baselines, search, nlp, verification), s.
+    dt : float
+        Sample step, s.
+    jerk : JerkPlan or None
+        The jerk-limited schedule and its cost, when the scenario has a ``jerk_limit`` or it was asked for.
+    """
+
+    scenario: Scenario
+    chart: CoordinationChart
+    best: Candidate
+    robot_durations: tuple[float, float]
+    chart_bound: float
+    candidates: tuple[Candidate, ...]
+    rejected: dict[str, str]
+    nlp: tuple[NlpSolution | ArmTimeLaws, ...]
+    stages: dict[str, float]
+    dt: float
+    jerk: JerkPlan | None = None
+    success: bool = True
+    status: int = 0
+    message: str = "a verified collision-free coordination was found"
+
+    @property
+    def duration(self) -> float:
+        """Duration of the exported trajectory, s."""
+        return self.best.duration
+
+    @property
+    def trajectory(self) -> Trajectory:
+        """The chosen schedule's samples."""
+        return self.best.trajectory
+
+    @property
+    def verification(self) -> Verification:
+        """The chosen schedule's verification figures."""
+        return self.best.verification
+
+    @property
+    def lower_bound(self) -> float:
+        """``max(T1*, T2*)``, s."""
+        return max(self.robot_durations)
+
+    @property
+    def optimality_gap(self) -> float:
+        """``duration / chart_bound - 1``: at most this share could any schedule gain."""
+        return self.duration / self.chart_bound - 1.0
+
+    @property
+    def method(self) -> str:
+        """Name of the chosen candidate."""
+        return self.best.name
+
+    def baseline(self, name: str) -> float | None:
+        """Verified duration of a baseline, or ``None`` if it gave no verified schedule."""
+        return next((c.duration for c in self.candidates if c.name == name), None)
+
+    @property
+    def baselines(self) -> dict[str, float | None]:
+        """Every baseline's verified duration (``None``: not possible here)."""
+        return {name: self.baseline(name) for name in BASELINES}
+
+    @property
+    def sequential(self) -> float | None:
+        """The better of the two one-after-the-other schedules, or ``None``."""
+        durations = [
+            d for d in (self.baseline("sequential_robot1_first"), self.baseline("sequential_robot2_first")) if d
+        ]
+        return min(durations) if durations else None
+
+    @cached_property
+    def timing_margin(self) -> float:
+        """How late or early each arm may run, independently, without losing the clearance, s
+        (:func:`coordchart.schedule.execution.margin.timing_margin`; ``inf`` on a free chart)."""
+        return timing_margin(self.scenario, self.chart, self.best.motion)
+
+    def summary(self) -> dict[str, Any]:
+        """The ``summary.json`` object; durations rounded to 1e-9 s (a ``jerk`` block only with a jerk plan)."""
+        summary = {
+            "coordchart_version": coordchart_version(),
+            "schema_version": SCHEMA_VERSION,
+            "duration": _rounded(self.duration),
+            "lower_bound": _rounded(self.lower_bound),
+            "chart_lower_bound": _rounded(self.chart_bound),
+            "optimality_gap": round(self.optimality_gap, 9),
+            "sequential": _rounded(self.sequential),
+            "baselines": {name: _rounded(d) for name, d in self.baselines.items()},
+            "min_clearance": self.verification.min_clearance,
+            "method": self.method,
+            "dt": self.dt,
+            "scenario": self.scenario.name,
+            "scenario_path": None if self.scenario.source is None else str(self.scenario.source),
+            "robot_optimal_durations": [_rounded(d) for d in self.robot_durations],
+            "verification": self.verification.as_dict(),
+            "candidates": {c.name: _rounded(c.duration) for c in self.candidates},
+            "rejected": self.rejected,
+            "nlp": [
+                {
+                    "formulation": s.formulation,
+                    "success": s.success,
+                    "status": s.status,
+                    "iterations": s.iterations,
+                    "seconds": s.seconds,
+                    "estimated_duration": s.duration,
+                }
+                for s in self.nlp
+            ],
+            "stage_seconds": self.stages,
+            "timing_margin": self.timing_margin,
+        }
+        if self.jerk is not None:
+            summary["jerk"] = self.jerk.as_dict()
+        return summary
+
+    def outputs(
+        self, folder: str | Path, handshakes: bool = False, ros: str | Path | None = None, smooth: bool = False
+    ) -> list[Output]:
+        """``trajectory.csv``, ``summary.json`` (and ``handshakes.json``, and with ``smooth`` the jerk-limited
+        ``trajectory_smooth.csv``) in ``folder``, and with ``ros`` the ROS 2 export in that folder
+        (:func:`~coordchart.schedule.io.ros.ros_outputs`), as outputs for
+        :func:`~coordchart.schedule.io.files.commit_all`."""
+        folder = Path(folder)
+        files: list[Output] = [
+            (folder / "trajectory.csv", trajectory_writer(self.trajectory)),
+            (folder / "summary.json", json_writer(self.summary())),
+        ]
+        if smooth:
+            if self.jerk is None:
+                raise ValueError("no jerk-limited schedule to write: solve with smooth=True")
+            files.append((folder / "trajectory_smooth.csv", trajectory_writer(self.jerk.candidate.trajectory)))
+        if handshakes:
+            found = handshake_rules.handshakes(self.chart, self.best.motion, handshake_rules.PAIRS)
+            document = handshake_rules.handshakes_json(self.scenario, self.timing_margin, found)
+            files.append((folder / "handshakes.json", json_writer(document)))
+        if ros is not None:
+            from ..io.ros import ros_outputs
+
+            files.extend(ros_outputs(self.scenario, self.trajectory, ros))
+        return files
+
+    def write(self, folder: str | Path, handshakes: bool = False, ros: str | Path | None = None) -> list[Path]:
+        """Write :meth:`outputs` atomically: all of them or none."""
+        return commit_all(self.outputs(folder, handshakes, ros))
+
+    def to_csv(self, path: str | Path) -> Path:
+        """Write the chosen trajectory as ``trajectory.csv`` (atomically)."""
+        return commit_all([(Path(path), trajectory_writer(self.trajectory))])[0]
+
+    def to_json(self, path: str | Path) -> Path:
+        """Write :meth:`summary` as JSON (atomically)."""
+        return commit_all([(Path(path), json_writer(self.summary()))])[0]
+
+    def plot(self) -> np.ndarray:
+        """One figure: the chart with the schedules (left) and the joint positions, velocities and accelerations.
+
+        Returns
+        -------
+        ndarray of Axes, shape (3, 3)
+            ``[:, 0]`` share the chart; ``[:, 1:]`` are :meth:`plot_joints`.
+        """
+        import matplotlib.pyplot as plt
+
+        fig = plt.figure(figsize=(18, 8.5), layout="constrained")
+        grid = fig.add_gridspec(3, 3)
+        chart_ax = fig.add_subplot(grid[:, 0])
+        joint_axes = np.array([[fig.add_subplot(grid[r, c]) for c in (1, 2)] for r in range(3)])
+        self.plot_chart(chart_ax)
+        self.plot_joints(joint_axes)
+        return np.array([[chart_ax, *row] for row in joint_axes])
+
+    def plot_chart(self, ax: Axes | None = None, baselines: bool = True) -> Axes:
+        """The chart with the chosen curve (thick) and the other verified schedules."""
+        from ...chart.plot import draw_chart, draw_curve, wrapped
+
+        ax = draw_chart(self.chart, ax)
+        others = self.candidates[1:] if baselines else ()
+        # The others unclipped, dashed and above the chosen curve, so a schedule running along the frame (one
+        # arm waits) or close to the chosen one stays visible.
+        curves = [
+            (c, f"{c.name} ({c.duration:.3f} s)", {"lw": 1.2, "color": colour, "ls": "--", "zorder": 3})
+            for c, colour in zip(others, itertools.cycle(OTHER_COLOURS))
+        ]
+        curves.append((self.best, f"{self.method} ({self.duration:.3f} s), chosen", {"lw": 3, "color": "tab:red"}))
+        for candidate, label, style in curves:
+            s = candidate.trajectory.s
+            draw_curve(s[:, 0], s[:, 1], ax, label=wrapped(label), clip_on=False, **style)
+        # The bounds are durations, not curves: legend entries without a line, so the chart says what nothing beats.
+        for text in (
+            f"chart lower bound {self.chart_bound:.3f} s: no schedule is faster",
+            f"max(T1*, T2*) {self.lower_bound:.3f} s: each arm alone",
+        ):
+            ax.plot([], [], " ", label=text)
+        # Beside the chart rather than on it: no curve hides under the legend.
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
+        return ax
+
+    def plot_joints(self, axes: np.ndarray | None = None) -> np.ndarray:
+        """Joint positions, velocities and accelerations of both arms against their limits.
+
+        Parameters
+        ----------
+        axes : ndarray of Axes, shape (3, 2), optional
+            Rows position, velocity, acceleration; columns robot 1, robot 2.
+
+        Returns
+        -------
+        ndarray of Axes, shape (3, 2)
+        """
+        if axes is None:
+            import matplotlib.pyplot as plt
+
+            _, axes = plt.subplots(3, 2, figsize=(11, 8.5), sharex=True)
+        trajectory = self.trajectory
+        for i, arm in enumerate(self.scenario.arms):
+            rows = (
+                ("position", trajectory.q, arm.joint_limits, "rad"),
+                ("velocity", trajectory.qd, [(-v, v) for v in arm.velocity_limit], "rad/s"),
+                ("acceleration", trajectory.qdd, [(-a, a) for a in arm.acceleration_limit], "rad/s²"),
+            )
+            for ax, (name, values, limits, unit) in zip(axes[:, i], rows, strict=True):
+                _draw_joint_row(ax, trajectory.t, values[:, 2 * i : 2 * i + 2], limits)
+                ax.set_title(f"robot {i + 1} {name}")
+                ax.set_ylabel(unit)
+        for ax in axes[-1]:
+            ax.set_xlabel("t (s)")
+        return axes
+
+
+def _draw_joint_row(ax: Axes, t: np.ndarray, values: np.ndarray, limits) -> None:
+    """Both joints of one arm against time, each with its (lo, hi) limit lines if it has limits."""
+    for j in range(2):
+        line = ax.plot(t, values[:, j], label=f"joint {j + 1}")[0]
+        if limits is not None:
+            lo, hi = limits[j]
+            ax.axhline(hi, color=line.get_color(), ls=":", lw=0.8, label=f"joint {j + 1} limit")
+            ax.axhline(lo, color=line.get_color(), ls=":", lw=0.8)
+    ax.legend(fontsize=7)
