@@ -1,5 +1,8 @@
-"""``python -m coordchart``: the ``coordchart`` command line."""
+"""``python -m coordchart``: the command line."""
+
+import sys
 
 from .schedule.cli.main import main
 
-raise SystemExit(main())
+if __name__ == "__main__":
+    sys.exit(main())

@@ -417,7 +417,7 @@ class _LinkGap:
     def at_joints(self, column: NDArray[np.intp], q2: FloatArray) -> FloatArray:
         """Gap at columns ``column`` (shape (n,)) against robot 2 at joints ``q2`` (shape (n, 2))."""
         obstacle = Obstacle("links", self.cores[column], self.grow)
-        return VirtualObstacle(self.scenario.arms[1], obstacle).margin_at_joints(q2)
+        return VirtualObstacle(self.scenario.arms[1], obstacle).gap_at_joints(q2)
 
     def grid(self, s2: FloatArray) -> FloatArray:
         """Gap or a lower bound of it at every column and ``s2`` (shape (N,)), shape (K, N).

@@ -93,9 +93,9 @@ def draw_point_virtual_obstacle(arm: Any, p: FloatArray, ax: Axes | None = None,
 def draw_virtual_obstacle(
     vo: VirtualObstacle, ax: Axes | None = None, colour: str = "tab:red", samples: int = 220
 ) -> Axes:
-    """``V(A)`` filled (Theorem 1: where the arm's margin is negative) and the obstacle ``A``.
+    """``V(A)`` filled (Theorem 1: where the arm's gap is negative) and the obstacle ``A``.
 
-    The fill is the zero level set of the continuous margin on a ``samples`` grid, so its edge is interpolated
+    The fill is the zero level set of the continuous gap on a ``samples`` grid, so its edge is interpolated
     between grid points: smooth, not a staircase of cells.
     """
     ax = _axes(ax)
@@ -105,7 +105,7 @@ def draw_virtual_obstacle(
     x, y = np.meshgrid(lin + arm.base[0], lin + arm.base[1])
     radius = np.hypot(x - arm.base[0], y - arm.base[1])
     # Negative exactly inside V(A) and within reach; continuous, so its contour is a smooth outline.
-    field = np.maximum(vo.margin(np.stack([x, y], axis=-1)), np.maximum(radius - outer, inner - radius))
+    field = np.maximum(vo.gap(np.stack([x, y], axis=-1)), np.maximum(radius - outer, inner - radius))
     ax.contourf(x, y, field, levels=[float(field.min()) - 1.0, 0.0], colors=[colour], alpha=0.35, antialiased=True)
     _draw_workspace(arm, ax)
     draw_obstacle(vo.obstacle, ax)

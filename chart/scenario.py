@@ -114,7 +114,7 @@ class Scenario:
         """
         return CONTACT_TOLERANCE_PER_REACH * max(sum(arm.links) for arm in self.arms)
 
-    def margin(self, s1: ArrayLike, s2: ArrayLike) -> FloatArray:
+    def slack(self, s1: ArrayLike, s2: ArrayLike) -> FloatArray:
         """Signed gap between link surfaces minus the clearance at ``(s1, s2)`` (broadcast), length unit.
 
         Negative where the arms collide, also with zero safe distance: where
@@ -128,7 +128,7 @@ class Scenario:
         q2 = self.robots[1].positions(s2.ravel())
         arm1, arm2 = self.arms
         obstacle = links_obstacle(arm1, q1, arm1.radius + self.clearance)
-        return VirtualObstacle(arm2, obstacle).margin_at_joints(q2).reshape(s1.shape)
+        return VirtualObstacle(arm2, obstacle).gap_at_joints(q2).reshape(s1.shape)
 
     def swapped(self) -> Scenario:
         """The same cell with robot 1 and robot 2 exchanged."""
@@ -310,7 +310,7 @@ def _check_obstacles(robot: JointPath, obstacles: tuple[Obstacle, ...]) -> None:
     s = np.linspace(0.0, 1.0, CHECK_SAMPLES)
     q = robot.positions(s)
     for k, obstacle in enumerate(obstacles):
-        hits = VirtualObstacle(robot.arm, obstacle).margin_at_joints(q) < 0.0
+        hits = VirtualObstacle(robot.arm, obstacle).gap_at_joints(q) < 0.0
         if hits.any():
             lo, hi = s[np.flatnonzero(hits)[[0, -1]]]
             raise ScenarioError(
@@ -320,9 +320,9 @@ def _check_obstacles(robot: JointPath, obstacles: tuple[Obstacle, ...]) -> None:
 
 def _check_ends(scenario: Scenario) -> None:
     for label, s in (("start (s1, s2) = (0, 0)", 0.0), ("goal (s1, s2) = (1, 1)", 1.0)):
-        margin = float(scenario.margin(s, s))
-        if margin < -scenario.contact_tolerance:
-            gap = margin + scenario.clearance
+        slack = float(scenario.slack(s, s))
+        if slack < -scenario.contact_tolerance:
+            gap = slack + scenario.clearance
             apart = f"are {gap:.4g} apart" if gap >= 0.0 else f"overlap by {-gap:.4g}"
             raise ScenarioError(
                 f"robot1 and robot2 collide at the {label}: their link surfaces {apart}, "

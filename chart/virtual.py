@@ -155,7 +155,7 @@ class VirtualObstacle:
     arm: Arm
     obstacle: Obstacle
 
-    def margin_at_joints(self, q: FloatArray) -> FloatArray:
+    def gap_at_joints(self, q: FloatArray) -> FloatArray:
         """Signed gap between the arm at ``q`` (shape (..., 2)) and the obstacle.
 
         Negative exactly when the end-effector position lies in ``V(A)``
@@ -169,16 +169,16 @@ class VirtualObstacle:
         )
         return gap - self.arm.radius
 
-    def margin(self, tip: FloatArray) -> FloatArray:
-        """:meth:`margin_at_joints` at end-effector positions ``tip`` (shape (..., 2))."""
-        return self.margin_at_joints(self.arm.inverse(tip))
+    def gap(self, tip: FloatArray) -> FloatArray:
+        """:meth:`gap_at_joints` at end-effector positions ``tip`` (shape (..., 2))."""
+        return self.gap_at_joints(self.arm.inverse(tip))
 
     def contains(self, tip: FloatArray, tolerance: float = 1e-9) -> NDArray[np.bool_]:
         """Whether end-effector positions lie in ``V(A)``; touching within ``tolerance`` (length unit) counts.
 
         The tolerance lets the thin ``V(p)`` of a point or a segment be tested at all.
         """
-        return self.margin(tip) <= tolerance
+        return self.gap(tip) <= tolerance
 
     def boundary_curves(self, samples: int = 120, points_per_curve: int = 60) -> list[FloatArray]:
         """``V(B)`` as the union of ``V(p)`` over boundary points ``p`` (Theorems 2 and 3).

@@ -27,7 +27,10 @@ def main() -> None:
         try:
             result = solve(load_scenario(bundled_scenario_path(name)))
             result.write(OUT / name)
-            lines.append(f"{name:<10} {result.duration:7.4f} s  bound {result.lower_bound:7.4f} s  {result.method}")
+            lines.append(
+                f"{name:<10} {result.duration:7.4f} s  chart lower bound {result.chart_lower_bound:7.4f} s  "
+                f"{result.method}"
+            )
         except NoCoordinationError as error:
             lines.append(f"{name:<10} no coordination: {error}")
         lines[-1] += f"  ({time.perf_counter() - started:.2f} s)"

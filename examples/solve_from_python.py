@@ -33,7 +33,10 @@ CELL = {
 def main() -> None:
     """Solve the cell and write its trajectory."""
     result = solve(parse_scenario(CELL, name="python_cell"))
-    print(f"{result.duration:.4f} s by {result.method} (lower bound {result.lower_bound:.4f} s)")
+    print(
+        f"{result.duration:.4f} s by {result.method}; max(T1*, T2*), each arm alone, "
+        f"{result.arms_alone_bound:.4f} s; chart lower bound {result.chart_lower_bound:.4f} s"
+    )
     print("baselines:", {k: v and round(v, 4) for k, v in result.baselines.items()})
     print("verification:", result.verification.passed, f"min clearance {result.verification.min_clearance:.4f}")
     OUT.mkdir(parents=True, exist_ok=True)

@@ -33,7 +33,7 @@ from .report.result import Result
 
 
 def execution_row(result: Result) -> str:
-    """One ``make bench`` row: the plan, its margin, and its cycle times replayed with handshakes, as the
+    """One ``make bench`` row: the plan, its timing margin, and its cycle times replayed with handshakes, as the
     handshake plan (:func:`handshake_plan`) and as practice.
 
     Each runs on time and with either arm 100 ms late; practice is :func:`practice`. Every cycle time is
@@ -84,7 +84,7 @@ def _row(name: str, runs: int) -> str:
     stages = " ".join(f"{statistics.median(r.stages.get(s, 0.0) for r in results):5.2f}" for s in STAGES)
     t1, t2 = result.robot_durations
     return (
-        f"| {name} | {t1:.4f} | {t2:.4f} | {result.chart_bound:.4f} | {result.duration:.4f} | {best:.4f} "
+        f"| {name} | {t1:.4f} | {t2:.4f} | {result.chart_lower_bound:.4f} | {result.duration:.4f} | {best:.4f} "
         f"| {100 * result.optimality_gap:.2f} | {1000 * (result.duration - best):+.1f} | {result.method} "
         f"| {statistics.median(walls):.2f} | {statistics.median(cpus):.2f} | {stages} |"
     )
@@ -182,20 +182,22 @@ def _nlp_table() -> None:
 
 
 def _nlp_row(result: Result) -> str:
-    def fastest(prefix: str) -> float | None:
-        return min((c.duration for c in result.candidates if c.name.startswith(prefix)), default=None)
+    def fastest(method: str) -> float | None:
+        return min((c.duration for c in result.candidates if c.method.startswith(method)), default=None)
 
     def shown(value: float | None) -> str:
         return "-" if value is None else f"{value:.4f}"
 
     cells = [result.scenario.name, shown(fastest("min_delay"))]
-    for prefix, formulation in (("nlp from", "path-rate"), ("time-domain nlp", "time-domain")):
+    for method, formulation in (("path-rate NLP", "path-rate"), ("time-domain NLP", "time-domain")):
         solves = [s for s in result.nlp if s.formulation == formulation]
         seconds = sum(s.seconds for s in solves)
-        cells += [shown(fastest(prefix)), str(sum(s.iterations for s in solves)), f"{seconds:.2f}"]
+        cells += [shown(fastest(method)), str(sum(s.iterations for s in solves)), f"{seconds:.2f}"]
     delay = fastest("min_delay")
-    closed = "-" if delay is None else f"{100 * max(delay - result.duration, 0.0) / (delay - result.chart_bound):.0f}"
-    return "| " + " | ".join([*cells, f"{result.chart_bound:.4f}", closed]) + " |"
+    closed = (
+        "-" if delay is None else f"{100 * max(delay - result.duration, 0.0) / (delay - result.chart_lower_bound):.0f}"
+    )
+    return "| " + " | ".join([*cells, f"{result.chart_lower_bound:.4f}", closed]) + " |"
 
 
 def _execution_table() -> None:

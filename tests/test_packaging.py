@@ -35,6 +35,7 @@ def wheel(tmp_path_factory) -> Path:
     return built
 
 
+@pytest.mark.slow
 def test_the_wheel_installs_nothing_but_coordchart(wheel: Path):
     names = zipfile.ZipFile(wheel).namelist()
     tops = {name.split("/")[0] for name in names}
@@ -54,6 +55,7 @@ def test_the_wheel_installs_nothing_but_coordchart(wheel: Path):
     assert b"coordchart = coordchart.schedule.cli.main:main" in entry_points
 
 
+@pytest.mark.slow
 def test_the_installed_wheel_runs_from_anywhere(wheel: Path, tmp_path: Path):
     site = tmp_path / "site"
     subprocess.run(

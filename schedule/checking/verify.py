@@ -145,8 +145,8 @@ def _certified_clearance(scenario: Scenario, motion: Motion, times: FloatArray, 
         if least <= clearance:
             return least, False
         step = np.diff(times)
-        margin = gaps - clearance
-        doubtful = (margin[:-1] + margin[1:] - speed * step) / 2.0 < 0.0
+        slack = gaps - clearance
+        doubtful = (slack[:-1] + slack[1:] - speed * step) / 2.0 < 0.0
         if not doubtful.any():
             return least, True
         budget -= int(doubtful.sum())

@@ -266,7 +266,7 @@ def _solve(scenario: Scenario, args: argparse.Namespace) -> int:
     written = commit_all(files, stale=[args.out / name for name in OPTIONAL_OUTPUTS])
     print(
         f"{scenario.name}: {result.duration:.4f} s by {result.method} "
-        f"(max(T1*, T2*) {result.lower_bound:.4f} s, chart lower bound {result.chart_bound:.4f} s, "
+        f"(max(T1*, T2*) {result.arms_alone_bound:.4f} s, chart lower bound {result.chart_lower_bound:.4f} s, "
         f"gap {100 * result.optimality_gap:.2f} %, best baseline {_best_baseline(result)}), "
         f"min clearance {result.verification.min_clearance:.4g}, timing margin {1000 * result.timing_margin:.4g} ms"
     )

@@ -91,17 +91,17 @@ def chart_timing_margin(chart: CoordinationChart, table: PlanTable) -> float:
     return 0.5 * min(gaps)
 
 
-def lag_margin(
+def lag_slack(
     scenario: Scenario,
     motion: Motion,
     lag: float,
     step: float = LAG_CHECK_STEP,
     window: tuple[float, float] | None = None,
 ) -> float:
-    """Least chart margin (link gap minus clearance) when robot 2 runs ``lag`` seconds behind its plan.
+    """Least slack (link gap minus clearance) when robot 2 runs ``lag`` seconds behind its plan.
 
     Robot 1 follows ``s1(t)``, robot 2 ``s2(t - lag)``; both rest at their ends
-    outside the plan's time range. Exact geometry (:meth:`Scenario.margin`),
+    outside the plan's time range. Exact geometry (:meth:`Scenario.slack`),
     sampled every ``step`` seconds over ``window`` (default: the whole motion).
     """
     start, end = window if window is not None else (min(0.0, lag), motion.duration + max(0.0, lag))
@@ -110,7 +110,7 @@ def lag_margin(
     t = np.linspace(start, end, max(int(np.ceil((end - start) / step)), 1) + 1)
     s1 = motion.progress(t)[0][:, 0]
     s2 = motion.progress(t - lag)[0][:, 1]
-    return float(scenario.margin(s1, s2).min())
+    return float(scenario.slack(s1, s2).min())
 
 
 @dataclass(frozen=True)
@@ -134,11 +134,11 @@ class _LagCheck:
         ]
         return cls(scenario, motion, windows[0], windows[1])
 
-    def margin(self, lag: float, step: float = LAG_CHECK_STEP) -> float:
-        """:func:`lag_margin` at ``lag`` over the window where both arms are in their zones."""
+    def slack(self, lag: float, step: float = LAG_CHECK_STEP) -> float:
+        """:func:`lag_slack` at ``lag`` over the window where both arms are in their zones."""
         start = max(self.window1[0], self.window2[0] + lag, min(0.0, lag) - step)
         end = min(self.window1[1], self.window2[1] + lag, self.motion.duration + max(0.0, lag) + step)
-        return lag_margin(self.scenario, self.motion, lag, step, (start - step, end + step))
+        return lag_slack(self.scenario, self.motion, lag, step, (start - step, end + step))
 
     def first_colliding(self, sign: float, span: float) -> float:
         """The least ``|lag|`` of the given sign within ``span`` at which the lagged plan collides, from below.
@@ -147,12 +147,12 @@ class _LagCheck:
         """
         clear = 0.0
         for size in np.linspace(0.0, span, LAG_SAMPLES + 1)[1:]:
-            if self.margin(sign * size) < 0.0:
+            if self.slack(sign * size) < 0.0:
                 lo, hi = clear, float(size)
                 # Relative as well as absolute: a plan that touches its clearance has a margin far below 1e-7 s.
                 while hi - lo > min(LAG_TOLERANCE, 0.01 * hi):
                     mid = 0.5 * (lo + hi)
-                    lo, hi = (mid, hi) if self.margin(sign * mid, LAG_CHECK_STEP / 4) >= 0.0 else (lo, mid)
+                    lo, hi = (mid, hi) if self.slack(sign * mid, LAG_CHECK_STEP / 4) >= 0.0 else (lo, mid)
                 # The largest lag proven clear, so the margin is never overstated.
                 return lo
             clear = float(size)

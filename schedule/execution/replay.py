@@ -474,8 +474,8 @@ def _advance(
     c_next = np.maximum(c + change * step, 0.0)
     theta_next = theta + 0.5 * (c + c_next) * step
     # The ceiling is read a step further on: the next check comes only after the next step, by which time a
-    # steep curve has fallen further than the clock can brake in it (fuzz case 9097: a late partner, and the
-    # arm reached its wait point at 0.19 of its rate, the clamp stopping it at 5.8 times its limit).
+    # steep curve has fallen further than the clock can brake in it, and the clamp at the wait point would
+    # stop the arm beyond its acceleration limit.
     braking = (c_next > ceiling(theta_next + c_next * step)) | (theta_next > stop)
     c_next = np.where(braking, np.maximum(c + low * step, 0.0), c_next)
     # The clamp is the guarantee (an arm never passes its wait point); the curves keep it from binding.
@@ -546,8 +546,8 @@ def _finish(
     done = np.where(at_goal.any(axis=0), t[np.argmax(at_goal, axis=0)], np.inf)
     # Clearance on the exact geometry every other step (2 ms at the default step): the arms move little between.
     sampled = s[::2]
-    margin = scenario.margin(sampled[..., 0], sampled[..., 1]).min(axis=0)
-    return Replay(t, s, *clocks, plan, margin + scenario.clearance, done, waits, stops)
+    slack = scenario.slack(sampled[..., 0], sampled[..., 1]).min(axis=0)
+    return Replay(t, s, *clocks, plan, slack + scenario.clearance, done, waits, stops)
 
 
 #: One parsed command-line fault: the arm (0 or 1) and its numbers (``schedule.cli.parse_fault``).

@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from .motion import Motion
+from .provenance import Provenance
 from .trajectory import Trajectory
 from .verification import Verification
 
@@ -15,8 +16,8 @@ class Candidate:
 
     Parameters
     ----------
-    name : str
-        How it was made (``"min_delay_robot1_first"``, ``"search route 1"``, ``"nlp from ..."``).
+    provenance : Provenance
+        How it was made: the planning steps, first to last.
     duration : float
         Duration of its sampled trajectory, s.
     trajectory : Trajectory
@@ -27,9 +28,19 @@ class Candidate:
         Duration of the plan before it was stretched onto whole sample steps, s.
     """
 
-    name: str
+    provenance: Provenance
     duration: float
     trajectory: Trajectory
     verification: Verification
     motion: Motion = field(repr=False)
     planned_duration: float = float("nan")
+
+    @property
+    def name(self) -> str:
+        """The unique label of how it was made (:attr:`Provenance.label`), e.g. ``"min_delay_robot1_first"``."""
+        return self.provenance.label
+
+    @property
+    def method(self) -> str:
+        """The short name of the last step that made it (:attr:`Provenance.method`), e.g. ``"time-domain NLP"``."""
+        return self.provenance.method

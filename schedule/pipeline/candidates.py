@@ -8,14 +8,15 @@ from dataclasses import dataclass, field
 
 from ...chart.scenario import Scenario
 from ...errors import PlanningError, ScenarioError
-from ..checking.acceptance import realize, short_of_margin
+from ..checking.acceptance import realize, short_of_standoff
 from ..model.candidate import Candidate
 from ..model.motion import Motion
+from ..model.provenance import Provenance
 from ..model.trajectory import MAX_ROWS
 
 
 @dataclass
-class _Stages:
+class Stages:
     """Wall time per pipeline stage, s."""
 
     seconds: dict[str, float] = field(default_factory=dict)
@@ -37,39 +38,43 @@ class CandidatePool:
     scenario : Scenario
     dt : float
         Sample step of the exported trajectories, s.
-    stages : _Stages
+    stages : Stages
         Where verification time is booked.
     """
 
     scenario: Scenario
     dt: float
-    stages: _Stages
+    stages: Stages
     accepted: list[Candidate] = field(default_factory=list)
     rejected: dict[str, str] = field(default_factory=dict)
 
+    def reject(self, made: Provenance, reason: str) -> None:
+        """Record why the schedule ``made`` gives no candidate."""
+        self.rejected[made.label] = reason
+
     def consider(
-        self, name: str, motion: Motion | None, reason: str = "the rule gives no collision-free schedule"
+        self, made: Provenance, motion: Motion | None, reason: str = "the rule gives no collision-free schedule"
     ) -> bool:
         """Verify a motion and keep it if it passes; ``None`` records ``reason``. Whether it verified."""
         if motion is None:
-            self.rejected[name] = reason
+            self.reject(made, reason)
             return False
         if motion.duration / self.dt > MAX_ROWS:
             raise ScenarioError(
                 f"the motion takes {motion.duration:.6g} s, so --dt {self.dt:g} would export more than {MAX_ROWS} "
                 "rows: choose a larger --dt"
             )
-        candidate = self.stages.timed("verification", lambda: realize(self.scenario, name, motion, self.dt))
+        candidate = self.stages.timed("verification", lambda: realize(self.scenario, made, motion, self.dt))
         if isinstance(candidate, str):
-            self.rejected[name] = candidate
+            self.reject(made, candidate)
             return False
-        shortfall = short_of_margin(self.scenario, candidate.verification)
+        shortfall = short_of_standoff(self.scenario, candidate.verification)
         if shortfall is not None:
-            self.rejected[name] = shortfall
+            self.reject(made, shortfall)
             return False
         self.accepted.append(candidate)
         # A searched route is recorded rejected while it seems too slow to time; once timed it is judged anew.
-        self.rejected.pop(name, None)
+        self.rejected.pop(made.label, None)
         return True
 
     @property
@@ -83,7 +88,8 @@ class CandidatePool:
         return min(self.accepted, key=lambda c: c.planned_duration, default=None)
 
 
-def _attempt(stages: _Stages, stage: str, make: Callable[[], Motion | None]) -> Motion | None:
+def attempt(stages: Stages, stage: str, make: Callable[[], Motion | None]) -> Motion | None:
+    """``make()`` timed as ``stage``; ``None`` where planning fails (the rule gives no motion here)."""
     try:
         return stages.timed(stage, make)
     except PlanningError:

@@ -19,16 +19,17 @@ import numpy as np
 from ...chart.coordination import CoordinationChart, build_chart
 from ...chart.scenario import Scenario, load_scenario
 from ...errors import NoCoordinationError, PlanningError, ScenarioError
-from ..checking.acceptance import kept_margin, realize, short_of_margin
+from ..checking.acceptance import kept_standoff, realize, short_of_standoff
 from ..model.candidate import Candidate
+from ..model.provenance import Provenance
 from ..model.trajectory import check_dt
 from ..planning.baselines import BASELINES
 from ..planning.chart_bound import chart_lower_bound
 from ..planning.search import find_routes
 from ..report.result import Result
 from ..timing.arms import arm_profiles, time_curve
-from .candidates import CandidatePool, _attempt, _Stages
-from .nlp_chain import _run_nlp, _run_time_domain_nlp, _SearchedRoutes
+from .candidates import CandidatePool, Stages, attempt
+from .nlp_chain import SearchedRoutes, run_path_rate_nlps, run_time_domain_nlp
 
 if TYPE_CHECKING:
     from ..planning.jerk.plan import JerkPlan
@@ -104,7 +105,7 @@ def solve(
             "keeps the acceleration limits only"
         )
     _check_end_slack(scenario)
-    stages = _Stages()
+    stages = Stages()
     chart = stages.timed("chart", lambda: build_chart(scenario, columns=columns))
     connectivity = stages.timed("chart", chart.connectivity)
     if connectivity.blocked:
@@ -113,10 +114,10 @@ def solve(
     chart_bound = stages.timed("search", lambda: chart_lower_bound(scenario, chart, profiles.bounds))
     pool = CandidatePool(scenario, dt, stages)
     for name, rule in BASELINES.items():
-        pool.consider(name, _attempt(stages, "baselines", partial(rule, scenario, chart, profiles)))
+        pool.consider(Provenance.start(name), attempt(stages, "baselines", partial(rule, scenario, chart, profiles)))
     routes = stages.timed("search", lambda: find_routes(scenario, chart, profiles.durations))
     coarse = {r.label: partial(time_curve, scenario, r.curve, ROUTE_CONVERGENCE) for r in routes}
-    searched = _SearchedRoutes(routes, {label: _attempt(stages, "time laws", law) for label, law in coarse.items()})
+    searched = SearchedRoutes(routes, {label: attempt(stages, "time laws", law) for label, law in coarse.items()})
     threshold = (1.0 + NLP_WORTHWHILE) * chart_bound
     if nlp == "auto":
         searched.time_contenders(scenario, stages, pool, ceiling=threshold)  # a route may make the NLP needless
@@ -127,10 +128,10 @@ def solve(
         from ..planning.nlp.common import chart_distance
 
         distance = stages.timed("nlp", lambda: chart_distance(chart))
-        solutions.extend(_run_nlp(scenario, chart, stages, pool, routes, searched.coarse, distance))
+        solutions.extend(run_path_rate_nlps(scenario, chart, stages, pool, routes, searched.coarse, distance))
         searched.time_contenders(scenario, stages, pool)  # one may be the time-domain NLP's start
         if pool.best is not None:
-            solutions.extend(_run_time_domain_nlp(scenario, chart, stages, pool, distance))
+            solutions.extend(run_time_domain_nlp(scenario, chart, stages, pool, distance))
     searched.time_contenders(scenario, stages, pool)
     jerk_limited = smooth or has_jerk_limit(scenario)
     if jerk_limited:
@@ -149,7 +150,7 @@ def solve(
         chart=chart,
         best=jerk.candidate if jerk is not None and has_jerk_limit(scenario) else best,
         robot_durations=profiles.durations,
-        chart_bound=chart_bound,
+        chart_lower_bound=chart_bound,
         candidates=accepted,
         rejected=pool.rejected,
         nlp=tuple(solutions),
@@ -164,7 +165,7 @@ def has_jerk_limit(scenario: Scenario) -> bool:
     return any(arm.jerk_limit is not None for arm in scenario.arms)
 
 
-def _jerk_limited(scenario: Scenario, accepted: tuple[Candidate, ...], dt: float, stages: _Stages) -> JerkPlan:
+def _jerk_limited(scenario: Scenario, accepted: tuple[Candidate, ...], dt: float, stages: Stages) -> JerkPlan:
     from ..planning.jerk.plan import jerk_limited
 
     return stages.timed("jerk", lambda: jerk_limited(scenario, accepted, dt))
@@ -176,7 +177,7 @@ def _handshake_plan(scenario: Scenario, chart: CoordinationChart, pool: Candidat
     Should that plan fail verification (or its handshakes deadlock), the
     next fastest verified schedule's is tried, up
     to :data:`HANDSHAKE_PLAN_TRIES` of them; each failure is recorded in
-    ``pool.rejected`` under ``"<name>, handshake plan"``.
+    ``pool.rejected`` under its label, ``"<label> > handshake plan"``.
 
     Raises
     ------
@@ -187,25 +188,26 @@ def _handshake_plan(scenario: Scenario, chart: CoordinationChart, pool: Candidat
 
     tried = sorted(pool.accepted, key=lambda c: c.planned_duration)[:HANDSHAKE_PLAN_TRIES]
     for candidate in tried:
-        name = f"{candidate.name}, handshake plan"
+        made = candidate.provenance.then("handshake plan")
         try:
-            planned = realize(scenario, name, handshake_plan(scenario, chart, candidate.motion).motion, pool.dt)
+            planned = realize(scenario, made, handshake_plan(scenario, chart, candidate.motion).motion, pool.dt)
         except PlanningError as error:
             planned = str(error)
         if isinstance(planned, str):
-            pool.rejected[name] = planned
-        elif (shortfall := short_of_margin(scenario, planned.verification)) is not None:
-            pool.rejected[name] = shortfall
+            pool.reject(made, planned)
+        elif (shortfall := short_of_standoff(scenario, planned.verification)) is not None:
+            pool.reject(made, shortfall)
         else:
             return planned
+    first = tried[0].provenance.then("handshake plan").label
     raise PlanningError(
         f"the handshake plan of none of the {len(tried)} fastest schedules passed verification (see rejected; "
-        f"without --handshake-plan the fastest schedule stands): {pool.rejected[f'{tried[0].name}, handshake plan']}"
+        f"without --handshake-plan the fastest schedule stands): {pool.rejected[first]}"
     )
 
 
 def _check_end_slack(scenario: Scenario) -> None:
-    """Refuse a start or goal that keeps less than :func:`kept_margin` beyond the clearance.
+    """Refuse a start or goal that keeps less than :func:`kept_standoff` beyond the clearance.
 
     Every schedule starts and ends there at rest, so none could be returned;
     links touching at rest with a safe distance of zero are the usual case.
@@ -214,9 +216,9 @@ def _check_end_slack(scenario: Scenario) -> None:
     ------
     NoCoordinationError
     """
-    kept = kept_margin(scenario)
+    kept = kept_standoff(scenario)
     for label, s in (("start (s1, s2) = (0, 0)", 0.0), ("goal (s1, s2) = (1, 1)", 1.0)):
-        slack = float(scenario.margin(s, s))
+        slack = float(scenario.slack(s, s))
         if slack < kept:
             raise NoCoordinationError(
                 f"the arms' link surfaces keep only {slack:.3g} beyond the clearance at the {label}, less than the "

@@ -16,13 +16,13 @@ import numpy as np
 from ...chart.coordination import CoordinationChart
 from ...chart.scenario import Scenario
 from ...chart.types import FloatArray
-from ..checking.acceptance import plan_margin
+from ..checking.acceptance import planning_standoff
 from ..model.curves import MonotoneCurve
 from ..model.motion import IndependentMotion, Motion
 from ..model.timelaw import TimeLaw
 from ..timing.arms import ArmProfiles, arm_law, time_curve
 
-#: Time samples per second used to check a planned motion against the chart's margin.
+#: Time samples per second used to check a planned motion against the exact slack (link gap minus clearance).
 CHECK_RATE = 1000.0
 #: Time samples per second of the exact-geometry checks while a delay is bisected.
 DELAY_CHECK_RATE = 10000.0
@@ -32,11 +32,11 @@ INTERLOCK_CONVERGENCE = 1e-3
 DELAY_TOLERANCE = 1e-6
 
 
-def least_margin(scenario: Scenario, motion: Motion, rate: float = CHECK_RATE) -> float:
-    """Least chart margin (link gap minus clearance) over the motion, sampled at ``rate`` per second."""
+def least_slack(scenario: Scenario, motion: Motion, rate: float = CHECK_RATE) -> float:
+    """Least slack (link gap minus clearance) over the motion, sampled at ``rate`` per second."""
     times = np.linspace(0.0, motion.duration, max(int(motion.duration * rate), 2) + 1)
     s = motion.progress(times)[0]
-    return float(scenario.margin(s[:, 0], s[:, 1]).min())
+    return float(scenario.slack(s[:, 0], s[:, 1]).min())
 
 
 def _ordered(first: int, lead: TimeLaw, follow: TimeLaw) -> IndependentMotion:
@@ -105,7 +105,7 @@ def min_delay(scenario: Scenario, chart: CoordinationChart, profiles: ArmProfile
             return True
         times = np.linspace(start, end, max(int((end - start) * DELAY_CHECK_RATE), 2) + 1)
         s = motion(delay).progress(times)[0]
-        return bool(scenario.margin(s[:, 0], s[:, 1]).min() >= plan_margin(scenario))
+        return bool(scenario.slack(s[:, 0], s[:, 1]).min() >= planning_standoff(scenario))
 
     safe = screened_delay(chart, profiles.laws, first)
     if not np.isfinite(safe):
@@ -178,14 +178,14 @@ def interlock(scenario: Scenario, chart: CoordinationChart, profiles: ArmProfile
 def synchronized(scenario: Scenario, chart: CoordinationChart, profiles: ArmProfiles) -> Motion | None:
     """Both arms on one common time law along the chart's diagonal, if that is collision-free."""
     diagonal = np.linspace(0.0, 1.0, 401)
-    if scenario.margin(diagonal, diagonal).min() < plan_margin(scenario):
+    if scenario.slack(diagonal, diagonal).min() < planning_standoff(scenario):
         return None
     return time_curve(scenario, MonotoneCurve(np.array([[0.0, 0.0], [1.0, 1.0]])))
 
 
 def _if_clear(scenario: Scenario, motion: Motion) -> Motion | None:
-    """The motion if the chart margin says it is collision-free, else ``None``."""
-    return motion if least_margin(scenario, motion) >= plan_margin(scenario) else None
+    """The motion if its slack says it is collision-free, else ``None``."""
+    return motion if least_slack(scenario, motion) >= planning_standoff(scenario) else None
 
 
 #: Every baseline, name to rule ``(scenario, chart, profiles) -> Motion | None``.

@@ -33,7 +33,7 @@ Each rule only removes sequences no schedule can follow, and a connection
 that is not certified is simply not used. Obstacle points are the chart's
 certified collision intervals with each end pulled inside by twice
 the bisection tolerance and confirmed on the exact geometry
-(``Scenario.margin < 0``); an interval whose ends do not confirm is left
+(``Scenario.slack < 0``); an interval whose ends do not confirm is left
 out. Leaving points or connections out only lowers the bound.
 """
 
@@ -79,7 +79,7 @@ def _confirmed(scenario: Scenario, chart: CoordinationChart) -> CoordinationChar
     inner = [column + np.array([2.0, -2.0]) * END_TOLERANCE for column in chart.intervals]
     pulled = CoordinationChart(chart.s1, tuple(column[column[:, 1] >= column[:, 0]] for column in inner), chart.name)
     at, ends, splits = _flattened(pulled)
-    kept = np.split((scenario.margin(np.column_stack([at, at]), ends) < 0.0).all(axis=1), splits)
+    kept = np.split((scenario.slack(np.column_stack([at, at]), ends) < 0.0).all(axis=1), splits)
     return CoordinationChart(
         chart.s1, tuple(column[keep] for column, keep in zip(pulled.intervals, kept, strict=True)), chart.name
     )
@@ -113,7 +113,7 @@ def _connections(scenario: Scenario, columns: CoordinationChart) -> list[NDArray
     fractions = np.linspace(0.0, 1.0, SEGMENT_SAMPLES)
     span = np.asarray(spans)
     s1 = span[:, :1] + np.diff(span, axis=1) * fractions[None, :]
-    deepest = scenario.margin(s1, np.repeat(np.asarray(levels)[:, None], SEGMENT_SAMPLES, axis=1)).max(axis=1)
+    deepest = scenario.slack(s1, np.repeat(np.asarray(levels)[:, None], SEGMENT_SAMPLES, axis=1)).max(axis=1)
     slack = link_speed_bound(scenario.swapped()) * 0.5 * np.diff(span, axis=1)[:, 0] / (SEGMENT_SAMPLES - 1)
     for (k, a, b), certified in zip(pairs, deepest + slack < 0.0, strict=True):
         if certified:

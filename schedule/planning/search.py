@@ -4,7 +4,7 @@ A route fixes, for every chart obstacle, which arm passes first (the curve
 runs below-right of it: robot 1 first; above-left: robot 2 first). For each
 route a dynamic programme on the conservative raster finds the monotone
 staircase of least estimated time, which is simplified, smoothed into a
-:class:`~coordchart.schedule.model.curves.MonotoneCurve` and checked against the chart margin.
+:class:`~coordchart.schedule.model.curves.MonotoneCurve` and checked against the exact slack (link gap minus clearance).
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 from ...chart.coordination import CoordinationChart
 from ...chart.scenario import Scenario
 from ...chart.types import BoolArray, FloatArray
-from ..checking.acceptance import plan_margin
+from ..checking.acceptance import planning_standoff
 from ..model.curves import MonotoneCurve
 
 #: Raster cells per axis for the search.
@@ -212,7 +212,7 @@ def smooth_curve(scenario: Scenario, free: BoolArray, cells: NDArray[np.int_]) -
 
     Greedy shortcutting keeps the fewest staircase points whose straight
     chords stay in free cells; the PCHIP curve through them is checked on the
-    chart margin, and refined back toward the staircase where it fails.
+    slack, and refined back toward the staircase where it fails.
     """
     n1, n2 = free.shape
     centres = (cells + 0.5) / np.array([n1, n2])
@@ -221,7 +221,7 @@ def smooth_curve(scenario: Scenario, free: BoolArray, cells: NDArray[np.int_]) -
         keep = _shortcut(free, points)
         curve = MonotoneCurve(points[keep])
         s = curve.evaluate(np.linspace(0.0, 1.0, 1500))[0]
-        if scenario.margin(s[:, 0], s[:, 1]).min() >= plan_margin(scenario):
+        if scenario.slack(s[:, 0], s[:, 1]).min() >= planning_standoff(scenario):
             return curve
         free = _eroded(free)
     return None

@@ -20,6 +20,7 @@ from ..execution import handshakes as handshake_rules
 from ..execution.margin import timing_margin
 from ..io.files import Output, commit_all, json_writer, trajectory_writer
 from ..model.candidate import Candidate
+from ..model.provenance import Provenance
 from ..model.trajectory import Trajectory
 from ..model.verification import Verification
 from ..planning.baselines import BASELINES
@@ -34,8 +35,9 @@ if TYPE_CHECKING:
 #: Colours of the schedules not chosen (the chosen one alone is red).
 OTHER_COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:purple", "tab:brown", "tab:pink", "tab:olive", "tab:cyan")
 
-#: Version of the ``summary.json`` layout: 2 adds ``optimality_gap``, the versions and rounded durations.
-SCHEMA_VERSION = 2
+#: Version of the ``summary.json`` layout (CHANGELOG.md): 3 makes ``method`` the short name of the last step and
+#: adds ``provenance``, the steps that made the schedule.
+SCHEMA_VERSION = 3
 
 
 def _rounded(duration: float | None) -> float | None:
@@ -55,13 +57,14 @@ class Result:
         The returned schedule (jerk-limited when the scenario has a ``jerk_limit``).
     robot_durations : tuple of float
         ``(T1*, T2*)``, each arm's own time-optimal duration, s (within 0.01 % of the continuous optimum).
-    chart_bound : float
-        A provable lower bound on every schedule from the chart obstacles
+    chart_lower_bound : float
+        A proven lower bound on every schedule from the chart obstacles
         (:func:`coordchart.schedule.planning.chart_bound.chart_lower_bound`), s.
     candidates : tuple of Candidate
         Every verified schedule, fastest first.
     rejected : dict
-        Name -> why the candidate gave no verified schedule.
+        Label (:attr:`~coordchart.schedule.model.provenance.Provenance.label`) -> why that schedule gave
+        no verified candidate.
     nlp : tuple of NlpSolution
         Solver statistics of each NLP solve.
     stages : dict
@@ -76,7 +79,7 @@ class Result:
     chart: CoordinationChart
     best: Candidate
     robot_durations: tuple[float, float]
-    chart_bound: float
+    chart_lower_bound: float
     candidates: tuple[Candidate, ...]
     rejected: dict[str, str]
     nlp: tuple[NlpSolution | ArmTimeLaws, ...]
@@ -103,19 +106,39 @@ class Result:
         return self.best.verification
 
     @property
-    def lower_bound(self) -> float:
-        """``max(T1*, T2*)``, s."""
+    def arms_alone_bound(self) -> float:
+        """``max(T1*, T2*)``: the slowest arm alone on its own time-optimal law, a bound no schedule beats, s.
+
+        Weaker than :attr:`chart_lower_bound`, which also prices the chart
+        obstacles; ``summary.json`` calls it ``lower_bound``.
+        """
         return max(self.robot_durations)
 
     @property
     def optimality_gap(self) -> float:
-        """``duration / chart_bound - 1``: at most this share could any schedule gain."""
-        return self.duration / self.chart_bound - 1.0
+        """``duration / chart_lower_bound - 1``: at most this share could any schedule gain."""
+        return self.duration / self.chart_lower_bound - 1.0
 
     @property
     def method(self) -> str:
-        """Name of the chosen candidate."""
-        return self.best.name
+        """Short name of how the chosen schedule was made: a baseline's name, or the last planning step's."""
+        return self.best.method
+
+    @property
+    def provenance(self) -> Provenance:
+        """Every step that made the chosen schedule, first to last, each with its parameters."""
+        return self.best.provenance
+
+    def __repr__(self) -> str:
+        """A few lines: the schedule, its bounds, how it was made and what was tried."""
+        return (
+            f"<Result {self.scenario.name}: {self.duration:.4f} s by {self.method}, verified "
+            f"{'yes' if self.verification.passed else 'no'}\n"
+            f"  bounds: chart {self.chart_lower_bound:.4f} s (gap {100 * self.optimality_gap:.2f} %), "
+            f"arms alone {self.arms_alone_bound:.4f} s\n"
+            f"  made by: {self.provenance.label}\n"
+            f"  {len(self.candidates)} verified candidates, {len(self.rejected)} rejected, dt {self.dt:g} s>"
+        )
 
     def baseline(self, name: str) -> float | None:
         """Verified duration of a baseline, or ``None`` if it gave no verified schedule."""
@@ -146,13 +169,14 @@ class Result:
             "coordchart_version": coordchart_version(),
             "schema_version": SCHEMA_VERSION,
             "duration": _rounded(self.duration),
-            "lower_bound": _rounded(self.lower_bound),
-            "chart_lower_bound": _rounded(self.chart_bound),
+            "lower_bound": _rounded(self.arms_alone_bound),
+            "chart_lower_bound": _rounded(self.chart_lower_bound),
             "optimality_gap": round(self.optimality_gap, 9),
             "sequential": _rounded(self.sequential),
             "baselines": {name: _rounded(d) for name, d in self.baselines.items()},
             "min_clearance": self.verification.min_clearance,
             "method": self.method,
+            "provenance": self.provenance.as_list(),
             "dt": self.dt,
             "scenario": self.scenario.name,
             "scenario_path": None if self.scenario.source is None else str(self.scenario.source),
@@ -243,17 +267,27 @@ class Result:
         # The others unclipped, dashed and above the chosen curve, so a schedule running along the frame (one
         # arm waits) or close to the chosen one stays visible.
         curves = [
-            (c, f"{c.name} ({c.duration:.3f} s)", {"lw": 1.2, "color": colour, "ls": "--", "zorder": 3})
+            (
+                c,
+                f"{c.provenance.steps[-1].label} ({c.duration:.3f} s)",
+                {"lw": 1.2, "color": colour, "ls": "--", "zorder": 3},
+            )
             for c, colour in zip(others, itertools.cycle(OTHER_COLOURS))
         ]
-        curves.append((self.best, f"{self.method} ({self.duration:.3f} s), chosen", {"lw": 3, "color": "tab:red"}))
+        curves.append(
+            (
+                self.best,
+                f"{self.provenance.steps[-1].label} ({self.duration:.3f} s), chosen",
+                {"lw": 3, "color": "tab:red"},
+            )
+        )
         for candidate, label, style in curves:
             s = candidate.trajectory.s
             draw_curve(s[:, 0], s[:, 1], ax, label=wrapped(label), clip_on=False, **style)
         # The bounds are durations, not curves: legend entries without a line, so the chart says what nothing beats.
         for text in (
-            f"chart lower bound {self.chart_bound:.3f} s: no schedule is faster",
-            f"max(T1*, T2*) {self.lower_bound:.3f} s: each arm alone",
+            f"chart lower bound {self.chart_lower_bound:.3f} s: no schedule is faster",
+            f"max(T1*, T2*) {self.arms_alone_bound:.3f} s: each arm alone",
         ):
             ax.plot([], [], " ", label=text)
         # Beside the chart rather than on it: no curve hides under the legend.

@@ -38,6 +38,7 @@ def independent_intervals(sc, s1: float, samples: int = 4001) -> np.ndarray:
     return np.asarray(edges).reshape(-1, 2)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", bundled_scenarios())
 def test_chart_json_agrees_with_independent_geometry(tmp_path, name):
     assert main(["chart", str(bundled_scenario_path(name)), "--out", str(tmp_path), "--no-figures"]) == 0
@@ -51,6 +52,7 @@ def test_chart_json_agrees_with_independent_geometry(tmp_path, name):
         assert np.abs(ours - theirs).max(initial=0.0) < 1e-6
 
 
+@pytest.mark.slow
 def test_intervals_are_sorted_and_disjoint():
     for name in bundled_scenarios():
         for column in chart_of(name).intervals:

@@ -95,6 +95,7 @@ def independent_intervals(sc, s1: float, samples: int = 4001) -> np.ndarray:
     return np.asarray(edges).reshape(-1, 2)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["transit_a", "swap_b"])
 def test_line_link_chart_agrees_with_independent_crossings(name):
     sc = line_links(name)
@@ -125,13 +126,13 @@ def test_line_link_chart_command_finishes(tmp_path, name):
 def test_margin_is_negative_exactly_where_line_links_cross(name):
     sc = line_links(name)
     s1, s2 = (v.ravel() for v in np.meshgrid(np.linspace(0, 1, 61), np.linspace(0, 1, 61)))
-    margin = sc.margin(s1, s2)
+    slack = sc.slack(s1, s2)
     q = np.column_stack([sc.robots[0].positions(s1), sc.robots[1].positions(s2)])
     crossing = links_cross(sc, q)
     assert crossing.any() and not crossing.all()
-    assert np.array_equal(margin < 0.0, crossing)
+    assert np.array_equal(slack < 0.0, crossing)
     # Outside the crossings it is the plain distance of the centre lines.
-    assert np.allclose(np.maximum(margin, 0.0), link_surface_distance(sc, q), atol=1e-9)
+    assert np.allclose(np.maximum(slack, 0.0), link_surface_distance(sc, q), atol=1e-9)
 
 
 def two_arm_data(base2: list[float], elbow2: int = -1) -> dict:
@@ -211,7 +212,7 @@ def test_signed_separation_is_the_distance_or_minus_the_depth_and_lipschitz(one,
 @pytest.mark.parametrize("apart", [0.0, 1e-9, 1e-4])
 def test_tips_touching_at_rest_are_no_coordination(tmp_path, capsys, end, apart):
     """A fuzzer's find: line links whose tips (nearly) touch at the start or goal. No schedule can keep the
-    margin a returned one keeps there, so it is exit 3 with one sentence and no file, not a failed planning."""
+    standoff a returned one keeps there, so it is exit 3 with one sentence and no file, not a failed planning."""
     meet = [30.0, 30.0]
     limits = {"radius": 0.0, "velocity_limit": [2.0, 2.0], "acceleration_limit": [10.0, 10.0]}
     data = {
@@ -225,7 +226,7 @@ def test_tips_touching_at_rest_are_no_coordination(tmp_path, capsys, end, apart)
         data[robot]["path"] = {"type": "line", "start": ends[0], "end": ends[1]}
     sc = parse_scenario(data)
     s = 0.0 if end == "start" else 1.0
-    assert float(sc.margin(s, s)) == pytest.approx(apart, abs=1e-12)
+    assert float(sc.slack(s, s)) == pytest.approx(apart, abs=1e-12)
     path = tmp_path / "touch.toml"
     path.write_text(toml_text(data))
     assert main(["solve", str(path), "--out", str(tmp_path / "out"), "--no-figures"]) == 3
@@ -234,6 +235,7 @@ def test_tips_touching_at_rest_are_no_coordination(tmp_path, capsys, end, apart)
     assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
 
 
+@pytest.mark.slow
 def test_line_link_solve_finishes_and_passes_the_independent_check(tmp_path):
     """`coordchart solve` with radius 0 and clearance 0: it used to hang, certifying a stretch where the links
     cross (gap 0) by halving its steps 24 times over; now such a sample refutes and certification has a budget."""

@@ -97,7 +97,8 @@ class JerkPlan:
             "duration": round(self.candidate.duration, 9),
             "unlimited_duration": round(self.unlimited.duration, 9),
             "extra_time": round(self.extra_time, 9),
-            "method": self.candidate.name,
+            "method": self.candidate.method,
+            "provenance": self.candidate.provenance.as_list(),
             "third_difference_ratio": self.jerk_ratio,
             "motion_ratios": {
                 "velocity": self.motion_ratios[0],
@@ -117,7 +118,7 @@ def jerk_limited(scenario: Scenario, candidates: tuple[Candidate, ...], dt: floa
 
     The schedules are tried fastest first, each smoothed with the widths of
     :data:`SMOOTHING_WIDTHS` in turn; a smoothed curve that comes closer than
-    the kept margin to the clearance is not timed (a schedule that grazes a
+    the kept standoff beyond the clearance is not timed (a schedule that grazes a
     chart obstacle, as a minimum delay does, loses its clearance when its
     corner is rounded). The cost is reported against the fastest schedule.
 
@@ -126,10 +127,10 @@ def jerk_limited(scenario: Scenario, candidates: tuple[Candidate, ...], dt: floa
     PlanningError
         No smoothed schedule passed verification.
     """
-    from ...checking.acceptance import kept_margin
+    from ...checking.acceptance import kept_standoff
 
     limits = scenario_limits(scenario)
-    kept = kept_margin(scenario)
+    kept = kept_standoff(scenario)
     reasons = []
     for unlimited in candidates:
         for width in SMOOTHING_WIDTHS:
@@ -205,12 +206,12 @@ def _verified(
     scenario: Scenario, unlimited: Candidate, motion: RetimedMotion, dt: float, limits: Limits
 ) -> tuple[Candidate, float] | str:
     """The sampled, verified candidate and its third-difference jerk ratio, or why it failed."""
-    from ...checking.acceptance import realize, short_of_margin
+    from ...checking.acceptance import realize, short_of_standoff
 
-    candidate = realize(scenario, f"jerk-limited {unlimited.name}", motion, dt)
+    candidate = realize(scenario, unlimited.provenance.then("jerk-limited"), motion, dt)
     if isinstance(candidate, str):
         return candidate
-    shortfall = short_of_margin(scenario, candidate.verification)
+    shortfall = short_of_standoff(scenario, candidate.verification)
     if shortfall is not None:
         return shortfall
     third = jerk_ratio(candidate.trajectory, limits.jerk)

@@ -47,7 +47,7 @@ CORNER_SMOOTHING = 1e-4
 MIN_RATE = 1e-3
 
 
-class CoordinationNlp:
+class PathRateNlp:
     """The minimum-time coordination NLP of one scenario, built once.
 
     Parameters
@@ -158,11 +158,11 @@ class CoordinationNlp:
         lbx, ubx, _, _ = self._bounds
         return np.clip(np.concatenate([s1, slope, rate]), lbx, ubx)
 
-    def solve(self, warm_start: Motion, margin: float) -> NlpSolution:
-        """Solve from a feasible schedule, keeping a signed chart distance of at least ``margin`` (units of s)."""
+    def solve(self, warm_start: Motion, offset: float) -> NlpSolution:
+        """Solve from a feasible schedule, keeping a signed chart distance of at least ``offset`` (units of s)."""
         lbx, ubx, lbg, ubg = self._bounds
         lbg = lbg.copy()
-        lbg[self._clearance_rows] = margin
+        lbg[self._clearance_rows] = offset
         started = time.perf_counter()
         result = self._solver(x0=self.warm_start(warm_start), lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
         seconds = time.perf_counter() - started

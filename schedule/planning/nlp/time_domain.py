@@ -9,7 +9,7 @@ waits or rests.
 
 Every nonlinear row depends only on the few coordinates of one check point,
 which are linear in the variables: the Jacobian and Hessian are assembled
-from each point's small symbolic derivatives (:class:`_SiteRows`) and handed
+from each point's small symbolic derivatives (:class:`SiteRows`) and handed
 to IPOPT, rather than taken by CasADi's AD through the table lookups.
 """
 
@@ -29,6 +29,7 @@ from ...model.curves import QuadraticCurve
 from ...model.motion import Motion
 from ...model.timelaw import TimeLaw
 from .common import _derivatives, chart_distance
+from .site_rows import Site, SiteRows
 
 #: Time intervals of the time-domain NLP, shared by both arms.
 INTERVALS = 48
@@ -55,7 +56,7 @@ _TD_CLEARANCE_ROW = 2 * _TD_ARM_ROWS
 _TD_ROWS = _TD_CLEARANCE_ROW + 1
 _TD_SPEED_ROWS = [arm * _TD_ARM_ROWS + row for arm in range(2) for row in range(_TD_ARM_ROWS // 2, _TD_ARM_ROWS)]
 #: IPOPT options of the time-domain solves after the first. Each starts from the last solution and its
-#: multipliers with a smaller margin, which relaxes the problem: that point is feasible and nearly optimal, so
+#: multipliers with a smaller offset, which relaxes the problem: that point is feasible and nearly optimal, so
 #: it is pushed barely off its bounds and the barrier starts small (a cold start took ~60 iterations, this ~12).
 #: The barrier then decreases monotonically: the adaptive update of the first solve stopped these after 3-9
 #: iterations, short of the optimum (corridor 1.2480 s instead of 1.2470 s).
@@ -126,7 +127,7 @@ class TimeDomainNlp:
 
         |q_i'(s) ds/dtau| <= vmax T,    |q_i''(s) (ds/dtau)^2 + q_i'(s) d2s/dtau2| <= amax T^2,
 
-    imposed with the chart's signed distance (at least a margin) at
+    imposed with the chart's signed distance (at least a offset) at
     :data:`CHECK_SHARES` of every interval. An arm meets each of its sharp
     corners at a knot, at rest there, while the other arm keeps moving.
     Minimizing ``T`` (plus a negligible weight on acceleration jumps) gives
@@ -184,7 +185,7 @@ class TimeDomainNlp:
         x = ca.vertcat(core, ca.vec(excess), deficit.T)
         jumps = sum(ca.sumsqr(ai[0, 1:] - ai[1, :-1]) for ai in a)
         objective = total + PENALTY * (ca.sum1(ca.sum2(excess)) + ca.sum2(deficit)) + JUMP_WEIGHT * jumps
-        rows = _SiteRows(_time_domain_site(scenario), _time_domain_lookups(scenario, signed, n))
+        rows = SiteRows(_time_domain_site(scenario), _time_domain_lookups(scenario, signed, n))
         # Every row of the site function is imposed except at the last share, just before the next knot: its
         # speeds there would repeat the next interval's first share's (degenerate rows), and its clearance is
         # not looked up (:func:`_time_domain_lookups`); the exact verification covers what lies between.
@@ -201,8 +202,8 @@ class TimeDomainNlp:
             "ipopt.print_level": 0,
             "ipopt.tol": 1e-7,
             "ipopt.acceptable_tol": 1e-5,
-            # The start is a verified schedule, close to the optimum: the adaptive barrier update brings mu
-            # down in ~25 iterations where the monotone one took ~50-70 (same solutions on every bundled cell).
+            # The start is a verified schedule, close to the optimum: the adaptive barrier update lowers mu
+            # as fast as the start allows instead of following the monotone schedule from a large mu.
             "ipopt.mu_strategy": "adaptive",
             **functions,
         }
@@ -213,8 +214,8 @@ class TimeDomainNlp:
         lbg, ubg, clearance_rows = rows.bounds(linear.shape[0], imposed)
         return solvers, (lbg, ubg), clearance_rows
 
-    def solve(self, warm_start: Motion, margins: tuple[float, ...]) -> list[ArmTimeLaws]:
-        """Solve from a schedule for each chart-distance margin in turn (units of s), each from the last.
+    def solve(self, warm_start: Motion, offsets: tuple[float, ...]) -> list[ArmTimeLaws]:
+        """Solve from a schedule for each chart-distance offset in turn (units of s), each from the last.
 
         The first solve starts from the schedule on a mesh fitted to it; every
         later one from the previous solution itself and its multipliers, on the
@@ -226,11 +227,11 @@ class TimeDomainNlp:
         lbx, ubx = np.concatenate([lbx, slack_bounds[0]]), np.concatenate([ubx, slack_bounds[1]])
         solutions: list[ArmTimeLaws] = []
         multipliers: dict[str, Any] = {}
-        for margin in margins:
-            excess, deficit = self._slacks(core, shares, margin)
+        for offset in offsets:
+            excess, deficit = self._slacks(core, shares, offset)
             x0 = np.clip(np.concatenate([core, excess.ravel(order="F"), deficit]), lbx, ubx)
             lbg, ubg = (limit.copy() for limit in self._constraint_bounds)
-            lbg[self._clearance_rows] = margin
+            lbg[self._clearance_rows] = offset
             solver = self._warm_solver if multipliers else self._solver
             started = time.perf_counter()
             result = solver(x0=x0, p=shares, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, **multipliers)
@@ -248,14 +249,14 @@ class TimeDomainNlp:
             solutions.append(ArmTimeLaws(success, status, int(stats.get("iter_count", -1)), seconds, float(x[0]), laws))
         return solutions
 
-    def _slacks(self, core: FloatArray, shares: FloatArray, margin: float) -> tuple[FloatArray, FloatArray]:
+    def _slacks(self, core: FloatArray, shares: FloatArray, offset: float) -> tuple[FloatArray, FloatArray]:
         """The least elastic slacks that make ``core`` feasible: each arm-interval's excess (2, N) over its
-        limits, each interval's clearance deficit (N,) below ``margin``."""
+        limits, each interval's clearance deficit (N,) below ``offset``."""
         n = self.intervals
         rows = np.asarray(self._violations(core, shares)).reshape(_TD_ROWS, len(CHECK_SHARES), n)
         kept = np.where(self._kept, rows, np.nan)
         excess = np.stack([np.nanmax(kept[_TD_ARM_ROWS * i : _TD_ARM_ROWS * (i + 1)], axis=(0, 1)) for i in range(2)])
-        return np.maximum(excess, 0.0), np.maximum(margin - np.nanmin(kept[_TD_CLEARANCE_ROW], axis=0), 0.0)
+        return np.maximum(excess, 0.0), np.maximum(offset - np.nanmin(kept[_TD_CLEARANCE_ROW], axis=0), 0.0)
 
     def _start(self, motion: Motion) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
         """Warm start, variable bounds and interval shares from a schedule, on a mesh with a knot at every event."""
@@ -318,7 +319,7 @@ class TimeDomainNlp:
         return laws[0], laws[1]
 
 
-def _time_domain_site(scenario: Scenario) -> _Site:
+def _time_domain_site(scenario: Scenario) -> Site:
     """The time-domain NLP's 17 rows at one site (an interval's check point).
 
     ``z = (s, ds/dtau, d2s/dtau2)`` of each arm, ``T``, both arms' excess and
@@ -348,7 +349,7 @@ def _time_domain_site(scenario: Scenario) -> _Site:
     limits = 2 * _TD_ARM_ROWS
     lower, upper = np.append(np.full(limits, -np.inf), 0.0), np.append(np.zeros(limits), np.inf)
     site = ca.Function("time_domain_site", [z, reference, data], [ca.vertcat(*rows)])
-    return _Site(site, lower, upper, (_TD_CLEARANCE_ROW,))
+    return Site(site, lower, upper, (_TD_CLEARANCE_ROW,))
 
 
 def _time_domain_lookups(scenario: Scenario, signed: ca.Function, intervals: int) -> tuple[ca.Function, ...]:
@@ -388,135 +389,6 @@ def _lookup_orders(scenario: Scenario, signed: ca.Function) -> list[tuple[list[c
         )
         orders.append((arms, ca.Function("distance", [point], [terms])))
     return orders
-
-
-@dataclass(frozen=True)
-class _Site:
-    """The nonlinear rows of one site of a :class:`_SiteRows` NLP.
-
-    Parameters
-    ----------
-    rows : casadi.Function
-        ``(z, z_ref, data) -> rows (R,)``, SX, of the site's coordinates ``z``
-        and the data looked up at ``z_ref``; the lookups enter as their local
-        models about ``z_ref``, so at ``z = z_ref`` value, gradient and Hessian
-        are exact.
-    lower, upper : ndarray, shape (R,)
-        The rows' bounds (a clearance row's lower bound is the margin, set per solve).
-    clearance : tuple of int
-        The clearance rows.
-    """
-
-    rows: ca.Function
-    lower: FloatArray
-    upper: FloatArray
-    clearance: tuple[int, ...]
-
-
-class _SiteRows:
-    """An NLP whose nonlinear rows each depend on the few coordinates of one site, with its derivatives assembled.
-
-    The coordinates of all ``K`` sites are linear in the variables, ``vec(Z)
-    = M(p) x``. The site function gives a site's rows from its coordinates
-    and the data looked up there; its Jacobian ``J_k`` and the Hessian ``H_k``
-    of its rows weighted by their multipliers are small symbolic (SX)
-    functions mapped over the sites, so the NLP's Jacobian is
-    ``blockdiag(J_k) M`` and its Lagrangian Hessian ``M^T blockdiag(H_k) M``
-    plus the objective's. CasADi's AD through the lookups took longer to
-    evaluate and to build (time-domain NLP per call: Hessian 2.8 against 1.4
-    ms, Jacobian 1.2 against 1.1 ms; build 0.12 against 0.07 s).
-
-    Parameters
-    ----------
-    site : _Site
-    lookups : tuple of casadi.Function
-        ``Z -> data`` at every site to order 0, 1 and 2, for the rows, their Jacobian and the Hessian
-        (as :func:`_time_domain_lookups` builds them from :func:`_lookup_orders`).
-    """
-
-    def __init__(self, site: _Site, lookups: tuple[ca.Function, ...]):
-        self._site, self._lookups = site, lookups
-        function = site.rows
-        z, reference, data = (ca.SX.sym(function.name_in(k), function.sparsity_in(k)) for k in range(3))
-        rows = function(z, reference, data)
-        weights = ca.SX.sym("lam", rows.shape[0])
-        self._jacobian = ca.Function("site_jacobian", [z, reference, data], [rows, ca.jacobian(rows, z)])
-        weighted = ca.hessian(ca.dot(weights, rows), z)[0]
-        self._hessian = ca.Function("site_hessian", [z, reference, data, weights], [weighted])
-
-    def problem(self, x, p, objective, linear, sites, keep: np.ndarray) -> tuple[dict, dict]:
-        """The ``nlpsol`` problem and its ``jac_g`` and ``hess_lag`` options.
-
-        Parameters
-        ----------
-        x, p : casadi.SX
-            Variables and parameters (columns).
-        objective : casadi.SX
-            Of ``x`` and ``p``; its Hessian is taken symbolically.
-        linear : casadi.SX
-            Rows linear in ``x`` (kept at 0), imposed first.
-        sites : casadi.SX, shape (nz, K)
-            Each site's coordinates, linear in ``x``.
-        keep : ndarray of bool, shape (R, K)
-            The site rows imposed (in ``g`` site by site, after ``linear``).
-        """
-        count, n_linear, width = sites.shape[1], linear.shape[0], self._site.lower.size
-        chosen = np.flatnonzero(keep.T)
-        lift, slopes = ca.jacobian(ca.vec(sites), x), ca.jacobian(linear, x)
-        assert not ca.depends_on(lift, x) and not ca.depends_on(slopes, x), "site coordinates and rows must be linear"
-        coordinates = ca.Function("coordinates", [x, p], [sites, lift])
-        linear_rows = ca.Function("linear_rows", [x, p], [linear, slopes])
-        goal = ca.Function("objective", [x, p], [objective, ca.hessian(objective, x)[0]])
-        X, P = ca.MX.sym("x", x.shape[0]), ca.MX.sym("p", p.shape[0])
-        Z, M = coordinates(X, P)
-        values, first, second = (lookup(Z) for lookup in self._lookups)
-        g_linear, J_linear = linear_rows(X, P)
-        g = ca.vertcat(g_linear, ca.vec(self._site.rows.map(count)(Z, Z, values))[chosen])
-        rows, jacobians = self._jacobian.map(count)(Z, Z, first)
-        D = ca.sparsity_cast(jacobians, _repeated(self._jacobian.sparsity_out(1), count))
-        jacobian = ca.vertcat(J_linear, ca.mtimes(D, M)[chosen.tolist(), :])
-        jac_g = ca.Function(
-            "nlp_jac_g", [X, P], [ca.vertcat(g_linear, ca.vec(rows)[chosen]), jacobian], ["x", "p"], ["g", "jac_g_x"]
-        )
-        lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", g.shape[0])
-        scatter = np.full(width * count, len(chosen))  # rows not imposed weigh 0 (the appended entry)
-        scatter[chosen] = np.arange(len(chosen))
-        weights = ca.reshape(ca.vertcat(lam_g[n_linear:], 0.0)[scatter.tolist()], width, count)
-        hessians = self._hessian.map(count)(Z, Z, second, weights)
-        B = ca.sparsity_cast(hessians, _repeated(self._hessian.sparsity_out(0), count))
-        f, objective_hessian = goal(X, P)
-        lagrangian = ca.triu(ca.mtimes(M.T, ca.mtimes(B, M)) + lam_f * objective_hessian)
-        names = ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"]
-        hess_lag = ca.Function("nlp_hess_l", [X, P, lam_f, lam_g], [lagrangian], *names)
-        return {"x": X, "p": P, "f": f, "g": g}, {"jac_g": jac_g, "hess_lag": hess_lag}
-
-    def bounds(self, n_linear: int, keep: np.ndarray) -> tuple[FloatArray, FloatArray, IntArray]:
-        """Lower and upper bounds of :meth:`problem`'s ``g``, and its clearance rows (indices into ``g``).
-
-        ``n_linear`` and ``keep`` are :meth:`problem`'s: the number of linear rows, and the site rows imposed.
-        """
-        chosen, zeros = np.flatnonzero(keep.T), np.zeros(n_linear)
-        count = keep.shape[1]
-        is_clearance = np.zeros((count, self._site.lower.size), dtype=bool)
-        is_clearance[:, list(self._site.clearance)] = True
-        return (
-            np.concatenate([zeros, np.tile(self._site.lower, count)[chosen]]),
-            np.concatenate([zeros, np.tile(self._site.upper, count)[chosen]]),
-            n_linear + np.flatnonzero(is_clearance.ravel()[chosen]),
-        )
-
-    def values(self, x, p, core, sites) -> ca.Function:
-        """``(core, p) -> site rows (R, K)`` with every variable of ``x`` after ``core`` (the slacks) at 0."""
-        slacks = x[core.shape[0] :]
-        at_zero = ca.substitute(sites, slacks, ca.DM.zeros(slacks.shape))
-        C, P = ca.MX.sym("core", core.shape[0]), ca.MX.sym("p", p.shape[0])
-        Z = ca.Function("coordinates", [core, p], [at_zero])(C, P)
-        return ca.Function("site_values", [C, P], [self._site.rows.map(sites.shape[1])(Z, Z, self._lookups[0](Z))])
-
-
-def _repeated(block: ca.Sparsity, count: int) -> ca.Sparsity:
-    """The block-diagonal sparsity of ``count`` copies of ``block``."""
-    return ca.diagcat(*[ca.DM(block, 1.0)] * count).sparsity()
 
 
 def _pack(total: float, s: FloatArray, v: FloatArray, accel: FloatArray) -> FloatArray:

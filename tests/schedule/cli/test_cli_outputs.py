@@ -14,6 +14,7 @@ from coordchart.schedule.cli import main as cli
 from coordchart.schedule.cli.main import main
 
 
+@pytest.mark.slow
 def test_a_rerun_without_figures_removes_the_earlier_figures(tmp_path):
     scenario = str(bundled_scenario_path("transit_b"))
     assert main(["solve", scenario, "--out", str(tmp_path)]) == 0
@@ -22,6 +23,7 @@ def test_a_rerun_without_figures_removes_the_earlier_figures(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["summary.json", "trajectory.csv"]
 
 
+@pytest.mark.slow
 def test_a_figure_that_cannot_be_written_leaves_the_earlier_outputs_untouched(tmp_path, capsys):
     scenario = str(bundled_scenario_path("transit_b"))
     assert main(["solve", scenario, "--out", str(tmp_path), "--no-figures"]) == 0
@@ -61,13 +63,16 @@ def test_no_coordination_says_how_to_see_why(tmp_path, capsys):
     assert err.count("\n") == 1 and f"coordchart chart {scenario}" in err
 
 
+@pytest.mark.slow
 def test_summary_names_the_tool_and_its_layout(tmp_path):
     assert main(["solve", str(bundled_scenario_path("transit_b")), "--out", str(tmp_path), "--no-figures"]) == 0
     summary = json.loads((tmp_path / "summary.json").read_text())
-    assert summary["schema_version"] == 2 and summary["coordchart_version"] == version("coordchart")
+    assert summary["schema_version"] == 3 and summary["coordchart_version"] == version("coordchart")
+    assert summary["method"] == summary["provenance"][-1]["step"] == "min_delay_robot1_first"
     assert summary["scenario_path"] == str(bundled_scenario_path("transit_b").resolve())
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "args",
     [["check"], ["--help"], ["solve", "--no-figures", "--out", "{out}"]],
@@ -87,6 +92,7 @@ def test_start_up_loads_no_heavy_module(args, tmp_path):
     assert out.strip().splitlines()[-1] == "[]"
 
 
+@pytest.mark.slow
 def test_importing_and_animating_leave_logging_and_the_backend_alone(tmp_path):
     """Global state is the application's: no logger level set on import, no backend switched by animate()."""
     code = (

@@ -13,6 +13,7 @@ import subprocess
 import sys
 import tomllib
 
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from support.cells import INDEPENDENT_CHECK, toml_text
@@ -78,6 +79,7 @@ def _set_end(path: dict, end: int, point: list) -> None:
         path["start" if end == 0 else "end"] = point
 
 
+@pytest.mark.slow
 @settings(max_examples=EXAMPLES, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(scenarios(), st.sampled_from(["0.001", "0.004", "0.02", "0.05"]))
 def test_every_run_ends_in_an_outcome_the_contract_allows(tmp_path_factory, data, dt):

@@ -261,8 +261,9 @@ def scaled(name: str, factor: float) -> dict:
     return data
 
 
+@pytest.mark.slow
 def test_the_corridor_scaled_by_1e_3_plans_the_same_motion():
-    """Joint angles do not change with the scale, so neither may the plan: the planning margin shrinks with the
+    """Joint angles do not change with the scale, so neither may the plan: the planning standoff shrinks with the
     cell (it used to be 1e-3 length units whatever the size, wider than these links' radii)."""
     from coordchart.schedule import solve
 

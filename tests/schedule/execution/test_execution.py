@@ -52,6 +52,7 @@ def critical_times(name: str, lag: float) -> np.ndarray:
     return np.linspace(centre - 2e-3, centre + 2e-3, 4001)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", FEASIBLE)
 def test_timing_margin_agrees_with_the_chart_reading(name):
     result = solved(name)
@@ -61,6 +62,7 @@ def test_timing_margin_agrees_with_the_chart_reading(name):
     assert 0.0 < tau <= estimate + 2.0 * TABLE_STEP
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", FEASIBLE)
 def test_shifts_within_the_margin_never_collide_and_beyond_it_some_do(name):
     tau = margin_of(name)
@@ -76,6 +78,7 @@ def test_shifts_within_the_margin_never_collide_and_beyond_it_some_do(name):
     assert any(colliding)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", FEASIBLE)
 def test_one_arm_alone_may_shift_by_twice_the_margin(name):
     # Both arms may each be tau off, so one arm alone may be up to 2 tau late or early, each arm, each sign.
@@ -122,7 +125,7 @@ def test_staircases_enclose_every_obstacle_point_of_the_exact_geometry(name):
     result = solved(name)
     grid = np.linspace(0.0, 1.0, 301)
     s1, s2 = np.meshgrid(grid, grid, indexing="ij")
-    blocked = result.scenario.margin(s1, s2) < 0.0
+    blocked = result.scenario.slack(s1, s2) < 0.0
     assert blocked.any()
     for pairs in (1, 4, 8):
         assert np.all(forbidden(conditions_of(name, pairs), s1, s2)[blocked])
@@ -157,6 +160,7 @@ def test_handshakes_json_has_the_contract_shape(tmp_path):
             assert np.interp(point["t"], times, planned) == pytest.approx(point["s"], abs=1e-3)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", FEASIBLE)
 def test_with_handshakes_no_random_fault_collides_and_every_run_finishes(name):
     result = solved(name)
@@ -171,6 +175,7 @@ def test_with_handshakes_no_random_fault_collides_and_every_run_finishes(name):
     assert np.all(runs.cycle_time >= motion.duration - 1e-3)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", FEASIBLE)
 def test_timed_replay_collides_once_a_late_start_exceeds_the_margin(name):
     result = solved(name)
@@ -189,6 +194,7 @@ def test_timed_replay_collides_once_a_late_start_exceeds_the_margin(name):
     assert guarded.min_clearance.min() >= scenario.clearance
 
 
+@pytest.mark.slow
 def test_replayed_clearance_matches_the_independent_distance():
     result = solved("swap_b")
     runs = replay(result.scenario, result.best.motion, Faults.late(1, [0.15]), list(conditions_of("swap_b")))
@@ -199,6 +205,7 @@ def test_replayed_clearance_matches_the_independent_distance():
     assert trajectory.s[-1] == pytest.approx([1.0, 1.0], abs=1e-9)
 
 
+@pytest.mark.slow
 def test_practice_is_one_interlock_handshake_and_stays_safe_under_a_late_leader():
     result = solved("transit_a")
     own, rule = practice(result.scenario, result.chart)
@@ -212,6 +219,7 @@ def test_practice_is_one_interlock_handshake_and_stays_safe_under_a_late_leader(
     assert replay(result.scenario, own, Faults.none()).min_clearance[0] < result.scenario.clearance
 
 
+@pytest.mark.slow
 def test_cli_solve_writes_handshakes_and_the_margin(tmp_path, capsys):
     from coordchart.chart import bundled_scenario_path
     from coordchart.schedule.cli.main import main
@@ -229,6 +237,7 @@ def test_cli_solve_writes_handshakes_and_the_margin(tmp_path, capsys):
     assert len(document["handshakes"]) == len(conditions_of("transit_a"))
 
 
+@pytest.mark.slow
 def test_cli_replay_writes_the_replayed_trajectory(tmp_path, capsys):
     from coordchart.chart import bundled_scenario_path
     from coordchart.schedule.cli.main import main
@@ -280,6 +289,7 @@ def every_kind_of_fault(duration: float) -> Faults:
     )
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["corridor", "swap_b"])
 def test_clock_budgets_hold_the_plan_between_its_table_times(name):
     """A clock's rate change ``dc/dt`` is budgeted on the plan's extremes over the step ahead of each table time,
@@ -304,6 +314,7 @@ def test_clock_budgets_hold_the_plan_between_its_table_times(name):
             assert np.all(np.abs(joint_accel) <= clocks.limit[None]), (rate, np.abs(joint_accel / clocks.limit).max())
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", FEASIBLE)
 def test_replayed_trajectories_keep_every_joint_within_its_limits(name):
     result = solved(name)
@@ -320,6 +331,7 @@ def test_replayed_trajectories_keep_every_joint_within_its_limits(name):
     assert paused.s[begins + 5, 0, 0] > paused.s[begins, 0, 0]
 
 
+@pytest.mark.slow
 def test_cli_replay_injects_pauses_and_slowed_arms_within_the_limits(tmp_path, capsys):
     from coordchart.chart import bundled_scenario_path
     from coordchart.schedule.cli.main import main
@@ -360,6 +372,7 @@ def test_cli_replay_refuses_a_malformed_fault_in_one_sentence(tmp_path, capsys, 
     assert not (tmp_path / "out").exists()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", FEASIBLE)
 def test_no_position_handshake_can_be_free_on_time_for_the_minimum_time_plan(name):
     """Why handshakes cost time on time (see the module's docstring), on the exact geometry.
@@ -387,7 +400,7 @@ def test_no_position_handshake_can_be_free_on_time_for_the_minimum_time_plan(nam
         reach = s[:, None] + (sd**2 / (2.0 * braking))[:, None] * np.linspace(0.0, 1.0, 50)[None]
         other = np.repeat(table.s[:, 1 - arm, None], 50, axis=1)
         pair = (reach, other) if arm == 0 else (other, reach)
-        conflicts += int((scenario.margin(np.minimum(pair[0], 1.0), np.minimum(pair[1], 1.0)) < 0.0).any(axis=1).sum())
+        conflicts += int((scenario.slack(np.minimum(pair[0], 1.0), np.minimum(pair[1], 1.0)) < 0.0).any(axis=1).sum())
     assert conflicts > 0
     # So the safe replay on time is slower than the plan.
     on_time = replay(scenario, result.best.motion, Faults.none(), list(conditions_of(name))).cycle_time[0]
@@ -417,6 +430,7 @@ def _too_fast_handshake_plans(monkeypatch, failing: int) -> list:
     return calls
 
 
+@pytest.mark.slow
 def test_a_handshake_plan_that_fails_verification_falls_back_to_the_next_schedule(monkeypatch):
     """The fastest schedule's handshake plan fails: the next one's is returned, the failure recorded."""
     from coordchart.schedule import solve
@@ -425,10 +439,11 @@ def test_a_handshake_plan_that_fails_verification_falls_back_to_the_next_schedul
     plain = solved("transit_a")
     result = solve(plain.scenario, handshake_plan=True)
     assert len(calls) == 2 and result.verification.passed
-    assert result.method == f"{plain.candidates[1].name}, handshake plan"
-    assert "of its limit" in result.rejected[f"{plain.candidates[0].name}, handshake plan"]
+    assert result.provenance == plain.candidates[1].provenance.then("handshake plan")
+    assert "of its limit" in result.rejected[plain.candidates[0].provenance.then("handshake plan").label]
 
 
+@pytest.mark.slow
 def test_when_no_handshake_plan_verifies_the_solve_fails_after_three_tries(monkeypatch):
     from coordchart.errors import PlanningError
     from coordchart.schedule import solve
@@ -439,6 +454,7 @@ def test_when_no_handshake_plan_verifies_the_solve_fails_after_three_tries(monke
     assert len(calls) == 3
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", FEASIBLE)
 def test_the_handshake_plan_never_waits_on_time_and_stays_clear_under_faults(name):
     """Run with its handshakes on time it finishes exactly when it plans to, never braking for a wait point;
@@ -448,7 +464,7 @@ def test_the_handshake_plan_never_waits_on_time_and_stays_clear_under_faults(nam
     planned, fastest = handshake_planned(name), solved(name)
     scenario, motion = planned.scenario, planned.best.motion
     conditions = handshakes(planned.chart, motion)
-    assert planned.verification.passed and planned.method.endswith("handshake plan")
+    assert planned.verification.passed and planned.method == "handshake plan"
     assert [(c.wait_s, c.passed_s) for c in conditions] == [(c.wait_s, c.passed_s) for c in conditions_of(name)]
     on_time = replay(scenario, motion, Faults.none(), conditions)
     assert on_time.waits[0].sum() == 0.0 and on_time.stops[0].sum() == 0
@@ -461,6 +477,7 @@ def test_the_handshake_plan_never_waits_on_time_and_stays_clear_under_faults(nam
     assert runs.min_clearance.min() >= scenario.clearance and np.all(np.isfinite(runs.cycle_time))
 
 
+@pytest.mark.slow
 def test_the_handshake_plan_keeps_its_arms_on_their_clocks_within_the_limits():
     """ds/dt of the clocked plan is the derivative of s (central differences at 0.1 ms), d2s/dt2 that of ds/dt,
     and it passed verification (joint limits with no allowance, clearance on the exact geometry)."""
@@ -479,6 +496,7 @@ def test_the_handshake_plan_keeps_its_arms_on_their_clocks_within_the_limits():
     assert planned.verification.passed
 
 
+@pytest.mark.slow
 def test_cli_solve_writes_the_handshake_plan_and_refuses_it_with_a_jerk_limit(tmp_path, capsys):
     from coordchart.chart import bundled_scenario_path
     from coordchart.schedule.cli.main import main
@@ -490,12 +508,13 @@ def test_cli_solve_writes_the_handshake_plan_and_refuses_it_with_a_jerk_limit(tm
     summary = json.loads((tmp_path / "summary.json").read_text())
     document = json.loads((tmp_path / "handshakes.json").read_text())
     assert summary["duration"] == pytest.approx(handshake_planned("transit_a").duration)
-    assert summary["method"].endswith("handshake plan") and document["handshakes"]
+    assert summary["method"] == "handshake plan" and document["handshakes"]
     assert audit(path, tmp_path) == []
     assert main(["solve", str(path), "--out", str(tmp_path / "smooth"), "--handshake-plan", "--smooth"]) == 2
     assert "--handshake-plan" in capsys.readouterr().err and not (tmp_path / "smooth").exists()
 
 
+@pytest.mark.slow
 def test_on_a_free_chart_the_handshake_plan_is_the_plan_itself():
     """Nothing to wait for: no handshakes, and the plan verifies unchanged (it ends exactly at rest at s = 1)."""
     from coordchart.schedule import solve
@@ -598,6 +617,7 @@ path = { type = "polyline", points = [[78.82, 33.17], [43.35, 29.02], [51.76, 36
 """
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("text", [ARRIVAL_CELL, LATE_PARTNER_CELL], ids=["arrival", "late-partner"])
 def test_fuzzed_handshake_plans_replay_within_the_limits_under_every_fault(text):
     """Arrival: the table the runs steer by had robot 1 arrived (within 1e-9 of s = 1) and the plan itself 1.1e-9
@@ -619,6 +639,7 @@ def test_fuzzed_handshake_plans_replay_within_the_limits_under_every_fault(text)
         assert finite_difference_ratios(cell, runs.trajectory(cell, run)).max() <= 1.0
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("text", [GRAZING_CELL, CORNER_CELL], ids=["grazing", "corner"])
 def test_fuzzed_cells_get_safe_handshakes_and_a_verified_handshake_plan(text):
     """The side of each obstacle is voted by its cells (one column read through the padding picked the wrong arm

@@ -57,6 +57,7 @@ def _check_points(csv, k: int, times, positions, velocities, accelerations) -> N
         np.testing.assert_allclose(values, column[:, 2 * k : 2 * k + 2], rtol=0.0, atol=1e-9)
 
 
+@pytest.mark.slow
 def test_the_bag_holds_one_message_per_arm_with_the_csv_rows(run):
     csv = read_trajectory(run / "trajectory.csv")
     messages = _bag_messages(run / "ros" / "bag")
@@ -77,6 +78,7 @@ def test_the_bag_holds_one_message_per_arm_with_the_csv_rows(run):
         )
 
 
+@pytest.mark.slow
 def test_the_yaml_files_are_the_messages_in_their_own_field_names(run):
     csv = read_trajectory(run / "trajectory.csv")
     for k, robot in enumerate(("robot1", "robot2")):
@@ -96,6 +98,7 @@ def test_the_yaml_files_are_the_messages_in_their_own_field_names(run):
         )
 
 
+@pytest.mark.slow
 def test_yaml_and_bag_carry_the_same_nanoseconds(run):
     bag = _bag_messages(run / "ros" / "bag")[TOPICS[1]][0]
     document = yaml.safe_load((run / "ros" / "robot2.yaml").read_text())
@@ -168,6 +171,7 @@ def test_a_folder_commit_that_fails_later_restores_the_earlier_folder(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["kept", "z.txt"]
 
 
+@pytest.mark.slow
 def test_a_file_where_the_bag_goes_is_exit_1_and_nothing_is_written(tmp_path, capsys):
     (tmp_path / "ros").mkdir()
     (tmp_path / "ros" / "bag").write_text("not a bag")

@@ -72,7 +72,7 @@ def test_only_segments_inside_the_obstacle_join_neighbouring_columns():
             first, second = columns.intervals[k][a], columns.intervals[k + 1][b]
             level = 0.5 * (max(first[0], second[0]) + min(first[1], second[1]))
             s1 = np.linspace(chart.s1[k], chart.s1[k + 1], 200)
-            assert (sc.margin(s1, np.full_like(s1, level)) < 0.0).all()
+            assert (sc.slack(s1, np.full_like(s1, level)) < 0.0).all()
 
 
 @pytest.mark.parametrize("name", [name for name in FEASIBLE if name != "corridor"])
@@ -82,5 +82,5 @@ def test_minimum_delay_is_within_a_tenth_of_a_percent_of_optimal_on_swap_and_tra
     ours (swap_b's by 0.2 %: their laws carry TOPPRA's slow entry into path joints), and above the bound."""
     result = solved(name)
     delay = min(c.planned_duration for c in result.candidates if c.name.startswith("min_delay"))
-    assert result.chart_bound <= delay <= 1.001 * result.chart_bound
-    assert result.chart_bound <= BEST_KNOWN[name][0]
+    assert result.chart_lower_bound <= delay <= 1.001 * result.chart_lower_bound
+    assert result.chart_lower_bound <= BEST_KNOWN[name][0]

@@ -29,6 +29,7 @@ def jerk_run(tmp_path_factory) -> Path:
     return out
 
 
+@pytest.mark.slow
 def test_the_exported_motion_keeps_the_jerk_limit_by_third_differences(jerk_run):
     spec = tomllib.loads(EXAMPLE.read_text())
     limit = np.array(spec["robot1"]["jerk_limit"] + spec["robot2"]["jerk_limit"])
@@ -41,6 +42,7 @@ def test_the_exported_motion_keeps_the_jerk_limit_by_third_differences(jerk_run)
     assert audit(EXAMPLE, jerk_run) == []
 
 
+@pytest.mark.slow
 def test_the_cost_of_the_jerk_limit_is_reported_against_the_plan_without_it(jerk_run):
     summary = json.loads((jerk_run / "summary.json").read_text())
     jerk = summary["jerk"]
@@ -52,15 +54,17 @@ def test_the_cost_of_the_jerk_limit_is_reported_against_the_plan_without_it(jerk
     assert jerk["third_difference_ratio"] <= 1.0 and jerk["motion_ratios"]["jerk"] <= 1.0
 
 
+@pytest.mark.slow
 def test_every_searched_route_is_smoothed_where_a_jerk_limit_applies():
     """Minimum delay is the fastest unsmoothed schedule, but here a slower searched route smooths into a faster
     jerk-limited one than any other candidate does (measured 1.465 s, against 1.602 s without the routes)."""
     result = solve(load_scenario(EXAMPLE))
-    others = tuple(c for c in result.candidates if not c.name.startswith("search route"))
+    others = tuple(c for c in result.candidates if c.method != "search")
     assert len(others) < len(result.candidates)
     assert result.duration < jerk_limited(result.scenario, others, result.dt).candidate.duration
 
 
+@pytest.mark.slow
 def test_smooth_adds_a_jerk_limited_csv_and_leaves_the_raw_plan_byte_identical(tmp_path):
     scenario = bundled_scenario_path("transit_a")
     raw, smooth = tmp_path / "raw", tmp_path / "smooth"

@@ -23,6 +23,7 @@ from support.cells import FEASIBLE, INDEPENDENT_CHECK, scenario, solved, variant
 CHECK = INDEPENDENT_CHECK
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", FEASIBLE)
 def test_solve_output_passes_the_independent_audit(tmp_path, name):
     assert main(["solve", str(bundled_scenario_path(name)), "--out", str(tmp_path), "--no-figures"]) == 0
@@ -53,7 +54,7 @@ def test_result_is_never_slower_than_a_verified_baseline(name):
 def test_corridor_needs_real_coordination():
     result = solved("corridor")
     assert result.baselines["min_delay_robot1_first"] is None and result.baselines["min_delay_robot2_first"] is None
-    assert result.method.startswith(("nlp", "search", "time-domain nlp"))
+    assert result.method in ("path-rate NLP", "search", "time-domain NLP")
 
 
 def test_nlp_improves_on_the_searched_route_in_the_corridor():
@@ -61,9 +62,10 @@ def test_nlp_improves_on_the_searched_route_in_the_corridor():
     result = solved("corridor")
     routes = find_routes(result.scenario, result.chart, result.robot_durations)
     searched = min(time_curve(result.scenario, route.curve).duration for route in routes)
-    nlp = min(c.planned_duration for c in result.candidates if c.name.startswith("nlp"))
+    nlp = min(c.planned_duration for c in result.candidates if c.method == "path-rate NLP")
     assert nlp < 0.9 * searched
-    assert all(name in result.rejected for name in (f"search {route.label}" for route in routes))
+    searched_labels = (f"search (route {route.label.removeprefix('route ')})" for route in routes)
+    assert all(label in result.rejected for label in searched_labels)
     assert any(s.success for s in result.nlp)
 
 
@@ -76,18 +78,19 @@ def test_no_candidate_at_all_is_a_planning_error(monkeypatch):
         solve(scenario("corridor"))
 
 
+@pytest.mark.slow
 def test_time_domain_nlp_starts_from_the_route_when_the_path_rate_nlp_gives_nothing(monkeypatch):
     """No baseline verifies in the corridor; with no path-rate curve the route is timed finely and refined."""
     from coordchart.schedule.planning.nlp.common import NlpSolution
-    from coordchart.schedule.planning.nlp.path_rate import CoordinationNlp
+    from coordchart.schedule.planning.nlp.path_rate import PathRateNlp
 
-    def diverged(self, warm_start, margin):
+    def diverged(self, warm_start, offset):
         return NlpSolution(False, "Diverging_Iterates", 1, 0.0, np.nan, None)
 
-    monkeypatch.setattr(CoordinationNlp, "solve", diverged)
+    monkeypatch.setattr(PathRateNlp, "solve", diverged)
     result = solve(scenario("corridor"))
-    route = next(c for c in result.candidates if c.name.startswith("search"))
-    assert result.method.startswith(f"time-domain nlp from {route.name}")
+    route = next(c for c in result.candidates if c.method == "search")
+    assert result.method == "time-domain NLP" and result.provenance.steps[0] == route.provenance.steps[0]
     assert result.best.planned_duration < 0.9 * route.planned_duration
     assert route.name not in result.rejected  # judged too slow to time at first, then timed and accepted
 
@@ -95,26 +98,29 @@ def test_time_domain_nlp_starts_from_the_route_when_the_path_rate_nlp_gives_noth
 def test_nlp_curve_stays_off_the_exhaustively_sampled_chart():
     """The NLP's curve against brute-force geometry on a fine grid of its own points."""
     result = solved("corridor")
-    nlp = next(c for c in result.candidates if c.name.startswith("nlp"))
+    nlp = next(c for c in result.candidates if c.method == "path-rate NLP")
     curve = nlp.motion.curve
     s = curve.evaluate(np.linspace(0.0, 1.0, 20001))[0]
-    assert result.scenario.margin(s[:, 0], s[:, 1]).min() > 0.0
+    assert result.scenario.slack(s[:, 0], s[:, 1]).min() > 0.0
     assert np.all(np.diff(s, axis=0) >= -1e-12)
 
 
 def test_time_domain_nlp_refines_its_warm_start_in_the_corridor():
-    """A time law per arm beats the path-rate NLP it starts from (1.252 s) and the best known 1.2474 s
-    (BEST_KNOWN.md, itself a time-domain NLP), up to one step: 1.247 s measured, clearance 0.507 of 0.5."""
+    """A time law per arm beats the path-rate NLP schedule it starts from and the best known corridor
+    schedule (BEST_KNOWN.md, itself a time-domain NLP) up to one step."""
     result = solved("corridor")
-    refined = [c for c in result.candidates if c.name.startswith("time-domain nlp")]
+    refined = [c for c in result.candidates if c.method == "time-domain NLP"]
     assert refined, f"no time-domain schedule verified: {result.rejected}"
-    start = next(c for c in result.candidates if refined[0].name.startswith(f"time-domain nlp from {c.name} "))
+    steps = refined[0].provenance.steps
+    first_refinement = next(k for k, step in enumerate(steps) if step.method == "time-domain NLP")
+    start = next(c for c in result.candidates if c.provenance.steps == steps[:first_refinement])
     assert min(c.duration for c in refined) < start.duration
     assert result.duration <= BEST_KNOWN["corridor"][0] + result.dt
-    assert result.duration >= result.chart_bound
+    assert result.duration >= result.chart_lower_bound
     assert [s.formulation for s in result.nlp].count("time-domain") >= 2
 
 
+@pytest.mark.slow
 def test_a_time_law_per_arm_lets_the_other_arm_move_through_a_sharp_corner():
     """transit_a with a sharp corner on robot 1's path (at s1 = 0.4987), both NLPs started from minimum delay.
 
@@ -128,8 +134,8 @@ def test_a_time_law_per_arm_lets_the_other_arm_move_through_a_sharp_corner():
     )
     result = solve(cornered, nlp="always")
     (corner,) = cornered.robots[0].corners
-    per_arm = min((c for c in result.candidates if c.name.startswith("time-domain nlp")), key=lambda c: c.duration)
-    shared = min((c for c in result.candidates if c.name.startswith("nlp from")), key=lambda c: c.duration)
+    per_arm = min((c for c in result.candidates if c.method == "time-domain NLP"), key=lambda c: c.duration)
+    shared = min((c for c in result.candidates if c.method == "path-rate NLP"), key=lambda c: c.duration)
     assert per_arm.duration < 0.95 * shared.duration
     times = np.linspace(0.0, per_arm.motion.duration, 20001)
     s, sd, _ = per_arm.motion.progress(times)
@@ -137,9 +143,10 @@ def test_a_time_law_per_arm_lets_the_other_arm_move_through_a_sharp_corner():
     assert sd[at_corner, 0] < 1e-3 and sd[at_corner, 1] > 0.1, (sd[at_corner], s[at_corner])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["corridor", "swap_a"])
 def test_time_domain_derivatives_are_casadis_ad_of_its_rows(name):
-    """The assembled Jacobian and Lagrangian Hessian (``_SiteRows``) against CasADi's AD of the NLP's
+    """The assembled Jacobian and Lagrangian Hessian (``SiteRows``) against CasADi's AD of the NLP's
     own rows, at the warm start of a verified schedule moved off it at random, random multipliers."""
     import casadi as ca
     from coordchart.schedule.planning.nlp.time_domain import TimeDomainNlp
@@ -199,12 +206,13 @@ def test_time_domain_limit_rows_are_the_joint_kinematics(name):
 def test_time_domain_curve_stays_off_the_exhaustively_sampled_chart():
     """The time-domain NLP's timed curve against brute-force geometry on 20,001 of its own points."""
     result = solved("corridor")
-    refined = next(c for c in result.candidates if c.name.startswith("time-domain nlp"))
+    refined = next(c for c in result.candidates if c.method == "time-domain NLP")
     s = refined.motion.curve.evaluate(np.linspace(0.0, 1.0, 20001))[0]
-    assert result.scenario.margin(s[:, 0], s[:, 1]).min() > 0.0
+    assert result.scenario.slack(s[:, 0], s[:, 1]).min() > 0.0
     assert np.all(np.diff(s, axis=0) >= 0.0)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["transit_a", "swap_b", "corridor"])
 def test_nlp_beats_the_exhaustive_grid_search_on_a_finer_chart(name):
     """Exhaustive DP over a 400 x 400 raster of an independently built 401-column chart, timed by the same
@@ -217,7 +225,7 @@ def test_nlp_beats_the_exhaustive_grid_search_on_a_finer_chart(name):
     curve = smooth_curve(scenario(name), free, staircase[0])
     assert curve is not None
     exhaustive = time_curve(scenario(name), curve).duration
-    nlp = [c.duration for c in result.candidates if "nlp from" in c.name]
+    nlp = [c.duration for c in result.candidates if c.method in ("path-rate NLP", "time-domain NLP")]
     assert nlp, f"the NLP produced no verified schedule: {result.rejected}"
     assert min(nlp) <= exhaustive
 
@@ -230,7 +238,7 @@ def test_free_diagonal_is_within_half_a_percent_of_the_lower_bound():
     )
     result = solve(far)
     assert result.chart.is_free()
-    assert result.duration <= 1.005 * result.lower_bound
+    assert result.duration <= 1.005 * result.arms_alone_bound
 
 
 def test_deadlock_raises_and_cli_exits_3_without_files(tmp_path, capsys):
@@ -243,6 +251,7 @@ def test_deadlock_raises_and_cli_exits_3_without_files(tmp_path, capsys):
     assert not (out / "trajectory.csv").exists() and not (out / "summary.json").exists()
 
 
+@pytest.mark.slow
 def test_a_failed_run_keeps_the_earlier_files(tmp_path):
     assert main(["solve", str(bundled_scenario_path("transit_b")), "--out", str(tmp_path), "--no-figures"]) == 0
     before = (tmp_path / "trajectory.csv").read_bytes()
@@ -316,6 +325,7 @@ def test_chart_screen_agrees_with_its_columns():
         assert np.array_equal(chart.collides(np.full_like(s2, chart.s1[k]), s2), chart.blocked(k, s2))
 
 
+@pytest.mark.slow
 def test_animation_writes_a_gif(tmp_path):
     from coordchart.schedule.report.animation import animate
 
@@ -324,6 +334,7 @@ def test_animation_writes_a_gif(tmp_path):
     assert not list(tmp_path.glob(".*tmp*"))
 
 
+@pytest.mark.slow
 def test_the_gif_plays_in_real_time_and_only_the_arms_move(tmp_path):
     from coordchart.schedule.report.animation import FPS, animate, frame_count
     from PIL import Image, ImageChops
@@ -353,6 +364,7 @@ def test_the_gif_plays_in_real_time_and_only_the_arms_move(tmp_path):
     assert [(len(ax.lines), len(ax.patches)) for ax in axes] == still
 
 
+@pytest.mark.slow
 def test_unwritable_output_is_one_sentence_and_exit_1(tmp_path, capsys):
     blocker = tmp_path / "file"
     blocker.write_text("x")
@@ -370,18 +382,18 @@ def test_arms_with_l1_shorter_than_l2_are_planned():
         robot2__path={"type": "line", "start": [75.0, 30.0], "end": [25.0, 30.0]},
     )
     result = solve(sc)
-    assert result.verification.passed and result.duration >= result.lower_bound
+    assert result.verification.passed and result.duration >= result.arms_alone_bound
 
 
 def test_chart_bound_tightens_the_swap_cells():
     result = solved("swap_a")
-    assert result.chart_bound > 1.2 * result.lower_bound
-    assert result.duration <= 1.02 * result.chart_bound
+    assert result.chart_lower_bound > 1.2 * result.arms_alone_bound
+    assert result.duration <= 1.02 * result.chart_lower_bound
 
 
 def test_auto_skips_the_nlp_only_when_nothing_is_left_to_gain():
     skipped = solved("transit_b")
-    assert not skipped.nlp and skipped.duration <= 1.02 * skipped.chart_bound
+    assert not skipped.nlp and skipped.duration <= 1.02 * skipped.chart_lower_bound
     assert solved("corridor").nlp
 
 
@@ -402,6 +414,7 @@ def test_result_plot_helpers_return_their_axes():
     plt.close("all")
 
 
+@pytest.mark.slow
 def test_solve_without_a_scenario_uses_the_built_in_default(tmp_path, capsys):
     """What `make demo` runs."""
     assert main(["solve", "--out", str(tmp_path), "--no-figures"]) == 0

@@ -149,6 +149,7 @@ def test_a_hostile_study_file_is_one_sentence(tmp_path, text, words):
 # ---------------------------------------------------------------------------------------- the table and runs
 
 
+@pytest.mark.slow
 def test_the_table_has_one_row_per_case_with_status_and_reason(local_run):
     result, _ = local_run
     assert result.study.columns[:2] == ["robot2.base", "status"]
@@ -171,6 +172,7 @@ def test_the_table_has_one_row_per_case_with_status_and_reason(local_run):
     assert "collide at the goal" in result.rows[0]["message"]
 
 
+@pytest.mark.slow
 def test_parquet_and_csv_hold_the_same_rows(local_run):
     result, out = local_run
     parquet = pq.read_table(out / "results.parquet").to_pylist()
@@ -185,6 +187,7 @@ def test_parquet_and_csv_hold_the_same_rows(local_run):
     assert len(list((out / "cases").glob("*.json"))) == 6
 
 
+@pytest.mark.slow
 def test_a_rerun_solves_nothing_and_gives_the_same_table(local_run):
     result, out = local_run
     again = run_study(result.study, out=out, figures=False)
@@ -192,6 +195,7 @@ def test_a_rerun_solves_nothing_and_gives_the_same_table(local_run):
     assert again.rows == result.rows
 
 
+@pytest.mark.slow
 def test_dask_local_cluster_gives_the_local_rows(local_run, tmp_path):
     distributed = pytest.importorskip("distributed")
     result, _ = local_run
@@ -213,6 +217,7 @@ def test_any_executor_and_no_output_folder(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["study.toml", "swap_a.toml"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("how", ["kill", "ctrl-c"])
 def test_a_stopped_run_resumes_with_only_the_missing_cases(tmp_path, how):
     study = write_study(tmp_path, SOLVABLE)
@@ -322,6 +327,7 @@ def test_the_command_runs_on_a_dask_scheduler_address(tmp_path, capsys):
     assert [r["status"] for r in read_csv(tmp_path / "out" / "results.csv")] == ["invalid", "invalid"]
 
 
+@pytest.mark.slow
 def test_an_unreachable_scheduler_is_one_sentence_and_exit_1(tmp_path, capsys, monkeypatch):
     pytest.importorskip("distributed")
     from coordchart.schedule.cli.main import main

@@ -44,6 +44,7 @@ def test_arm_law_is_within_half_a_permille_of_a_20000_point_reference(name, arm)
     assert abs(law.duration / reference - 1.0) <= 5e-4, (law.duration, reference)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("name", "arm"), ARMS)
 def test_arm_law_holds_every_limit_between_its_grid_points(name, arm):
     """Forty points inside every interval of the law, through the exact joint path: no limit is exceeded."""
@@ -59,6 +60,7 @@ def test_arm_law_holds_every_limit_between_its_grid_points(name, arm):
     assert accel.max() > 0.999  # the law does use its limits
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", FEASIBLE)
 def test_arm_optima_agree_with_the_best_known_and_lie_above_their_bounds(name):
     """T1*, T2* at most 0.05 % above the converged optimum in BEST_KNOWN.md, and the provable bounds below both.
@@ -85,10 +87,10 @@ def test_arm_optima_agree_with_the_best_known_and_lie_above_their_bounds(name):
 @pytest.mark.parametrize("name", FEASIBLE)
 def test_chart_bound_is_below_every_candidate_and_every_best_known_value(name):
     result = solved(name)
-    assert result.chart_bound <= BEST_KNOWN[name][0]
+    assert result.chart_lower_bound <= BEST_KNOWN[name][0]
     for candidate in result.candidates:
-        assert result.chart_bound <= candidate.planned_duration, candidate.name
-    assert result.optimality_gap == pytest.approx(result.duration / result.chart_bound - 1.0)
+        assert result.chart_lower_bound <= candidate.planned_duration, candidate.name
+    assert result.optimality_gap == pytest.approx(result.duration / result.chart_lower_bound - 1.0)
 
 
 @pytest.mark.parametrize("name", [n for n, (_, how) in BEST_KNOWN.items() if how.startswith("minimum delay")])
@@ -99,6 +101,7 @@ def test_exact_minimum_delay_reaches_the_best_known(name):
     assert min(delays) <= BEST_KNOWN[name][0] * 1.001 + result.dt
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["swap_b", "transit_a"])
 def test_one_plan_at_every_controller_rate(name):
     """1 kHz to 20 Hz: the same plan, stretched by less than one step onto the sample grid, every check passing."""
@@ -120,6 +123,7 @@ def test_a_sample_step_out_of_range_is_refused_with_exit_2(tmp_path, capsys, dt)
     assert not list(tmp_path.iterdir())
 
 
+@pytest.mark.slow
 def test_summary_reports_the_gap_and_the_arm_optima(tmp_path):
     assert main(["solve", str(bundled_scenario_path("swap_c")), "--out", str(tmp_path), "--no-figures"]) == 0
     summary = json.loads((tmp_path / "summary.json").read_text())
