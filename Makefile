@@ -5,8 +5,9 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 TEST_STAMP := $(VENV)/.installed-test
 OUT ?= out/demo
-# Everything ruff checks and formats; mypy checks the package as configured in pyproject.toml.
+# Everything ruff checks and formats; mypy checks the package files as configured in pyproject.toml.
 SOURCES := __init__.py __main__.py errors.py version.py chart schedule tests examples docs
+MYPY_FILES := __init__.py errors.py version.py chart schedule
 
 .PHONY: demo test test-fast lint docs bench bench-study pictures clean
 
@@ -36,11 +37,19 @@ test-fast: $(TEST_STAMP)
 lint: $(TEST_STAMP)
 	$(BIN)/ruff check $(SOURCES)
 	$(BIN)/ruff format --check $(SOURCES)
-	$(BIN)/mypy
+	@# mypy names the package after the checkout's folder; a folder whose name is no Python identifier
+	@# (coordchart-main) is checked through a link named coordchart.
+	@if $(BIN)/python -c "import os, sys; sys.exit(not os.path.basename(os.getcwd()).isidentifier())"; then \
+		echo "$(BIN)/mypy"; $(BIN)/mypy; \
+	else \
+		mkdir -p build/typecheck && ln -sfn $(CURDIR) build/typecheck/coordchart && \
+		cd build/typecheck && echo "mypy (through build/typecheck/coordchart)" && \
+		$(CURDIR)/$(BIN)/mypy --config-file $(CURDIR)/pyproject.toml $(addprefix coordchart/,$(MYPY_FILES)); \
+	fi
 	$(BIN)/lint-imports
 
 docs: $(TEST_STAMP)
-	$(BIN)/mkdocs build --strict --quiet
+	$(BIN)/python -m mkdocs build --strict --quiet
 
 pictures: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/python docs/make_pictures.py
