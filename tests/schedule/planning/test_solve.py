@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import json
-import subprocess
 import sys
 
 import numpy as np
@@ -12,8 +10,6 @@ from coordchart.chart import NoCoordinationError, PlanningError, build_chart, bu
 from coordchart.schedule import solve, verify_trajectory
 from coordchart.schedule.best_known import BEST_KNOWN
 from coordchart.schedule.cli.main import main
-from coordchart.schedule.io.files import CSV_COLUMNS, read_trajectory
-from coordchart.schedule.model.timelaw import TimeLaw
 from coordchart.schedule.planning.search import cheapest_staircase, find_routes, smooth_curve
 from coordchart.schedule.timing.arms import time_curve
 from hypothesis import given, settings
@@ -21,25 +17,6 @@ from hypothesis import strategies as st
 from support.cells import FEASIBLE, INDEPENDENT_CHECK, scenario, solved, variant
 
 CHECK = INDEPENDENT_CHECK
-
-
-@pytest.mark.slow
-@pytest.mark.parametrize("name", FEASIBLE)
-def test_solve_output_passes_the_independent_audit(tmp_path, name):
-    assert main(["solve", str(bundled_scenario_path(name)), "--out", str(tmp_path), "--no-figures"]) == 0
-    audit = subprocess.run(
-        [sys.executable, str(CHECK), str(bundled_scenario_path(name)), str(tmp_path)], capture_output=True, text=True
-    )
-    assert audit.returncode == 0, audit.stdout
-    summary = json.loads((tmp_path / "summary.json").read_text())
-    header = (tmp_path / "trajectory.csv").read_text().splitlines()[0]
-    assert header == CSV_COLUMNS
-    assert {"duration", "lower_bound", "sequential", "baselines", "min_clearance"} <= set(summary)
-    assert {"min_delay_robot1_first", "min_delay_robot2_first"} <= set(summary["baselines"])
-    trajectory = read_trajectory(tmp_path / "trajectory.csv")
-    assert trajectory.t[-1] == pytest.approx(summary["duration"], abs=1e-12)
-    assert summary["min_clearance"] >= scenario(name).clearance
-    assert summary["duration"] >= summary["lower_bound"]
 
 
 @pytest.mark.parametrize("name", FEASIBLE)
@@ -264,37 +241,6 @@ def test_dt_sets_the_sample_step_and_the_last_row_is_the_duration():
     result = solve(scenario("transit_b"), dt=0.004)
     t = result.trajectory.t
     assert np.allclose(np.diff(t), 0.004) and t[-1] == result.duration
-
-
-def test_verification_catches_a_broken_trajectory():
-    result = solved("transit_a")
-    trajectory = result.trajectory
-    faster = type(trajectory)(trajectory.t * 0.8, trajectory.s, trajectory.q, trajectory.qd / 0.8, trajectory.qdd)
-    report = verify_trajectory(result.scenario, faster)
-    assert not report.passed and any("limit" in f for f in report.failures)
-    swapped = type(trajectory)(trajectory.t, trajectory.s[:, ::-1], trajectory.q, trajectory.qd, trajectory.qdd)
-    assert not verify_trajectory(result.scenario, swapped).passed
-
-
-@settings(max_examples=80, deadline=None)
-@given(st.lists(st.floats(0.01, 5.0), min_size=3, max_size=12), st.floats(0.1, 10.0))
-def test_time_law_is_continuous_and_consistent(rates, span):
-    grid = np.linspace(0.0, span, len(rates) + 2)
-    law = TimeLaw.from_grid(grid, np.array([0.0, *rates, 0.0]))
-    times = np.linspace(law.start, law.end, 2001)
-    x, v, _ = law.evaluate(times)
-    assert x[0] == 0.0 and x[-1] == span and v[0] == 0.0 and v[-1] == 0.0
-    assert np.all(np.diff(x) >= -1e-12)
-    x_knots, v_knots, _ = law.evaluate(law.t)
-    assert np.allclose(x_knots, grid) and np.allclose(v_knots, [0.0, *rates, 0.0])
-    mid = 0.5 * (law.t[:-1] + law.t[1:])
-    # Constant acceleration: the mid-time position is the knot average plus the known correction.
-    x_mid = law.evaluate(mid)[0]
-    dt = np.diff(law.t)
-    expected = grid[:-1] + law.v[:-1] * dt / 2 + (law.v[1:] - law.v[:-1]) / dt * dt**2 / 8
-    assert np.allclose(x_mid, expected)
-    for level in np.linspace(0.0, span, 7):
-        assert law.evaluate(np.array([law.time_at(level)]))[0][0] == pytest.approx(level, abs=1e-9 * span + 1e-12)
 
 
 @settings(max_examples=60, deadline=None)

@@ -1,0 +1,32 @@
+"""The result object (schedule.report): a short repr, the two bounds by name, summary.json's layout."""
+
+from __future__ import annotations
+
+import json
+
+from support.cells import solved
+
+
+def test_repr_is_a_few_lines_naming_the_schedule_and_its_bounds():
+    result = solved("transit_b")
+    shown = repr(result)
+    assert len(shown.splitlines()) <= 5 and len(shown) < 600
+    assert f"{result.duration:.4f} s by {result.method}" in shown
+    assert f"chart {result.chart_lower_bound:.4f} s" in shown and f"arms alone {result.arms_alone_bound:.4f} s" in shown
+
+
+def test_the_two_bounds_are_named_apart_and_ordered():
+    result = solved("transit_b")
+    assert result.arms_alone_bound == max(result.robot_durations)
+    assert result.arms_alone_bound <= result.chart_lower_bound <= result.duration
+
+
+def test_summary_keeps_the_contract_keys_and_adds_the_provenance():
+    result = solved("transit_b")
+    summary = json.loads(json.dumps(result.summary()))
+    assert summary["schema_version"] == 3
+    assert summary["lower_bound"] == round(result.arms_alone_bound, 9)
+    assert summary["chart_lower_bound"] == round(result.chart_lower_bound, 9)
+    assert summary["method"] == result.method == summary["provenance"][-1]["step"]
+    assert result.best.name in summary["candidates"]
+    assert all(" > " in label or label in summary["baselines"] or "(" in label for label in summary["candidates"])
