@@ -28,5 +28,4 @@ def test_summary_keeps_the_contract_keys_and_adds_the_provenance():
     assert summary["lower_bound"] == round(result.arms_alone_bound, 9)
     assert summary["chart_lower_bound"] == round(result.chart_lower_bound, 9)
     assert summary["method"] == result.method == summary["provenance"][-1]["step"]
-    assert result.best.name in summary["candidates"]
-    assert all(" > " in label or label in summary["baselines"] or "(" in label for label in summary["candidates"])
+    assert list(summary["candidates"]) == [c.provenance.label for c in result.candidates]
