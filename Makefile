@@ -44,7 +44,8 @@ lint: $(TEST_STAMP)
 	else \
 		mkdir -p build/typecheck && ln -sfn $(CURDIR) build/typecheck/coordchart && \
 		cd build/typecheck && echo "mypy (through build/typecheck/coordchart)" && \
-		$(CURDIR)/$(BIN)/mypy --config-file $(CURDIR)/pyproject.toml $(addprefix coordchart/,$(MYPY_FILES)); \
+		$(CURDIR)/$(BIN)/mypy --explicit-package-bases --config-file $(CURDIR)/pyproject.toml \
+			$(addprefix coordchart/,$(MYPY_FILES)); \
 	fi
 	$(BIN)/lint-imports
 
