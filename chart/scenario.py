@@ -144,7 +144,7 @@ def bundled_scenario_path(name: str) -> Path:
     """Path of a scenario shipped with the package (``chart/scenarios/NAME.toml``)."""
     path = Path(str(resources.files("coordchart.chart") / "scenarios" / f"{name}.toml"))
     if not path.is_file():
-        raise ScenarioError(f"there is no bundled scenario named {name!r}")
+        raise ScenarioError(f"there is no bundled scenario named {name!r}; there are {', '.join(bundled_scenarios())}")
     return path
 
 

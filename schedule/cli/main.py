@@ -1,4 +1,4 @@
-"""The ``coordchart`` command line: ``solve``, ``chart``, ``check`` and ``replay`` (see SCENARIO.md).
+"""The ``coordchart`` command line: ``check``, ``chart``, ``solve``, ``replay`` and ``study`` (docs/SCENARIO.md).
 
 Exit status: 0 success; 2 invalid scenario (or option); 3 no monotone collision-free
 coordination exists; 1 planning failed otherwise, the outputs cannot be written, or an internal error;
@@ -17,11 +17,23 @@ from typing import Any
 
 from ...chart.scenario import Scenario, default_scenario_path, load_scenario
 from ...errors import CoordChartError, NoCoordinationError, ScenarioError
+from ..model.trajectory import DT_RANGE
 
 EXIT_INVALID = 2
 EXIT_NO_COORDINATION = 3
 EXIT_PLANNING = 1
 EXIT_INTERRUPTED = 130
+#: What ``coordchart --help`` says first.
+DESCRIPTION = (
+    "Plan minimum-time, collision-free motion of two SCARA arms on their designated paths. "
+    "The scenario file and every output are described in docs/SCENARIO.md."
+)
+#: The exit statuses, as every ``--help`` lists them.
+EXIT_CODES = (
+    "exit status: 0 success; 1 planning failed, the outputs cannot be written, or an internal error; "
+    "2 invalid scenario or option; 3 valid, but no monotone collision-free coordination exists; "
+    "130 interrupted (Ctrl-C)"
+)
 #: Outputs ``solve`` writes only when asked; those a run does not write are removed with its commit.
 OPTIONAL_OUTPUTS = ("chart.png", "joints.png", "animation.gif", "handshakes.json", "trajectory_smooth.csv")
 
@@ -40,7 +52,7 @@ class _Version(argparse.Action):
 
 
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="coordchart", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog="coordchart", description=DESCRIPTION, epilog=EXIT_CODES)
     parser.add_argument("--version", action=_Version)
     commands = parser.add_subparsers(dest="command", required=True)
     for name, text in (
@@ -48,7 +60,7 @@ def _parser() -> argparse.ArgumentParser:
         ("chart", "write the coordination chart"),
         ("check", "validate a scenario without planning"),
     ):
-        command = commands.add_parser(name, help=text, description=text)
+        command = commands.add_parser(name, help=text, description=text, epilog=EXIT_CODES)
         command.add_argument(
             "scenario", nargs="?", type=Path, help="scenario TOML file (default: the built-in default scenario)"
         )
@@ -56,7 +68,13 @@ def _parser() -> argparse.ArgumentParser:
             command.add_argument("--out", type=Path, required=True, help="output folder")
             command.add_argument("--no-figures", action="store_true", help="write no PNG figures")
         if name == "solve":
-            command.add_argument("--dt", type=float, default=1e-3, help="sample step of trajectory.csv, s")
+            low, high = DT_RANGE
+            command.add_argument(
+                "--dt",
+                type=float,
+                default=1e-3,
+                help=f"sample step of trajectory.csv, s, from {low:g} to {high:g} (default: %(default)g)",
+            )
             command.add_argument("--animate", action="store_true", help="also write animation.gif")
             command.add_argument("--handshakes", action="store_true", help="also write handshakes.json")
             command.add_argument("--handshake-plan", action="store_true", help=HANDSHAKE_PLAN_HELP)
@@ -130,7 +148,7 @@ HANDSHAKE_PLAN_HELP = (
 def _add_replay(commands) -> None:
     """``replay``: solve, then run the schedule under timing faults (timed, or with handshakes)."""
     text = "replay the solved schedule under timing faults and write the replayed trajectory.csv"
-    command = commands.add_parser("replay", help=text, description=text)
+    command = commands.add_parser("replay", help=text, description=text, epilog=EXIT_CODES)
     command.add_argument(
         "scenario", nargs="?", type=Path, help="scenario TOML file (default: the built-in default scenario)"
     )
@@ -151,7 +169,7 @@ def _add_replay(commands) -> None:
 
 def _add_study_parser(commands) -> None:
     text = "solve every case of a study (a scenario with keys varied); resumable"
-    command = commands.add_parser("study", help=text, description=text)
+    command = commands.add_parser("study", help=text, description=text, epilog=EXIT_CODES)
     command.add_argument("study", type=Path, help="study TOML file")
     command.add_argument("--out", type=Path, required=True, help="output folder (cases/, results.parquet, ...)")
     command.add_argument("--workers", type=int, default=None, help="local worker processes (default: CPU count)")
@@ -182,7 +200,7 @@ def _run(argv: list[str] | None) -> int:
         from ..model.trajectory import check_dt
 
         try:
-            check_dt(args.dt)
+            check_dt(args.dt, "--dt")
         except ScenarioError as exc:
             return _fail(EXIT_INVALID, str(exc))
         if args.ros is not None:

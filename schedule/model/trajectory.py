@@ -74,8 +74,15 @@ DT_RANGE = (1e-4, 0.05)
 MAX_ROWS = 2_000_000
 
 
-def check_dt(dt: float) -> None:
-    """Refuse a sample step outside :data:`DT_RANGE` with a sentence naming ``--dt``.
+def check_dt(dt: float, name: str = "dt") -> None:
+    """Refuse a sample step outside :data:`DT_RANGE` with a sentence naming it as the caller spells it.
+
+    Parameters
+    ----------
+    dt : float
+        The sample step, s.
+    name : str
+        How the caller names it: ``"dt"`` in Python, ``"--dt"`` on the command line.
 
     Raises
     ------
@@ -83,4 +90,4 @@ def check_dt(dt: float) -> None:
     """
     low, high = DT_RANGE
     if not (isinstance(dt, (int, float)) and low <= dt <= high):
-        raise ScenarioError(f"--dt must be between {low:g} and {high:g} s, got {dt!r}")
+        raise ScenarioError(f"{name} must be between {low:g} and {high:g} s, got {dt!r}")

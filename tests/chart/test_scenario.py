@@ -130,3 +130,8 @@ def test_cli_refuses_invalid_input_with_exit_2_and_no_files(tmp_path, capsys, co
     assert err.count("\n") == 1 and "robot2: key 'elbow' must be -1 or +1, got 7" in err
     assert "Traceback" not in err
     assert not out.exists()
+
+
+def test_an_unknown_bundled_name_lists_the_bundled_ones():
+    with pytest.raises(ScenarioError, match=r"no bundled scenario named 'coridor'; there are .*corridor"):
+        bundled_scenario_path("coridor")

@@ -6,7 +6,7 @@ import sys
 
 import numpy as np
 import pytest
-from coordchart.chart import NoCoordinationError, PlanningError, build_chart, bundled_scenario_path
+from coordchart.chart import NoCoordinationError, PlanningError, ScenarioError, build_chart, bundled_scenario_path
 from coordchart.schedule import solve, verify_trajectory
 from coordchart.schedule.best_known import BEST_KNOWN
 from coordchart.schedule.cli.main import main
@@ -367,3 +367,8 @@ def test_solve_without_a_scenario_uses_the_built_in_default(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "built-in default scenario transit_a" in out and "wrote" in out
     assert (tmp_path / "trajectory.csv").exists() and (tmp_path / "summary.json").exists()
+
+
+def test_a_sample_step_out_of_range_is_named_as_python_spells_it():
+    with pytest.raises(ScenarioError, match=r"^dt must be between 0.0001 and 0.05 s, got 1.0"):
+        solve(scenario("transit_b"), dt=1.0)
