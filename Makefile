@@ -50,7 +50,7 @@ lint: $(TEST_STAMP)
 	$(BIN)/lint-imports
 
 docs: $(TEST_STAMP)
-	$(BIN)/python -m mkdocs build --strict --quiet
+	NO_MKDOCS_2_WARNING=1 $(BIN)/python -m mkdocs build --strict --quiet
 
 pictures: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/python docs/make_pictures.py

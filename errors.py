@@ -26,5 +26,12 @@ class NoCoordinationError(CoordChartError, RuntimeError):
     """The scenario is valid but no monotone collision-free coordination exists."""
 
 
+class OutputError(CoordChartError, ValueError):
+    """An output cannot be written where it is asked for: a file where a folder must go, or no write access.
+
+    Raised before any work is done and before anything is written; the message names the path.
+    """
+
+
 class PlanningError(CoordChartError, RuntimeError):
     """A planning stage failed to produce any verified schedule."""

@@ -13,10 +13,11 @@ import math
 import sys
 import warnings
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
 from ...chart.scenario import Scenario, default_scenario_path, load_scenario
-from ...errors import CoordChartError, NoCoordinationError, ScenarioError
+from ...errors import CoordChartError, NoCoordinationError, OutputError, ScenarioError
+from ..io.files import check_targets
 from ..model.trajectory import DT_RANGE
 
 EXIT_INVALID = 2
@@ -51,8 +52,15 @@ class _Version(argparse.Action):
         parser.exit()
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse, but a usage error is one sentence and a pointer to ``--help`` rather than the whole usage."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(EXIT_INVALID, f"{self.prog}: {message} (see {self.prog} --help)\n")
+
+
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="coordchart", description=DESCRIPTION, epilog=EXIT_CODES)
+    parser = _Parser(prog="coordchart", description=DESCRIPTION, epilog=EXIT_CODES)
     parser.add_argument("--version", action=_Version)
     commands = parser.add_subparsers(dest="command", required=True)
     for name, text in (
@@ -65,7 +73,7 @@ def _parser() -> argparse.ArgumentParser:
             "scenario", nargs="?", type=Path, help="scenario TOML file (default: the built-in default scenario)"
         )
         if name != "check":
-            command.add_argument("--out", type=Path, required=True, help="output folder")
+            command.add_argument("--out", type=_folder("--out"), required=True, help="output folder")
             command.add_argument("--no-figures", action="store_true", help="write no PNG figures")
         if name == "solve":
             low, high = DT_RANGE
@@ -86,7 +94,7 @@ def _parser() -> argparse.ArgumentParser:
             )
             command.add_argument(
                 "--ros",
-                type=Path,
+                type=_folder("--ros"),
                 metavar="DIR",
                 help="also write DIR/robot1.yaml, DIR/robot2.yaml (trajectory_msgs/JointTrajectory) and the "
                 "rosbag2 DIR/bag (needs the ros extra)",
@@ -126,6 +134,44 @@ def parse_fault(flag: str, text: str) -> tuple[int, tuple[float, ...]]:
     return int(robot[-1]) - 1, numbers
 
 
+def _joined_values(argv: list[str]) -> list[str]:
+    """``--dt -inf`` as ``--dt=-inf``: argparse would take a value such as ``-inf`` or ``-1e-3`` for an option."""
+    joined: list[str] = []
+    for word in argv:
+        if joined and joined[-1] == "--dt" and word.startswith("-") and word != "--":
+            joined[-1] = f"--dt={word}"
+        else:
+            joined.append(word)
+    return joined
+
+
+def _folder(flag: str):
+    """The argparse type of an output folder: a path, never the empty string (which would mean "here")."""
+
+    def parse(text: str) -> Path:
+        if not text.strip():
+            raise argparse.ArgumentTypeError(f"{flag} must name a folder, got {text!r}")
+        return Path(text)
+
+    return parse
+
+
+def _targets(args: argparse.Namespace) -> list[tuple[Path, bool]]:
+    """Every file (``False``) and folder (``True``) this run writes, known before it plans."""
+    if args.command == "chart":
+        names = ["chart.json", *([] if args.no_figures else ["chart.png"])]
+    elif args.command == "replay":
+        names = ["trajectory.csv"]
+    else:
+        names = ["trajectory.csv", "summary.json", *([] if args.no_figures else ["chart.png", "joints.png"])]
+        names += ["animation.gif"] * args.animate + ["handshakes.json"] * (args.handshakes or args.handshake_plan)
+        names += ["trajectory_smooth.csv"] * args.smooth
+    targets = [(args.out / name, False) for name in names]
+    if getattr(args, "ros", None) is not None:
+        targets += [(args.ros / "robot1.yaml", False), (args.ros / "robot2.yaml", False), (args.ros / "bag", True)]
+    return targets
+
+
 def _fault(flag: str):
     """The argparse type of one ``replay`` fault flag (a one-sentence error naming the flag and the value)."""
 
@@ -152,7 +198,7 @@ def _add_replay(commands) -> None:
     command.add_argument(
         "scenario", nargs="?", type=Path, help="scenario TOML file (default: the built-in default scenario)"
     )
-    command.add_argument("--out", type=Path, required=True, help="output folder")
+    command.add_argument("--out", type=_folder("--out"), required=True, help="output folder")
     examples = {"delay": "robot2:0.2", "pause": "robot1:0.4:0.1 (at 0.4 s, for 0.1 s)", "slow": "robot2:0.7"}
     for flag, (fields, meaning) in FAULT_FLAGS.items():
         command.add_argument(
@@ -191,7 +237,7 @@ def _show_warning(message, category, filename, lineno, file=None, line=None) -> 
 
 
 def _run(argv: list[str] | None) -> int:
-    args = _parser().parse_args(argv)
+    args = _parser().parse_args(_joined_values(sys.argv[1:] if argv is None else argv))
     if args.command == "study":
         from ..study.command import run
 
@@ -211,6 +257,8 @@ def _run(argv: list[str] | None) -> int:
             except ImportError as exc:
                 return _fail(EXIT_INVALID, str(exc))
     try:
+        if args.command != "check":
+            check_targets(_targets(args))
         scenario = _load(args.scenario)
         if args.command == "check":
             print(f"ok: {scenario.name} is a valid scenario")
@@ -222,6 +270,8 @@ def _run(argv: list[str] | None) -> int:
         return _solve(scenario, args)
     except ScenarioError as exc:
         return _fail(EXIT_INVALID, f"invalid scenario: {exc}")
+    except OutputError as exc:
+        return _fail(EXIT_INVALID, f"cannot write the outputs: {exc}")
     except NoCoordinationError as exc:
         where = "SCENARIO.toml" if args.scenario is None else str(args.scenario)
         return _fail(EXIT_NO_COORDINATION, f"{exc}; `coordchart chart {where} --out DIR` draws the chart to see why")

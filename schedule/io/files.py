@@ -19,6 +19,7 @@ from typing import IO, Any
 
 import numpy as np
 
+from ...errors import OutputError
 from ..model.trajectory import Trajectory
 
 CSV_COLUMNS = (
@@ -59,6 +60,8 @@ def commit_all(files: Iterable[Output], stale: Iterable[Path] = ()) -> list[Path
     list of Path
         The files and folders written.
     """
+    files = list(files)
+    check_targets((path, isinstance(write, FolderWriter)) for path, write in files)
     staged: list[tuple[str, Path]] = []
     roots: list[str] = []  # every temporary file and folder made, removed whatever happens
     try:
@@ -77,6 +80,38 @@ def commit_all(files: Iterable[Output], stale: Iterable[Path] = ()) -> list[Path
         for root in roots:
             _remove(root)
     return [path for _, path in staged]
+
+
+def check_targets(targets: Iterable[tuple[Path, bool]]) -> None:
+    """Refuse outputs that cannot be written, before anything is: one sentence naming the path.
+
+    Parameters
+    ----------
+    targets : iterable of (Path, bool)
+        Each output's path and whether it is a folder.
+
+    Raises
+    ------
+    OutputError
+        A file target is an existing folder or a folder target an existing file, one target lies
+        inside another file target, a parent on the way is a file, or the nearest existing folder is
+        not writable.
+    """
+    targets = [(Path(os.path.abspath(path)), folder) for path, folder in targets]
+    files = {path for path, folder in targets if not folder}
+    for path, folder in targets:
+        inside = next((parent for parent in path.parents if parent in files), None)
+        if inside is not None:
+            raise OutputError(f"{path} would lie inside {inside}, which is written as a file")
+        if path.is_dir() and not folder:
+            raise OutputError(f"{path} is a folder, where a file is to be written")
+        if path.exists() and not path.is_dir() and folder:
+            raise OutputError(f"{path} is a file, where a folder is to be written")
+        existing = next(parent for parent in path.parents if parent.exists())
+        if not existing.is_dir():
+            raise OutputError(f"{existing} is a file, so {path} cannot be written")
+        if not os.access(existing, os.W_OK | os.X_OK):
+            raise OutputError(f"{existing} is not writable, so {path} cannot be written")
 
 
 def _reserve(path: Path, folder: bool) -> tuple[str, str]:

@@ -21,7 +21,7 @@ from coordchart.chart import (
     parse_scenario,
     polyline_path,
 )
-from coordchart.chart.scenario import MAX_FILE_BYTES
+from coordchart.chart.scenario import MAX_FILE_BYTES, bundled_scenario_path
 from coordchart.schedule.cli.main import main
 from support.cells import INDEPENDENT_CHECK, ROOT, scenario_data, solved, toml_text
 
@@ -325,3 +325,47 @@ def test_nearly_collinear_points_do_not_bend_a_merged_piece_away_from_them():
     assert path.corners == () and len(path.pieces) < len(points) - 1
     along = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(points, axis=0).T))])
     assert np.abs(path.points(along / along[-1]) - points).max() < 1e-9
+
+
+@pytest.mark.parametrize(
+    "targets",
+    [
+        ["--out", "{tmp}/O", "--ros", "{tmp}/O/trajectory.csv"],
+        ["--out", "{tmp}/afile"],
+        ["--out", "{tmp}/O", "--ros", "{tmp}/afile"],
+    ],
+    ids=["ros-inside-a-file-output", "out-is-a-file", "ros-is-a-file"],
+)
+def test_output_places_that_cannot_hold_the_outputs_are_refused_before_planning(tmp_path, capsys, monkeypatch, targets):
+    """Exit 2 with one sentence naming the path, before any planning, and nothing created."""
+    import coordchart.schedule.pipeline.solve as pipeline
+
+    def never(*args, **kwargs):
+        raise AssertionError("solve() ran although the outputs cannot be written")
+
+    monkeypatch.setattr(pipeline, "solve", never)
+    (tmp_path / "afile").write_text("")
+    argv = ["solve", str(bundled_scenario_path("transit_b")), "--no-figures"]
+    argv += [word.format(tmp=tmp_path) for word in targets]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "cannot write the outputs" in err and str(tmp_path) in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["afile"]
+
+
+@pytest.mark.parametrize(
+    ("argv", "says"),
+    [
+        (["solve", "--out", ""], "--out must name a folder"),
+        (["solve", "--dt", "-inf", "--out", "x"], "--dt must be between"),
+        (["solve"], "the following arguments are required: --out"),
+    ],
+    ids=["empty-out", "negative-infinite-dt", "missing-out"],
+)
+def test_usage_errors_are_one_sentence(argv, says, capsys):
+    try:
+        code = main(argv)
+    except SystemExit as exit_:  # argparse's own errors leave through SystemExit
+        code = exit_.code
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and says in err
