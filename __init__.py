@@ -16,7 +16,8 @@ from __future__ import annotations
 from importlib import import_module
 from typing import TYPE_CHECKING, Any
 
-from .version import coordchart_version
+# Absolute, unlike the rest of the package: test runners import this file by its path, outside the package.
+from coordchart.version import coordchart_version
 
 #: Public name -> the module that defines it.
 _EXPORTS = {

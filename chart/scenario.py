@@ -52,6 +52,14 @@ PATH_KEYS = {"line": {"start", "end"}, "arc": {"start", "via", "end"}, "polyline
 OBSTACLE_KEYS = {"point": {"at"}, "segment": {"start", "end"}, "polygon": {"points"}, "disc": {"centre", "radius"}}
 #: Samples of ``s`` used to check joint limits and static obstacles along a path.
 CHECK_SAMPLES = 2001
+#: The joint limits a scenario may give, (low, high, unit) per key: beyond them the time laws leave the range in
+#: which they are computed and verified to the last step (a millisecond motion of a 1e6 rad/s arm, or one that
+#: takes hours).
+LIMIT_RANGES = {
+    "velocity_limit": (1e-3, 1e4, "rad/s"),
+    "acceleration_limit": (1e-3, 1e8, "rad/s^2"),
+    "jerk_limit": (1e-3, 1e12, "rad/s^3"),
+}
 #: Link-surface gaps within this share of the longer arm's reach of zero count as touching, not as a
 #: collision (:attr:`Scenario.contact_tolerance`).
 CONTACT_TOLERANCE_PER_REACH = 1e-9
@@ -233,9 +241,9 @@ def _robot(table: Mapping[str, Any], robot: str) -> JointPath:
         heading=_heading(table, robot),
         radius=_number(table, "radius", robot, default=0.0, minimum=0.0, bound=MAX_LENGTH),
         elbow=_elbow(table, robot),
-        velocity_limit=_vector(table, "velocity_limit", robot, positive=True),
-        acceleration_limit=_vector(table, "acceleration_limit", robot, positive=True),
-        jerk_limit=_vector(table, "jerk_limit", robot, positive=True) if "jerk_limit" in table else None,
+        velocity_limit=_limit(table, "velocity_limit", robot),
+        acceleration_limit=_limit(table, "acceleration_limit", robot),
+        jerk_limit=_limit(table, "jerk_limit", robot) if "jerk_limit" in table else None,
         joint_limits=_joint_limits(table, robot),
         joint_names=_joint_names(table, robot),
     )
@@ -455,6 +463,17 @@ def _vector(
     if positive and min(value) <= 0:
         raise ScenarioError(f"{where}: key '{prefix}{key}' must be positive, got {_shown(value)}")
     return float(value[0]), float(value[1])
+
+
+def _limit(table: Mapping[str, Any], key: str, robot: str) -> tuple[float, float]:
+    """A joint limit pair within its :data:`LIMIT_RANGES` (a one-sentence error naming robot, key and value)."""
+    low, high, unit = LIMIT_RANGES[key]
+    value = _vector(table, key, robot, positive=True)
+    if not all(low <= v <= high for v in value):
+        raise ScenarioError(
+            f"{robot}: key '{key}' must lie between {low:g} and {high:g} {unit}, got {_shown(table[key])}"
+        )
+    return value
 
 
 def _points(table: Mapping[str, Any], key: str, where: str, minimum: int, prefix: str = "") -> FloatArray:

@@ -222,6 +222,24 @@ def test_small_limits_are_not_refused():
     assert scenario.arms[0].velocity_limit == (1e-3, 1e-3)
 
 
+@pytest.mark.parametrize(
+    ("key", "value"),
+    [
+        ("velocity_limit", [1e6, 1e6]),
+        ("velocity_limit", [2.0, 1e300]),
+        ("velocity_limit", [5e-324, 1.0]),
+        ("acceleration_limit", [1e308, 10.0]),
+        ("acceleration_limit", [10.0, 9223372036854775807]),
+        ("jerk_limit", [1e-300, 1.0]),
+    ],
+)
+def test_limits_outside_their_documented_range_are_refused_at_once(key, value):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no numpy warning on the way either
+        with pytest.raises(ScenarioError, match=rf"robot1: key '{key}' must lie between"):
+            parse_scenario(with_value(f"robot1.{key}", value))
+
+
 @pytest.mark.parametrize("length", [1e-3, 1e-6, 1e-12])
 def test_the_joint_path_of_a_very_short_line_scales_with_its_length(length):
     """The chart side of short paths: at the shared end, dq/ds and d2q/ds2 scale exactly like L and L^2.
