@@ -52,6 +52,8 @@ PATH_KEYS = {"line": {"start", "end"}, "arc": {"start", "via", "end"}, "polyline
 OBSTACLE_KEYS = {"point": {"at"}, "segment": {"start", "end"}, "polygon": {"points"}, "disc": {"centre", "radius"}}
 #: Samples of ``s`` used to check joint limits and static obstacles along a path.
 CHECK_SAMPLES = 2001
+#: The most parts a dotted key may have (``a.b.c``: 3); deeper keys are refused before TOML parses them.
+MAX_KEY_PARTS = 16
 #: The joint limits a scenario may give, (low, high, unit) per key: beyond them the time laws leave the range in
 #: which they are computed and verified to the last step (a millisecond motion of a 1e6 rad/s arm, or one that
 #: takes hours).
@@ -194,6 +196,11 @@ def read_toml(path: Path, what: str = "scenario") -> dict[str, Any]:
         raise ScenarioError(f"{what} file {str(path)!r} does not exist") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise ScenarioError(f"{what} file {str(path)!r} cannot be read: {exc}") from None
+    parts = _most_key_parts(text)
+    if parts > MAX_KEY_PARTS:
+        raise ScenarioError(
+            f"{what} file {str(path)!r} has a dotted key of {parts} parts, more than the {MAX_KEY_PARTS} allowed"
+        )
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -206,15 +213,30 @@ def read_toml(path: Path, what: str = "scenario") -> dict[str, Any]:
     raise ScenarioError(f"{what} file {str(path)!r} is not valid TOML: {reason}")
 
 
+def _most_key_parts(text: str) -> int:
+    """The most parts of a dotted key on any line (``a.b.c = 1``: 3), counted before TOML is parsed.
+
+    tomllib takes time and memory superlinear in the parts of one dotted key; a
+    scenario's deepest key has two (``robot2.base`` in a study).
+    """
+    keys = (line.split("=", 1)[0] for line in text.splitlines() if "=" in line)
+    return max((key.count(".") + 1 for key in keys), default=0)
+
+
 def _read_text(path: Path, what: str) -> str:
-    """The file's text, read no further than :data:`MAX_FILE_BYTES` (UTF-8)."""
+    """The file's text, read no further than :data:`MAX_FILE_BYTES` (UTF-8, a byte-order mark allowed).
+
+    Only a regular file is read: a FIFO or a device would block or never end.
+    """
+    if path.exists() and not path.is_file():
+        raise ScenarioError(f"{what} file {str(path)!r} is not a regular file")
     with path.open("rb") as stream:
         raw = stream.read(MAX_FILE_BYTES + 1)
     if len(raw) > MAX_FILE_BYTES:
         raise ScenarioError(
             f"{what} file {str(path)!r} is larger than {MAX_FILE_BYTES} bytes (1 MiB), the most a {what} may take"
         )
-    return raw.decode("utf-8")
+    return raw.decode("utf-8-sig")
 
 
 def parse_scenario(data: Mapping[str, Any], name: str = "scenario") -> Scenario:
@@ -493,8 +515,8 @@ def _points(table: Mapping[str, Any], key: str, where: str, minimum: int, prefix
 
 def _elbow(table: Mapping[str, Any], robot: str) -> int:
     value = table.get("elbow", -1)
-    if isinstance(value, bool) or value not in (-1, 1):
-        raise ScenarioError(f"{robot}: key 'elbow' must be -1 or +1, got {_shown(value)}")
+    if not isinstance(value, int) or isinstance(value, bool) or value not in (-1, 1):
+        raise ScenarioError(f"{robot}: key 'elbow' must be the integer -1 or +1, got {_shown(value)}")
     return int(value)
 
 

@@ -80,5 +80,6 @@ def _stored(out: Path) -> int:
 
 
 def _fail(code: int, message: str) -> int:
-    print(f"\ncoordchart: {message}", file=sys.stderr)
+    # A progress bar (drawn on a terminal only) leaves its line open: the message starts a new one.
+    print(f"{chr(10) if sys.stderr.isatty() else ''}coordchart: {message}", file=sys.stderr)
     return code

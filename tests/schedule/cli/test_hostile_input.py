@@ -50,7 +50,7 @@ NUMERIC_KEYS = {
     "robot1.links": ([37.0, HUGE], r"robot1: key 'links' must not exceed 1e\+06 in magnitude"),
     "robot1.heading": (HUGE, r"robot1: key 'heading' must not exceed 1000 in magnitude"),
     "robot2.radius": (HUGE, r"robot2: key 'radius' must not exceed 1e\+06 in magnitude"),
-    "robot2.elbow": (HUGE, r"robot2: key 'elbow' must be -1 or \+1"),
+    "robot2.elbow": (HUGE, r"robot2: key 'elbow' must be the integer -1 or \+1"),
     "robot1.velocity_limit": ([HUGE, 3.0], r"robot1: key 'velocity_limit' must not exceed 1.79769e\+308"),
     "robot2.acceleration_limit": ([8.0, -HUGE], r"robot2: key 'acceleration_limit' must not exceed 1.79769e\+308"),
     "robot1.joint_limits": ([[-HUGE, 3.0], [-3.0, 0.0]], r"robot1: key 'joint_limits' must not exceed 1.79769e\+308"),
@@ -161,7 +161,7 @@ def test_an_endless_device_is_refused_after_the_cap(device):
         preexec_fn=_limited_memory,
     )
     assert done.returncode == 2, done.stderr
-    assert re.fullmatch(rf"coordchart: invalid scenario: scenario file '{device}' is larger than .*\n", done.stderr)
+    assert re.fullmatch(rf"coordchart: invalid scenario: scenario file '{device}' is not a regular file\n", done.stderr)
 
 
 ABSURD = {
@@ -387,3 +387,29 @@ def test_usage_errors_are_one_sentence(argv, says, capsys):
         code = exit_.code
     err = capsys.readouterr().err
     assert code == 2 and err.count("\n") == 1 and says in err
+
+
+def test_a_fifo_with_no_writer_is_refused_at_once(tmp_path, capsys):
+    fifo = tmp_path / "cell.toml"
+    os.mkfifo(fifo)
+    assert main(["check", str(fifo)]) == 2
+    assert "is not a regular file" in capsys.readouterr().err
+
+
+def test_a_byte_order_mark_is_read_as_utf8(tmp_path):
+    path = tmp_path / "bom.toml"
+    path.write_bytes(b"\xef\xbb\xbf" + bundled_scenario_path("transit_b").read_bytes())
+    assert main(["check", str(path)]) == 0
+
+
+def test_a_deep_dotted_key_is_refused_before_parsing(tmp_path, capsys):
+    """tomllib is superlinear in a dotted key's parts: 20,000 parts took over 60 s and 2 GB."""
+    path = tmp_path / "deep.toml"
+    path.write_text(".".join(["a"] * 20_000) + " = 1\n")
+    assert main(["check", str(path)]) == 2
+    assert "has a dotted key of 20000 parts" in capsys.readouterr().err
+
+
+def test_elbow_is_an_integer():
+    with pytest.raises(ScenarioError, match=r"robot1: key 'elbow' must be the integer -1 or \+1, got -1.0"):
+        parse_scenario(with_value("robot1.elbow", -1.0))
