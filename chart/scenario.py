@@ -515,8 +515,9 @@ def _points(table: Mapping[str, Any], key: str, where: str, minimum: int, prefix
 
 def _elbow(table: Mapping[str, Any], robot: str) -> int:
     value = table.get("elbow", -1)
-    if not isinstance(value, int) or isinstance(value, bool) or value not in (-1, 1):
-        raise ScenarioError(f"{robot}: key 'elbow' must be the integer -1 or +1, got {_shown(value)}")
+    # -1.0 and 1.0 are the same branches: the contract names a branch by its sign, and TOML writers differ.
+    if isinstance(value, bool) or not _is_number(value) or value not in (-1, 1):
+        raise ScenarioError(f"{robot}: key 'elbow' must be -1 or +1, got {_shown(value)}")
     return int(value)
 
 

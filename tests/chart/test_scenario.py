@@ -13,8 +13,8 @@ BAD = {
     "wrong type": ({"robot2__base": "here"}, r"robot2: key 'base' must be two finite numbers, got 'here'"),
     "not finite": ({"robot2__radius": float("nan")}, r"robot2: key 'radius' must be a finite number"),
     "negative radius": ({"robot2__radius": -1.0}, r"robot2: key 'radius' must be >= 0.0, got -1.0"),
-    "elbow": ({"robot1__elbow": 0}, r"robot1: key 'elbow' must be the integer -1 or \+1, got 0"),
-    "elbow bool": ({"robot1__elbow": True}, r"robot1: key 'elbow' must be the integer -1 or \+1, got True"),
+    "elbow": ({"robot1__elbow": 0}, r"robot1: key 'elbow' must be -1 or \+1, got 0"),
+    "elbow bool": ({"robot1__elbow": True}, r"robot1: key 'elbow' must be -1 or \+1, got True"),
     "velocity": ({"robot1__velocity_limit": [0.0, 3.0]}, r"robot1: key 'velocity_limit' must be positive"),
     "acceleration": ({"robot2__acceleration_limit": [1.0]}, r"robot2: key 'acceleration_limit' must be two"),
     "unknown key": ({"robot1__colour": "red"}, r"robot1: unknown key 'colour'"),
@@ -127,7 +127,7 @@ def test_cli_refuses_invalid_input_with_exit_2_and_no_files(tmp_path, capsys, co
     args = [command, str(data)] + ([] if command == "check" else ["--out", str(out)])
     assert main(args) == 2
     err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "robot2: key 'elbow' must be the integer -1 or +1, got 7" in err
+    assert err.count("\n") == 1 and "robot2: key 'elbow' must be -1 or +1, got 7" in err
     assert "Traceback" not in err
     assert not out.exists()
 

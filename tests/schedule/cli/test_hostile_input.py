@@ -50,7 +50,7 @@ NUMERIC_KEYS = {
     "robot1.links": ([37.0, HUGE], r"robot1: key 'links' must not exceed 1e\+06 in magnitude"),
     "robot1.heading": (HUGE, r"robot1: key 'heading' must not exceed 1000 in magnitude"),
     "robot2.radius": (HUGE, r"robot2: key 'radius' must not exceed 1e\+06 in magnitude"),
-    "robot2.elbow": (HUGE, r"robot2: key 'elbow' must be the integer -1 or \+1"),
+    "robot2.elbow": (HUGE, r"robot2: key 'elbow' must be -1 or \+1"),
     "robot1.velocity_limit": ([HUGE, 3.0], r"robot1: key 'velocity_limit' must not exceed 1.79769e\+308"),
     "robot2.acceleration_limit": ([8.0, -HUGE], r"robot2: key 'acceleration_limit' must not exceed 1.79769e\+308"),
     "robot1.joint_limits": ([[-HUGE, 3.0], [-3.0, 0.0]], r"robot1: key 'joint_limits' must not exceed 1.79769e\+308"),
@@ -410,6 +410,7 @@ def test_a_deep_dotted_key_is_refused_before_parsing(tmp_path, capsys):
     assert "has a dotted key of 20000 parts" in capsys.readouterr().err
 
 
-def test_elbow_is_an_integer():
-    with pytest.raises(ScenarioError, match=r"robot1: key 'elbow' must be the integer -1 or \+1, got -1.0"):
-        parse_scenario(with_value("robot1.elbow", -1.0))
+@pytest.mark.parametrize("written", [-1.0, 1.0])
+def test_elbow_written_as_a_float_is_the_same_branch(written):
+    as_float = parse_scenario(with_value("robot1.elbow", written)).arms[0].elbow
+    assert as_float == int(written) and isinstance(as_float, int)
