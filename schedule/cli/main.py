@@ -24,6 +24,8 @@ EXIT_INVALID = 2
 EXIT_NO_COORDINATION = 3
 EXIT_PLANNING = 1
 EXIT_INTERRUPTED = 130
+#: ``replay`` only: the replayed run collides (its trajectory.csv and summary.json are written all the same).
+EXIT_COLLIDED = 4
 #: What ``coordchart --help`` says first.
 DESCRIPTION = (
     "Plan minimum-time, collision-free motion of two SCARA arms on their designated paths. "
@@ -33,7 +35,7 @@ DESCRIPTION = (
 EXIT_CODES = (
     "exit status: 0 success; 1 planning failed, the outputs cannot be written, or an internal error; "
     "2 invalid scenario or option; 3 valid, but no monotone collision-free coordination exists; "
-    "130 interrupted (Ctrl-C)"
+    "4 (replay) the replayed run collides; 130 interrupted (Ctrl-C)"
 )
 #: Outputs ``solve`` writes only when asked; those a run does not write are removed with its commit.
 OPTIONAL_OUTPUTS = ("chart.png", "joints.png", "animation.gif", "handshakes.json", "trajectory_smooth.csv")
@@ -161,7 +163,7 @@ def _targets(args: argparse.Namespace) -> list[tuple[Path, bool]]:
     if args.command == "chart":
         names = ["chart.json", *([] if args.no_figures else ["chart.png"])]
     elif args.command == "replay":
-        names = ["trajectory.csv"]
+        names = ["trajectory.csv", "summary.json"]
     else:
         names = ["trajectory.csv", "summary.json", *([] if args.no_figures else ["chart.png", "joints.png"])]
         names += ["animation.gif"] * args.animate + ["handshakes.json"] * (args.handshakes or args.handshake_plan)
@@ -353,9 +355,13 @@ def _replay(scenario: Scenario, args: argparse.Namespace) -> int:
 
     faults = command_faults(args.delay, args.pause, args.slow)
     described = describe_faults(args.delay, args.pause, args.slow)
-    message, written = replay_command(scenario, args.out, faults, described, args.handshakes, args.handshake_plan)
+    message, written, collided = replay_command(
+        scenario, args.out, faults, described, args.handshakes or args.handshake_plan, args.handshake_plan
+    )
     print(message)
     _report(written)
+    if collided:
+        return _fail(EXIT_COLLIDED, "the replayed run collides: see min_clearance in summary.json")
     return 0
 
 

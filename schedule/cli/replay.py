@@ -3,12 +3,16 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from ...chart.scenario import Scenario, load_scenario
+from ...errors import ScenarioError
 from ..execution.handshakes import handshakes
-from ..execution.replay import Fault, Faults, replay
+from ..execution.replay import DONE, REPLAY_STEP, Fault, Faults, Replay, replay
+from ..model.motion import Motion
+from ..model.trajectory import MAX_ROWS
 
 
 def command_faults(delays: list[Fault], pauses: list[Fault], slows: list[Fault]) -> Faults:
@@ -35,6 +39,26 @@ def describe_faults(delays: list[Fault], pauses: list[Fault], slows: list[Fault]
     return ", ".join(words) or "on time"
 
 
+def check_fault_size(faults: Faults, plan_duration: float = 0.0) -> None:
+    """Refuse faults whose replay would exceed the export's row cap at :data:`REPLAY_STEP` (what ``solve`` refuses).
+
+    The replay lasts at most the plan plus the late starts and pauses, at the slowest arm's share of speed;
+    before the plan is known it counts as one step long.
+
+    Raises
+    ------
+    ScenarioError
+        One sentence naming the faults' length and the cap.
+    """
+    added = float(faults.delay[0].max() + faults.pauses[0, ..., 1].sum(axis=-1).max())
+    horizon = (max(plan_duration, REPLAY_STEP) + added) / float(faults.share[0].min())
+    if not horizon <= MAX_ROWS * REPLAY_STEP:
+        raise ScenarioError(
+            f"the faults would make the replay last up to {horizon:.6g} s, more than the {MAX_ROWS} rows of "
+            f"{REPLAY_STEP:g} s a replay may take: choose shorter delays and pauses or a larger --slow share"
+        )
+
+
 def replay_command(
     scenario: Scenario | str | Path,
     out: Path,
@@ -42,30 +66,104 @@ def replay_command(
     described: str,
     with_handshakes: bool,
     plan_for_handshakes: bool = False,
-) -> tuple[str, list[Path]]:
-    """``coordchart replay``: solve, replay under the faults, write the replayed ``trajectory.csv``.
+) -> tuple[str, list[Path], bool]:
+    """``coordchart replay``: solve, replay under the faults, write the replayed ``trajectory.csv`` and summary.
 
     With ``plan_for_handshakes`` the schedule replayed is the handshake plan (:func:`handshake_plan`).
 
     Returns
     -------
-    message, written
-        One line with the clearance and the cycle time, and the files written.
+    message, written, collided
+        One line with the clearance and the cycle time, the files written, and whether the run collided.
+
+    Raises
+    ------
+    ScenarioError
+        The faults would make the replay exceed the row cap (:func:`check_fault_size`).
     """
-    from ..io.files import commit_all, trajectory_writer
+    from ..io.files import commit_all, json_writer, trajectory_writer
     from ..pipeline.solve import solve
 
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
+    check_fault_size(faults)
     result = solve(scenario, handshake_plan=plan_for_handshakes)
+    check_fault_size(faults, result.best.motion.duration)
     conditions = handshakes(result.chart, result.best.motion) if with_handshakes else None
     run = replay(scenario, result.best.motion, faults, conditions)
-    written = commit_all([(out / "trajectory.csv", trajectory_writer(run.trajectory(scenario)))])
-    mode = f"with {len(conditions)} handshakes" if conditions is not None else "timed"
-    safe = "clear" if run.min_clearance[0] >= scenario.clearance else "COLLIDES"
-    message = (
-        f"{scenario.name}: {result.method} replayed {mode}, {described}: cycle time {run.cycle_time[0]:.4f} s "
-        f"(plan {result.duration:.4f} s), min clearance {run.min_clearance[0]:.4g} "
-        f"(required {scenario.clearance:g}, {safe}), waits {run.waits[0, 0]:.3f} s / {run.waits[0, 1]:.3f} s"
+    summary = replay_summary(scenario, result.best.motion, run, faults, described, conditions)
+    summary["method"] = result.method
+    written = commit_all(
+        [
+            (out / "trajectory.csv", trajectory_writer(run.trajectory(scenario))),
+            (out / "summary.json", json_writer(summary)),
+        ]
     )
-    return message, written
+    mode = f"with {len(conditions)} handshakes" if conditions is not None else "timed"
+    arms = summary["robots"]
+    message = (
+        f"{scenario.name}: {result.method} replayed {mode}, {described}: cycle time {summary['cycle_time']:.4f} s "
+        f"(plan {summary['plan_duration']:.4f} s), min clearance {summary['min_clearance']:.4g} "
+        f"(required {scenario.clearance:g}, {'COLLIDES' if summary['collided'] else 'clear'}); "
+        + "; ".join(
+            f"robot{k + 1} arrives {1000 * arm['late']:+.1f} ms late: waits {1000 * arm['waits']:.1f} ms, "
+            f"slowed {1000 * arm['slowed']:.1f} ms"
+            for k, arm in enumerate(arms)
+        )
+    )
+    return message, written, summary["collided"]
+
+
+def replay_summary(
+    scenario: Scenario, motion: Motion, run: Replay, faults: Faults, described: str, conditions: list | None
+) -> dict[str, Any]:
+    """The replay's ``summary.json``: cycle time, clearance, whether it collided, and where each arm's time went.
+
+    Each arm arrives ``late`` after its planned arrival: its late start, its
+    pauses, its ``waits`` (standing still at handshakes), and the rest,
+    ``slowed`` (running below its planned speed: a ``--slow`` share, or braking
+    toward a handshake's wait point).
+    """
+    planned = [_arrival(motion.progress, arm, motion.duration) for arm in range(2)]
+    arrived = [_first_at_goal(run.t, run.s[:, 0, arm]) for arm in range(2)]
+    robots = []
+    for arm in range(2):
+        late = arrived[arm] - planned[arm]
+        delay, paused, waits = (
+            float(faults.delay[0, arm]),
+            float(faults.pauses[0, arm, :, 1].sum()),
+            float(run.waits[0, arm]),
+        )
+        robots.append(
+            {
+                "planned_arrival": planned[arm],
+                "arrival": arrived[arm],
+                "late": late,
+                "late_start": delay,
+                "paused": paused,
+                "waits": waits,
+                "stops": int(run.stops[0, arm]),
+                "slowed": late - delay - paused - waits,
+            }
+        )
+    return {
+        "cycle_time": float(run.cycle_time[0]),
+        "plan_duration": motion.duration,
+        "faults": described,
+        "handshakes": None if conditions is None else len(conditions),
+        "min_clearance": float(run.min_clearance[0]),
+        "clearance": scenario.clearance,
+        "collided": bool(run.min_clearance[0] < scenario.clearance),
+        "robots": robots,
+    }
+
+
+def _arrival(progress, arm: int, duration: float) -> float:
+    """When arm ``arm`` of a plan reaches ``s = 1``, s (its law may end before the plan's duration)."""
+    t = np.linspace(0.0, duration, max(int(np.ceil(duration / REPLAY_STEP)), 1) + 1)
+    return _first_at_goal(t, progress(t)[0][:, arm])
+
+
+def _first_at_goal(t: np.ndarray, s: np.ndarray) -> float:
+    """The first of the times ``t`` (shape (n,)) at which the non-decreasing ``s`` is within :data:`DONE` of 1, s."""
+    return float(t[min(int(np.searchsorted(s, 1.0 - DONE)), len(t) - 1)])

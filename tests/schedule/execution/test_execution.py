@@ -251,8 +251,13 @@ def test_cli_replay_writes_the_replayed_trajectory(tmp_path, capsys):
     trajectory = read_trajectory(tmp_path / "trajectory.csv")
     assert trajectory.s[0] == pytest.approx([0.0, 0.0]) and trajectory.s[-1] == pytest.approx([1.0, 1.0])
     assert link_surface_distance(solved("transit_a").scenario, trajectory.q).min() >= 0.5
-    assert main(["replay", path, "--out", str(tmp_path), "--delay", "robot1:0.2"]) == 0
+    assert main(["replay", path, "--out", str(tmp_path), "--delay", "robot1:0.2"]) == 4
     assert "COLLIDES" in capsys.readouterr().out
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["collided"] and summary["min_clearance"] < summary["clearance"] == 0.5
+    late, on_time = summary["robots"]
+    assert late["late_start"] == 0.2 and late["late"] >= 0.2 and on_time["late"] == 0.0
+    assert late["late"] == pytest.approx(late["late_start"] + late["paused"] + late["waits"] + late["slowed"])
     with pytest.raises(SystemExit) as exit_info:
         main(["replay", path, "--out", str(tmp_path), "--delay", "robot3:0.2"])
     assert exit_info.value.code == 2
@@ -658,3 +663,35 @@ def test_fuzzed_cells_get_safe_handshakes_and_a_verified_handshake_plan(text):
     assert runs.min_clearance.min() >= cell.clearance and np.all(np.isfinite(runs.cycle_time))
     planned = solve(cell, handshake_plan=True)
     assert planned.verification.passed and planned.duration >= result.duration
+
+
+@pytest.mark.parametrize(
+    "fault", [["--delay", "robot2:1e300"], ["--pause", "robot1:0.4:1e6"], ["--slow", "robot2:1e-300"]]
+)
+def test_replay_faults_beyond_the_row_cap_are_refused_before_solving(tmp_path, capsys, monkeypatch, fault):
+    import coordchart.schedule.pipeline.solve as pipeline
+    from coordchart.chart import bundled_scenario_path
+    from coordchart.schedule.cli.main import main
+
+    def never(*args, **kwargs):
+        raise AssertionError("solve() ran although the faults are beyond the cap")
+
+    monkeypatch.setattr(pipeline, "solve", never)
+    assert main(["replay", str(bundled_scenario_path("transit_a")), "--out", str(tmp_path / "out"), *fault]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "rows of 0.001 s a replay may take" in err
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_replay_with_handshakes_says_where_the_time_went(tmp_path, capsys):
+    """A late leader makes the follower brake toward its wait points without standing still: that is slowed time."""
+    from coordchart.chart import bundled_scenario_path
+    from coordchart.schedule.cli.main import main
+
+    path = str(bundled_scenario_path("transit_a"))
+    assert main(["replay", path, "--out", str(tmp_path), "--delay", "robot1:0.05", "--handshakes"]) == 0
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert not summary["collided"] and summary["handshakes"] > 0
+    follower = summary["robots"][1]
+    assert follower["late"] > 0.1 and follower["late"] == pytest.approx(follower["waits"] + follower["slowed"])
+    assert summary["cycle_time"] == pytest.approx(max(arm["arrival"] for arm in summary["robots"]), abs=2e-3)
