@@ -89,14 +89,24 @@ def table_outputs(result: StudyResult, out: Path) -> list[tuple[Path, Writer]]:
 
 
 def to_arrow(result: StudyResult):
-    """The rows as a ``pyarrow.Table``: list values as JSON text, floats with nulls, ``seed`` as int64."""
+    """The rows as a ``pyarrow.Table``: a vector key (``robot2.base``) as a list of float64 per row, floats with
+    nulls, ``seed`` as int64 (the CSV writes a vector as JSON text)."""
     import pyarrow as pa
 
     columns = {}
     for name in result.study.columns:
-        values = [cell_value(v) for v in result.column(name)]
+        raw = result.column(name)
+        if raw and all(_is_vector(v) for v in raw):
+            columns[name] = pa.array([[float(x) for x in v] for v in raw], type=pa.list_(pa.float64()))
+            continue
+        values = [cell_value(v) for v in raw]
         columns[name] = pa.array(values, type=_arrow_type(name, values))
     return pa.table(columns)
+
+
+def _is_vector(value: Any) -> bool:
+    """Whether a cell is a list of numbers (a varied vector key's value)."""
+    return isinstance(value, (list, tuple)) and all(_is_number(x) for x in value)
 
 
 def _arrow_type(name: str, values: list[Any]):

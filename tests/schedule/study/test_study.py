@@ -180,7 +180,8 @@ def test_parquet_and_csv_hold_the_same_rows(local_run):
     assert list(csv_rows[0]) == result.study.columns == pq.read_schema(out / "results.parquet").names
     assert len(parquet) == len(csv_rows) == len(result.rows) == 6
     for p, c in zip(parquet, csv_rows, strict=True):
-        assert json.loads(c["robot2.base"]) == json.loads(p["robot2.base"])
+        assert json.loads(c["robot2.base"]) == p["robot2.base"]  # JSON text in the CSV, numbers in Parquet
+        assert all(isinstance(x, float) for x in p["robot2.base"])
         assert c["status"] == p["status"] and c["message"] == (p["message"] or "")
         for column in ("duration", "chart_lower_bound", "best_baseline", "solve_seconds"):
             assert (float(c[column]) if c[column] else None) == p[column]
