@@ -60,6 +60,11 @@ SOLVE_OPTIONS = {"dt": 1e-3, "nlp": "auto"}
 CASE_FORMAT = 2
 
 
+#: The most cases a study may hold: counted from the file before any case is made (a 1e5 x 1e5 grid
+#: would need gigabytes before its first solve).
+MAX_CASES = 100_000
+
+
 class StudyError(ValueError):
     """The study file is invalid (a key, a value or its scenario file); one sentence."""
 
@@ -192,6 +197,7 @@ def parse_study(data: Mapping[str, Any], folder: str | Path = ".") -> Study:
         raise StudyError("the study needs a [vary] table with at least one key")
     axes = tuple(_axis(key, spec, base) for key, spec in vary.items())
     seeds = _seeds(data.get("seeds"))
+    _check_count("the study", math.prod(len(a.values) for a in axes if not a.random) * max(len(seeds), 1))
     if any(a.random for a in axes) and not seeds:
         raise StudyError("a key drawn at random ({ uniform = [low, high] }) needs seeds = N or a list of seeds")
     unit = data.get("length_unit", "length unit")
@@ -218,6 +224,7 @@ def _axis(key: str, spec: Any, base: Mapping[str, Any]) -> Axis:
         values = tuple(_range(key, spec))
     elif isinstance(spec, Mapping) and {"x", "y"} == set(spec):
         xs, ys = (_component(key, c, spec[c]) for c in "xy")
+        _check_count(f"vary {key!r}", len(xs) * len(ys))
         values = tuple([x, y] for x in xs for y in ys)
     else:
         raise StudyError(
@@ -243,7 +250,14 @@ def _range(key: str, spec: Mapping[str, Any]) -> list[float]:
         raise StudyError(f"vary {key!r}: from and to must be finite numbers, got {_shown(spec)}")
     if not isinstance(steps, int) or isinstance(steps, bool) or steps < 1:
         raise StudyError(f"vary {key!r}: steps must be a whole number >= 1, got {_shown(steps)}")
+    _check_count(f"vary {key!r}", steps)
     return [float(v) for v in np.linspace(start, stop, steps)]
+
+
+def _check_count(what: str, cases: int) -> None:
+    """Refuse more than :data:`MAX_CASES` cases, counted before anything is allocated for them."""
+    if cases > MAX_CASES:
+        raise StudyError(f"{what} would make {cases} cases, more than the {MAX_CASES} a study may hold")
 
 
 def _uniform(key: str, bounds: Any) -> dict[str, Any]:
@@ -259,6 +273,7 @@ def _seeds(spec: Any) -> tuple[int, ...]:
     if spec is None:
         return ()
     if isinstance(spec, int) and not isinstance(spec, bool) and spec >= 1:
+        _check_count("seeds", spec)
         return tuple(range(spec))
     if isinstance(spec, list) and spec and all(isinstance(s, int) and not isinstance(s, bool) for s in spec):
         return tuple(spec)

@@ -338,3 +338,30 @@ def test_an_unreachable_scheduler_is_one_sentence_and_exit_1(tmp_path, capsys, m
     study = write_study(tmp_path, GRID.replace("[62.0, 65.0, 68.0]", "[62.0]"))
     code = main(["study", str(study), "--out", str(tmp_path / "out"), "--scheduler", "tcp://127.0.0.1:9"])
     assert code == 1 and "cannot reach the Dask scheduler" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    ("vary", "seeds", "says"),
+    [
+        ({"schedule.clearance": {"from": 0.1, "to": 1.0, "steps": 10**13}}, None, "10000000000000 cases"),
+        (
+            {"robot2.base": {"x": {"from": 50, "to": 60, "steps": 10**5}, "y": {"from": 0, "to": 1, "steps": 10**5}}},
+            None,
+            "",
+        ),
+        ({"schedule.clearance": [0.5]}, 10**9, "1000000000 cases"),
+        (
+            {
+                "schedule.clearance": {"from": 0.1, "to": 1.0, "steps": 1000},
+                "robot1.radius": {"from": 0, "to": 1, "steps": 1000},
+            },
+            None,
+            "",
+        ),
+    ],
+    ids=["steps", "grid", "seeds", "product"],
+)
+def test_a_study_too_large_is_refused_before_any_case_is_made(vary, seeds, says):
+    data = {"scenario": "transit_a.toml", "vary": vary, **({"seeds": seeds} if seeds else {})}
+    with pytest.raises(StudyError, match=rf"{says}.*more than the 100000 a study may hold"):
+        parse_study(data, bundled_scenario_path("transit_a").parent)
