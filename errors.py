@@ -1,10 +1,16 @@
-"""Exception hierarchy of coordchart, importable from every layer.
+"""Exception hierarchy of coordchart, importable from every layer, and Ctrl-C through solvers that swallow it.
 
 One root, :class:`CoordChartError`; each subclass also derives from the
 matching built-in so that callers who only know ``ValueError`` still catch it.
 """
 
 from __future__ import annotations
+
+import signal
+import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
+from types import FrameType
 
 
 class CoordChartError(Exception):
@@ -35,3 +41,46 @@ class OutputError(CoordChartError, ValueError):
 
 class PlanningError(CoordChartError, RuntimeError):
     """A planning stage failed to produce any verified schedule."""
+
+
+class _Interrupts:
+    """Ctrl-C seen while a solver that swallows ``KeyboardInterrupt`` ran (IPOPT through CasADi does).
+
+    CasADi turns a ``KeyboardInterrupt`` raised inside IPOPT into a solver
+    status and returns; :func:`recording_interrupts` notes every SIGINT so
+    that :func:`raise_if_interrupted` can raise it again once the solver is back.
+    """
+
+    def __init__(self) -> None:
+        self.seen = False
+
+    def note(self, signum: int, frame: FrameType | None) -> None:
+        self.seen = True
+        raise KeyboardInterrupt
+
+
+_INTERRUPTS = _Interrupts()
+
+
+@contextmanager
+def recording_interrupts() -> Iterator[None]:
+    """Note every Ctrl-C (SIGINT) while the block runs, then restore the handler there was.
+
+    Outside the main thread signals cannot be handled, and the block runs as it is.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, _INTERRUPTS.note)
+    _INTERRUPTS.seen = False
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def raise_if_interrupted() -> None:
+    """Raise ``KeyboardInterrupt`` if a Ctrl-C was noted that a solver swallowed (:func:`recording_interrupts`)."""
+    if _INTERRUPTS.seen:
+        _INTERRUPTS.seen = False
+        raise KeyboardInterrupt

@@ -18,7 +18,7 @@ import numpy as np
 
 from ...chart.coordination import CoordinationChart, build_chart
 from ...chart.scenario import Scenario, load_scenario
-from ...errors import NoCoordinationError, PlanningError, ScenarioError
+from ...errors import NoCoordinationError, PlanningError, ScenarioError, recording_interrupts
 from ..checking.acceptance import kept_standoff, realize, short_of_standoff
 from ..model.candidate import Candidate
 from ..model.provenance import Provenance
@@ -105,6 +105,13 @@ def solve(
             "keeps the acceleration limits only"
         )
     _check_end_slack(scenario)
+    # IPOPT (through CasADi) swallows a Ctrl-C and returns: noting it lets the NLPs raise it again.
+    with recording_interrupts():
+        return _planned(scenario, dt, columns, nlp, smooth, handshake_plan)
+
+
+def _planned(scenario: Scenario, dt: float, columns: int, nlp: str, smooth: bool, handshake_plan: bool) -> Result:
+    """The pipeline behind :func:`solve`, its arguments checked."""
     stages = Stages()
     chart = stages.timed("chart", lambda: build_chart(scenario, columns=columns))
     connectivity = stages.timed("chart", chart.connectivity)

@@ -24,7 +24,7 @@ import numpy as np
 
 from ....chart.scenario import Scenario
 from ....chart.types import FloatArray
-from ....errors import PlanningError
+from ....errors import PlanningError, raise_if_interrupted
 from ...model.motion import joint_limits
 from .curve import HermiteLaw, SmoothCurve, combined_derivatives
 
@@ -179,6 +179,7 @@ class SegmentNlp:
         solver = ca.nlpsol("jerk_segment", "ipopt", {"x": x, "f": objective, "g": ca.vertcat(*g)}, options)
         started = time.perf_counter()
         result = solver(x0=self.warm_start(), lbx=lbx, ubx=ubx, lbg=np.concatenate(lbg), ubg=np.concatenate(ubg))
+        raise_if_interrupted()
         stats = solver.stats()
         figures = {
             "success": bool(stats["success"]),

@@ -31,6 +31,7 @@ import numpy as np
 from ....chart.coordination import CoordinationChart
 from ....chart.scenario import Scenario
 from ....chart.types import FloatArray
+from ....errors import raise_if_interrupted
 from ...model.curves import QuadraticCurve
 from ...model.motion import Motion
 from .common import NlpSolution, _columnwise, _corner_decelerations, _derivatives, chart_distance
@@ -165,6 +166,7 @@ class PathRateNlp:
         lbg[self._clearance_rows] = offset
         started = time.perf_counter()
         result = self._solver(x0=self.warm_start(warm_start), lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+        raise_if_interrupted()
         seconds = time.perf_counter() - started
         stats = self._solver.stats()
         status = str(stats.get("return_status", "unknown"))

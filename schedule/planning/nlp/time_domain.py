@@ -25,6 +25,7 @@ import numpy as np
 from ....chart.coordination import CoordinationChart
 from ....chart.scenario import Scenario
 from ....chart.types import FloatArray, IntArray
+from ....errors import raise_if_interrupted
 from ...model.curves import QuadraticCurve
 from ...model.motion import Motion
 from ...model.timelaw import TimeLaw
@@ -235,6 +236,7 @@ class TimeDomainNlp:
             solver = self._warm_solver if multipliers else self._solver
             started = time.perf_counter()
             result = solver(x0=x0, p=shares, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, **multipliers)
+            raise_if_interrupted()
             seconds = time.perf_counter() - started
             stats = solver.stats()
             status = str(stats.get("return_status", "unknown"))
