@@ -220,8 +220,8 @@ def _execution_table() -> None:
         "handshakes: 8 pairs per chart obstacle; interlock: each arm on its own optimal law, the waiting arm stops at "
         "its zone until the other has left (the faster order). On time the handshake schedule costs the braking "
         "its follower needs wherever the plan passes an obstacle closer than its stopping distance: no position "
-        "handshake can be free there (tests/test_execution.py shows such an instant in every scenario). The "
-        "handshake plan has that braking planned in: on time it never waits."
+        "handshake can be free there (tests/schedule/execution/test_execution.py shows such an instant in every "
+        "scenario). The handshake plan has that braking planned in: on time it never waits."
     )
 
 

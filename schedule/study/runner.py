@@ -1,7 +1,6 @@
 """Cell studies: many solves of one scenario with some keys varied, locally or on a cluster.
 
-A study file names a base scenario and the keys to vary (see README.md, "Cell
-studies")::
+A study file names a base scenario and the keys to vary (see docs/studies.md)::
 
     scenario = "swap_a.toml"            # relative to the study file
     [vary]

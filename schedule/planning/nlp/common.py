@@ -98,8 +98,8 @@ def _cubic_interpolant(point, grids: list[FloatArray], values: FloatArray):
     The same spline as ``ca.interpolant(..., "bspline", ...)``, fitted one axis
     at a time: the collocation matrix of a tensor-product spline is the
     Kronecker product of the axes' matrices, so two small sparse solves give
-    the coefficients that CasADi finds by LSQR on the whole grid (0.3 s for
-    the chart's 201 x 151, against a few ms).
+    the coefficients that CasADi finds by LSQR on the whole grid, at a small
+    fraction of its cost.
     """
     knots = [np.concatenate([np.full(4, g[0]), g[2:-2], np.full(4, g[-1])]) for g in grids]
     first, second = (ca.bspline_dual(list(g), [list(k)], [3], {}) for g, k in zip(grids, knots, strict=True))

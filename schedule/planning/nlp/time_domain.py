@@ -58,9 +58,9 @@ _TD_ROWS = _TD_CLEARANCE_ROW + 1
 _TD_SPEED_ROWS = [arm * _TD_ARM_ROWS + row for arm in range(2) for row in range(_TD_ARM_ROWS // 2, _TD_ARM_ROWS)]
 #: IPOPT options of the time-domain solves after the first. Each starts from the last solution and its
 #: multipliers with a smaller offset, which relaxes the problem: that point is feasible and nearly optimal, so
-#: it is pushed barely off its bounds and the barrier starts small (a cold start took ~60 iterations, this ~12).
-#: The barrier then decreases monotonically: the adaptive update of the first solve stopped these after 3-9
-#: iterations, short of the optimum (corridor 1.2480 s instead of 1.2470 s).
+#: it is pushed barely off its bounds and the barrier starts small, which saves most of a cold start's
+#: iterations. The barrier then decreases monotonically: the adaptive update of the first solve stops such
+#: warm solves early, short of the optimum.
 WARM_START: dict[str, Any] = {
     "ipopt.mu_strategy": "monotone",
     "ipopt.warm_start_init_point": "yes",
