@@ -11,7 +11,10 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+import time
 import warnings
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, NoReturn
 
@@ -86,6 +89,9 @@ def _parser() -> argparse.ArgumentParser:
                 help=f"sample step of trajectory.csv, s, from {low:g} to {high:g} (default: %(default)g)",
             )
             command.add_argument("--animate", action="store_true", help="also write animation.gif")
+            command.add_argument(
+                "--quiet", action="store_true", help="show no progress on stderr (shown only on a terminal)"
+            )
             command.add_argument("--handshakes", action="store_true", help="also write handshakes.json")
             command.add_argument("--handshake-plan", action="store_true", help=HANDSHAKE_PLAN_HELP)
             command.add_argument(
@@ -134,6 +140,26 @@ def parse_fault(flag: str, text: str) -> tuple[int, tuple[float, ...]]:
         rule = "in (0, 1]" if flag == "slow" else "seconds >= 0"
         raise ValueError(f"--{flag} must be robot1:{fields} or robot2:{fields} ({meaning}, {rule}), got {text!r}")
     return int(robot[-1]) - 1, numbers
+
+
+@contextmanager
+def stage_line(name: str, quiet: bool = False) -> Iterator[Callable[[str], None] | None]:
+    """A ``progress`` for :func:`~coordchart.schedule.pipeline.solve.solve`: the current stage on one stderr line.
+
+    Only on a terminal and unless ``quiet``; the line is cleared when the block ends, whatever happens.
+    """
+    if quiet or not sys.stderr.isatty():
+        yield None
+        return
+    started = time.perf_counter()
+
+    def show(stage: str) -> None:
+        print(f"\r\033[K{name}: {stage} ({time.perf_counter() - started:.1f} s)", end="", file=sys.stderr, flush=True)
+
+    try:
+        yield show
+    finally:
+        print("\r\033[K", end="", file=sys.stderr, flush=True)
 
 
 def _joined_values(argv: list[str]) -> list[str]:
@@ -212,7 +238,10 @@ def _add_replay(commands) -> None:
             help=f"{meaning}, e.g. {examples[flag]}; repeatable",
         )
     command.add_argument("--handshakes", action="store_true", help="stop at the handshakes' wait points when needed")
-    command.add_argument("--handshake-plan", action="store_true", help="replay the handshake plan (see solve)")
+    command.add_argument(
+        "--handshake-plan", action="store_true", help="replay the handshake plan (see solve); implies --handshakes"
+    )
+    command.add_argument("--quiet", action="store_true", help="show no progress on stderr (shown only on a terminal)")
 
 
 def _add_study_parser(commands) -> None:
@@ -320,7 +349,8 @@ def _solve(scenario: Scenario, args: argparse.Namespace) -> int:
     from ..io.files import commit_all, figure_writer
     from ..pipeline.solve import solve
 
-    result = solve(scenario, dt=args.dt, smooth=args.smooth, handshake_plan=args.handshake_plan)
+    with stage_line(scenario.name, args.quiet) as progress:
+        result = solve(scenario, dt=args.dt, smooth=args.smooth, handshake_plan=args.handshake_plan, progress=progress)
     with_handshakes = args.handshakes or args.handshake_plan
     files = result.outputs(args.out, handshakes=with_handshakes, ros=args.ros, smooth=args.smooth)
     if not args.no_figures:
@@ -355,9 +385,10 @@ def _replay(scenario: Scenario, args: argparse.Namespace) -> int:
 
     faults = command_faults(args.delay, args.pause, args.slow)
     described = describe_faults(args.delay, args.pause, args.slow)
-    message, written, collided = replay_command(
-        scenario, args.out, faults, described, args.handshakes or args.handshake_plan, args.handshake_plan
-    )
+    with stage_line(scenario.name, args.quiet) as progress:
+        message, written, collided = replay_command(
+            scenario, args.out, faults, described, args.handshakes or args.handshake_plan, args.handshake_plan, progress
+        )
     print(message)
     _report(written)
     if collided:

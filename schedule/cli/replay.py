@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -66,10 +67,12 @@ def replay_command(
     described: str,
     with_handshakes: bool,
     plan_for_handshakes: bool = False,
+    progress: Callable[[str], None] | None = None,
 ) -> tuple[str, list[Path], bool]:
     """``coordchart replay``: solve, replay under the faults, write the replayed ``trajectory.csv`` and summary.
 
-    With ``plan_for_handshakes`` the schedule replayed is the handshake plan (:func:`handshake_plan`).
+    With ``plan_for_handshakes`` the schedule replayed is the handshake plan (:func:`handshake_plan`);
+    ``progress`` is told each stage (:func:`~coordchart.schedule.pipeline.solve.solve`), then ``"replay"``.
 
     Returns
     -------
@@ -87,8 +90,10 @@ def replay_command(
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
     check_fault_size(faults)
-    result = solve(scenario, handshake_plan=plan_for_handshakes)
+    result = solve(scenario, handshake_plan=plan_for_handshakes, progress=progress)
     check_fault_size(faults, result.best.motion.duration)
+    if progress is not None:
+        progress("replay")
     conditions = handshakes(result.chart, result.best.motion) if with_handshakes else None
     run = replay(scenario, result.best.motion, faults, conditions)
     summary = replay_summary(scenario, result.best.motion, run, faults, described, conditions)

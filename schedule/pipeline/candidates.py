@@ -17,11 +17,24 @@ from ..model.trajectory import MAX_ROWS
 
 @dataclass
 class Stages:
-    """Wall time per pipeline stage, s."""
+    """Wall time per pipeline stage, s, and who is told when a new stage begins.
 
+    Parameters
+    ----------
+    announce : callable or None
+        Called with a stage's name each time the pipeline moves on to another stage.
+    """
+
+    announce: Callable[[str], None] | None = None
     seconds: dict[str, float] = field(default_factory=dict)
+    current: str = ""
 
     def timed(self, stage: str, work: Callable):
+        """``work()``, its wall time booked to ``stage``."""
+        if stage != self.current:
+            self.current = stage
+            if self.announce is not None:
+                self.announce(stage)
         started = time.perf_counter()
         try:
             return work()

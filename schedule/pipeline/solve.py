@@ -11,6 +11,7 @@ exported trajectory is the plan stretched by less than one step.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from functools import partial
 from typing import TYPE_CHECKING
 
@@ -56,6 +57,7 @@ def solve(
     nlp: str = "auto",
     smooth: bool = False,
     handshake_plan: bool = False,
+    progress: Callable[[str], None] | None = None,
 ) -> Result:
     """Plan the minimum-time collision-free coordination of a scenario.
 
@@ -80,6 +82,9 @@ def solve(
         timing, and it never waits for a handshake on time. Should its plan fail
         verification, the next fastest schedule's is returned (:func:`_handshake_plan`).
         Not with ``smooth`` or a ``jerk_limit`` (its braking is acceleration-limited only).
+    progress : callable or None
+        Called with each stage's name (``"chart"``, ``"time laws"``, ``"baselines"``, ``"search"``,
+        ``"nlp"``, ``"verification"``, ...) as the pipeline moves on to it.
 
     Returns
     -------
@@ -107,12 +112,13 @@ def solve(
     _check_end_slack(scenario)
     # IPOPT (through CasADi) swallows a Ctrl-C and returns: noting it lets the NLPs raise it again.
     with recording_interrupts():
-        return _planned(scenario, dt, columns, nlp, smooth, handshake_plan)
+        return _planned(scenario, dt, columns, nlp, smooth, handshake_plan, Stages(progress))
 
 
-def _planned(scenario: Scenario, dt: float, columns: int, nlp: str, smooth: bool, handshake_plan: bool) -> Result:
+def _planned(
+    scenario: Scenario, dt: float, columns: int, nlp: str, smooth: bool, handshake_plan: bool, stages: Stages
+) -> Result:
     """The pipeline behind :func:`solve`, its arguments checked."""
-    stages = Stages()
     chart = stages.timed("chart", lambda: build_chart(scenario, columns=columns))
     connectivity = stages.timed("chart", chart.connectivity)
     if connectivity.blocked:

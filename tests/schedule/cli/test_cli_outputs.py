@@ -109,3 +109,13 @@ def test_importing_and_animating_leave_logging_and_the_backend_alone(tmp_path):
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip().splitlines()[-1] == "[] svg"
+
+
+def test_solve_announces_each_stage_once_as_it_begins():
+    from coordchart.schedule import solve
+    from support.cells import scenario
+
+    seen: list[str] = []
+    solve(scenario("transit_b"), progress=seen.append)
+    assert seen[0] == "chart" and "time laws" in seen and "verification" in seen
+    assert all(a != b for a, b in zip(seen, seen[1:], strict=False))  # a stage is told again only after another
