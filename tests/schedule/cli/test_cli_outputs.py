@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import json
 import subprocess
 import sys
@@ -118,4 +119,4 @@ def test_solve_announces_each_stage_once_as_it_begins():
     seen: list[str] = []
     solve(scenario("transit_b"), progress=seen.append)
     assert seen[0] == "chart" and "time laws" in seen and "verification" in seen
-    assert all(a != b for a, b in zip(seen, seen[1:], strict=False))  # a stage is told again only after another
+    assert all(a != b for a, b in itertools.pairwise(seen))  # a stage is told again only after another
