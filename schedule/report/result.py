@@ -16,6 +16,7 @@ import numpy as np
 from ...chart.coordination import CoordinationChart
 from ...chart.scenario import Scenario
 from ...version import coordchart_version
+from ..checking.verify import link_surface_distance
 from ..execution import handshakes as handshake_rules
 from ..execution.margin import timing_margin
 from ..io.files import Output, commit_all, json_writer, trajectory_writer
@@ -175,6 +176,7 @@ class Result:
             "sequential": _rounded(self.sequential),
             "baselines": {name: _rounded(d) for name, d in self.baselines.items()},
             "min_clearance": self.verification.min_clearance,
+            "sampled_min_clearance": float(link_surface_distance(self.scenario, self.trajectory.q).min()),
             "method": self.method,
             "provenance": self.provenance.as_list(),
             "dt": self.dt,

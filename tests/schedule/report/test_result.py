@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+import pytest
 from support.cells import solved
 
 
@@ -29,3 +30,18 @@ def test_summary_keeps_the_contract_keys_and_adds_the_provenance():
     assert summary["chart_lower_bound"] == round(result.chart_lower_bound, 9)
     assert summary["method"] == result.method == summary["provenance"][-1]["step"]
     assert list(summary["candidates"]) == [c.provenance.label for c in result.candidates]
+
+
+@pytest.mark.slow
+def test_min_clearance_is_the_certified_one_and_the_sampled_one_is_named_as_such():
+    """At a coarse step the closest approach falls between rows: min_clearance still holds it."""
+    from coordchart.schedule import solve
+    from coordchart.schedule.checking.verify import link_surface_distance, verify_motion
+    from support.cells import scenario
+
+    result = solve(scenario("corridor"), dt=0.02)
+    summary = result.summary()
+    sampled = float(link_surface_distance(result.scenario, result.trajectory.q).min())
+    assert summary["sampled_min_clearance"] == sampled
+    assert summary["min_clearance"] <= verify_motion(result.scenario, result.best.motion).min_clearance
+    assert summary["min_clearance"] < sampled
