@@ -261,9 +261,19 @@ class Result:
         return np.array([[chart_ax, *row] for row in joint_axes])
 
     def plot_chart(self, ax: Axes | None = None, baselines: bool = True) -> Axes:
-        """The chart with the chosen curve (thick) and the other verified schedules."""
+        """The chart with the chosen curve (thick) and the other verified schedules, the legend beside it.
+
+        Without ``ax`` the figure is made wide enough for the legend, so a
+        plain ``ax.figure.savefig(...)`` keeps it whole.
+        """
         from ...chart.plot import draw_chart, draw_curve, wrapped
 
+        if ax is None:
+            import matplotlib.pyplot as plt
+
+            figure, ax = plt.subplots(figsize=(8.6, 5.5))
+            figure.subplots_adjust(left=0.08, right=0.62, bottom=0.1, top=0.93)
+            ax.set_anchor("W")  # the square chart at the left of its box, the legend in the room beside it
         ax = draw_chart(self.chart, ax)
         others = self.candidates[1:] if baselines else ()
         # The others unclipped, dashed and above the chosen curve, so a schedule running along the frame (one

@@ -45,3 +45,14 @@ def test_min_clearance_is_the_certified_one_and_the_sampled_one_is_named_as_such
     assert summary["sampled_min_clearance"] == sampled
     assert summary["min_clearance"] <= verify_motion(result.scenario, result.best.motion).min_clearance
     assert summary["min_clearance"] < sampled
+
+
+def test_a_chart_saved_with_default_settings_keeps_its_legend_whole():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    ax = solved("transit_b").plot_chart()
+    figure = ax.figure
+    figure.canvas.draw()
+    legend = ax.get_legend().get_window_extent()
+    assert figure.bbox.x0 <= legend.x0 and legend.x1 <= figure.bbox.x1 and legend.y0 >= figure.bbox.y0
