@@ -66,9 +66,12 @@ _INTERRUPTS = _Interrupts()
 def recording_interrupts() -> Iterator[None]:
     """Note every Ctrl-C (SIGINT) while the block runs, then restore the handler there was.
 
-    Outside the main thread signals cannot be handled, and the block runs as it is.
+    Only Python's own Ctrl-C handler is replaced: a process that ignores SIGINT (a study's worker) or
+    handles it itself keeps its handler, and outside the main thread signals cannot be handled at all.
     """
-    if threading.current_thread() is not threading.main_thread():
+    if threading.current_thread() is not threading.main_thread() or (
+        signal.getsignal(signal.SIGINT) is not signal.default_int_handler
+    ):
         yield
         return
     previous = signal.signal(signal.SIGINT, _INTERRUPTS.note)

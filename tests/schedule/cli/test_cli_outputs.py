@@ -29,8 +29,8 @@ def test_a_figure_that_cannot_be_written_leaves_the_earlier_outputs_untouched(tm
     scenario = str(bundled_scenario_path("transit_b"))
     assert main(["solve", scenario, "--out", str(tmp_path), "--no-figures"]) == 0
     before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
-    (tmp_path / "joints.png").mkdir()  # renaming onto a directory fails
-    assert main(["solve", scenario, "--out", str(tmp_path), "--dt", "0.004"]) == 1
+    (tmp_path / "joints.png").mkdir()  # a figure cannot replace a folder: refused before planning
+    assert main(["solve", scenario, "--out", str(tmp_path), "--dt", "0.004"]) == 2
     assert "cannot write the outputs" in capsys.readouterr().err
     assert {p.name: p.read_bytes() for p in tmp_path.iterdir() if p.is_file()} == before
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import sys
 from pathlib import Path
 
@@ -10,6 +11,7 @@ import numpy as np
 import pytest
 import yaml
 from coordchart.chart import bundled_scenario_path
+from coordchart.errors import OutputError
 from coordchart.schedule.cli.main import main
 from coordchart.schedule.io import ros
 from coordchart.schedule.io.files import FolderWriter, commit_all, read_trajectory, text_writer
@@ -156,28 +158,43 @@ def test_a_folder_name_with_uri_characters_keeps_the_bag_inside(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out", folder.name]
 
 
-def test_a_folder_commit_that_fails_later_restores_the_earlier_folder(tmp_path):
+def test_a_folder_commit_that_fails_later_restores_the_earlier_folder(tmp_path, monkeypatch):
     (tmp_path / "kept").mkdir()
     (tmp_path / "kept" / "old.txt").write_text("old")
-    (tmp_path / "z.txt").mkdir()  # a file cannot replace a folder: the last rename fails
+    real = os.replace
+
+    def failing_on_z(source, target):
+        if Path(target).name == "z.txt":
+            raise PermissionError(13, "Permission denied", str(target))  # a failure no check can foresee
+        real(source, target)
 
     def folder(path: Path) -> None:
         path.mkdir()
         (path / "new.txt").write_text("new")
 
-    with pytest.raises(IsADirectoryError):
+    monkeypatch.setattr(os, "replace", failing_on_z)
+    with pytest.raises(PermissionError):
         commit_all([(tmp_path / "kept", FolderWriter(folder)), (tmp_path / "z.txt", text_writer(lambda h: None))])
     assert [p.name for p in (tmp_path / "kept").iterdir()] == ["old.txt"]
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["kept", "z.txt"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["kept"]
+
+
+def test_a_file_that_would_replace_a_folder_is_refused_before_anything_is_staged(tmp_path):
+    (tmp_path / "z.txt").mkdir()
+    with pytest.raises(OutputError, match=r"z\.txt is a folder, where a file is to be written"):
+        commit_all(
+            [(tmp_path / "a.txt", text_writer(lambda h: None)), (tmp_path / "z.txt", text_writer(lambda h: None))]
+        )
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["z.txt"]
 
 
 @pytest.mark.slow
-def test_a_file_where_the_bag_goes_is_exit_1_and_nothing_is_written(tmp_path, capsys):
+def test_a_file_where_the_bag_goes_is_exit_2_and_nothing_is_written(tmp_path, capsys):
     (tmp_path / "ros").mkdir()
     (tmp_path / "ros" / "bag").write_text("not a bag")
     scenario = str(bundled_scenario_path("transit_b"))
-    assert main(["solve", scenario, "--out", str(tmp_path), "--ros", str(tmp_path / "ros"), "--no-figures"]) == 1
-    assert "cannot write the outputs: Not a directory" in capsys.readouterr().err
+    assert main(["solve", scenario, "--out", str(tmp_path), "--ros", str(tmp_path / "ros"), "--no-figures"]) == 2
+    assert "bag is a file, where a folder is to be written" in capsys.readouterr().err
     assert sorted(p.name for p in tmp_path.rglob("*")) == ["bag", "ros"]
 
 

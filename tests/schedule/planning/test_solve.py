@@ -311,10 +311,10 @@ def test_the_gif_plays_in_real_time_and_only_the_arms_move(tmp_path):
 
 
 @pytest.mark.slow
-def test_unwritable_output_is_one_sentence_and_exit_1(tmp_path, capsys):
+def test_unwritable_output_is_one_sentence_and_exit_2(tmp_path, capsys):
     blocker = tmp_path / "file"
     blocker.write_text("x")
-    assert main(["solve", str(bundled_scenario_path("transit_b")), "--out", str(blocker), "--no-figures"]) == 1
+    assert main(["solve", str(bundled_scenario_path("transit_b")), "--out", str(blocker), "--no-figures"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "cannot write the outputs" in err and "Traceback" not in err
 
