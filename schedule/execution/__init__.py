@@ -12,3 +12,22 @@ A timed schedule is safe only while both arms run on time:
 - :func:`.plan.handshake_plan`: the plan to run with handshakes, which on time
   never waits for one; :func:`.practice.practice`: the interlock of industrial practice.
 """
+
+from .handshakes import Handshake, handshakes, handshakes_json
+from .margin import timing_margin
+from .plan import HandshakePlan, handshake_plan
+from .practice import practice
+from .replay import Faults, Replay, replay
+
+__all__ = [
+    "Faults",
+    "Handshake",
+    "HandshakePlan",
+    "Replay",
+    "handshake_plan",
+    "handshakes",
+    "handshakes_json",
+    "practice",
+    "replay",
+    "timing_margin",
+]
