@@ -41,7 +41,8 @@ from coordchart.chart.plot import (
     draw_virtual_obstacle,
     label_workspace,
 )
-from coordchart.schedule.execution import handshakes as handshake_rules
+from coordchart.schedule.execution import handshakes as find_handshakes
+from coordchart.schedule.execution.handshakes import PAIRS
 from matplotlib.patches import Patch
 
 OUT = Path(__file__).resolve().parent / "pictures"
@@ -272,7 +273,7 @@ def timing_margin(result) -> None:
 def handshakes(result) -> None:
     """The handshake staircase on the chart: each handshake forbids one quadrant (notebooks/05_execution.ipynb)."""
     fig, ax = plt.subplots(figsize=SIZE)
-    found = handshake_rules.handshakes(result.chart, result.best.motion, handshake_rules.PAIRS)
+    found = find_handshakes(result.chart, result.best.motion, PAIRS)
     grid = np.linspace(0.0, 1.0, 801)
     s1, s2 = np.meshgrid(grid, grid)
     # The union of each arm's forbidden quadrants, shaded once, so that the staircase's steps show.

@@ -104,8 +104,16 @@ def _parser() -> argparse.ArgumentParser:
                 "--ros",
                 type=_folder("--ros"),
                 metavar="DIR",
-                help="also write DIR/robot1.yaml, DIR/robot2.yaml (trajectory_msgs/JointTrajectory) and the "
-                "rosbag2 DIR/bag (needs the ros extra)",
+                help="also write DIR/robot1.yaml, DIR/robot2.yaml, DIR/cell.yaml (trajectory_msgs/JointTrajectory) "
+                "and the rosbag2 DIR/bag (needs the ros extra)",
+            )
+            command.add_argument(
+                "--ros-start",
+                type=_start_time,
+                default=0.0,
+                metavar="SECONDS",
+                help="header.stamp of every ROS message: when the motion starts, s since the UNIX epoch "
+                "(default: 0, start on receipt)",
             )
     _add_replay(commands)
     _add_study_parser(commands)
@@ -162,6 +170,17 @@ def stage_line(name: str, quiet: bool = False) -> Iterator[Callable[[str], None]
         print("\r\033[K", end="", file=sys.stderr, flush=True)
 
 
+def _start_time(text: str) -> float:
+    """``--ros-start``: a time stamp a ROS 2 ``builtin_interfaces/Time`` holds (int32 seconds), s."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not 0.0 <= value < 2**31:
+        raise argparse.ArgumentTypeError(f"--ros-start must be seconds from 0 to 2147483647, got {text!r}")
+    return value
+
+
 def _joined_values(argv: list[str]) -> list[str]:
     """``--dt -inf`` as ``--dt=-inf``: argparse would take a value such as ``-inf`` or ``-1e-3`` for an option."""
     joined: list[str] = []
@@ -196,7 +215,8 @@ def _targets(args: argparse.Namespace) -> list[tuple[Path, bool]]:
         names += ["trajectory_smooth.csv"] * args.smooth
     targets = [(args.out / name, False) for name in names]
     if getattr(args, "ros", None) is not None:
-        targets += [(args.ros / "robot1.yaml", False), (args.ros / "robot2.yaml", False), (args.ros / "bag", True)]
+        targets += [(args.ros / f"{name}.yaml", False) for name in ("robot1", "robot2", "cell")]
+        targets.append((args.ros / "bag", True))
     return targets
 
 
@@ -352,7 +372,9 @@ def _solve(scenario: Scenario, args: argparse.Namespace) -> int:
     with stage_line(scenario.name, args.quiet) as progress:
         result = solve(scenario, dt=args.dt, smooth=args.smooth, handshake_plan=args.handshake_plan, progress=progress)
     with_handshakes = args.handshakes or args.handshake_plan
-    files = result.outputs(args.out, handshakes=with_handshakes, ros=args.ros, smooth=args.smooth)
+    files = result.outputs(
+        args.out, handshakes=with_handshakes, ros=args.ros, smooth=args.smooth, ros_start=args.ros_start
+    )
     if not args.no_figures:
         files.append((args.out / "chart.png", figure_writer(result.plot_chart, size=(9.5, 6))))
         files.append((args.out / "joints.png", figure_writer(result.plot_joints, shape=(3, 2), size=(11, 8.5))))

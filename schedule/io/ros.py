@@ -1,10 +1,14 @@
-"""ROS 2 export: each arm's motion as one ``trajectory_msgs/msg/JointTrajectory``, in YAML and in a rosbag2.
+"""ROS 2 export: the motion as ``trajectory_msgs/msg/JointTrajectory`` messages, in YAML and in a rosbag2.
 
 The layout is a contract that tools outside the project read (docs/SCENARIO.md): in the folder
-given to ``--ros``, ``robot1.yaml`` and ``robot2.yaml`` (the message in its own field names) and
-the bag folder ``bag``, whose topics ``/robot1/joint_trajectory`` and ``/robot2/joint_trajectory``
+given to ``--ros``, ``robot1.yaml`` and ``robot2.yaml`` (each arm's message in its own field
+names), ``cell.yaml`` (one message with every joint of the cell, for one
+``joint_trajectory_controller`` that keeps the arms in step) and the bag folder ``bag``, whose
+topics ``/robot1/joint_trajectory``, ``/robot2/joint_trajectory`` and ``/cell/joint_trajectory``
 hold one message each. Every point is a row of ``trajectory.csv``: the same positions, velocities
-and accelerations, and its time rounded to the nanosecond by :func:`nanoseconds`.
+and accelerations, and its time rounded to the nanosecond by :func:`nanoseconds`. Every message
+carries the same ``header.stamp``: 0 (start on receipt) or the start time asked for, so that
+controllers of separate arms start together however late each receives its message.
 
 The bag is written by the pure-Python ``rosbags`` library (the ``ros`` extra), imported only
 here, so the base install never needs it. Its storage is MCAP, because rosbags writes an MCAP
@@ -42,33 +46,44 @@ MISSING_ROSBAGS = "--ros needs the rosbags library, which the ros extra installs
 NANOSECONDS = 10**9
 
 
+#: The name of the message that holds every joint of the cell (``cell.yaml``, ``/cell/joint_trajectory``).
+CELL = "cell"
+
+
 @dataclass(frozen=True)
 class JointTrajectory:
-    """One arm's exported motion, as the fields of a ``trajectory_msgs/JointTrajectory``.
+    """One exported motion, as the fields of a ``trajectory_msgs/JointTrajectory``.
 
     Parameters
     ----------
-    robot : str
-        ``"robot1"`` or ``"robot2"``: the topic is ``/ROBOT/joint_trajectory``.
+    name : str
+        ``"robot1"``, ``"robot2"`` or :data:`CELL`: the topic is ``/NAME/joint_trajectory``.
     joint_names : tuple of str
-        The arm's two joint names.
+        The joint names, one per column.
     time_from_start : ndarray of int64, shape (n,)
         Each point's time, ns.
-    positions, velocities, accelerations : ndarray, shape (n, 2)
+    positions, velocities, accelerations : ndarray, shape (n, joints)
         rad, rad/s, rad/s^2.
+    stamp : tuple of int
+        ``header.stamp`` as ``(sec, nanosec)``: 0 starts on receipt, else the time at which the motion starts.
     """
 
-    robot: str
+    name: str
     joint_names: tuple[str, ...]
     time_from_start: NDArray[np.int64]
     positions: FloatArray
     velocities: FloatArray
     accelerations: FloatArray
+    stamp: tuple[int, int] = (0, 0)
 
     @property
     def topic(self) -> str:
-        """The bag topic of this arm."""
-        return f"/{self.robot}/joint_trajectory"
+        """The bag topic of this message."""
+        return f"/{self.name}/joint_trajectory"
+
+    def stamp_sec_nanosec(self) -> tuple[int, int]:
+        """``header.stamp`` as ``sec`` and ``nanosec``."""
+        return self.stamp
 
     def sec_nanosec(self) -> tuple[list[int], list[int]]:
         """``time_from_start`` as the message's ``sec`` and ``nanosec`` (``0 <= nanosec < 1e9``), each of length n."""
@@ -86,20 +101,39 @@ def nanoseconds(t: FloatArray) -> NDArray[np.int64]:
     return np.rint(np.asarray(t, dtype=float) * NANOSECONDS).astype(np.int64)
 
 
-def joint_trajectories(scenario: Scenario, trajectory: Trajectory) -> tuple[JointTrajectory, ...]:
-    """Both arms' messages from the exported samples (``-0.0`` written as ``0.0``, as in the CSV)."""
-    times = nanoseconds(trajectory.t)
-    return tuple(
-        JointTrajectory(
-            robot=name,
-            joint_names=robot.arm.joint_names,
+def joint_trajectories(scenario: Scenario, trajectory: Trajectory, start: float = 0.0) -> tuple[JointTrajectory, ...]:
+    """Each arm's message, then the cell's with every joint, from the exported samples.
+
+    ``-0.0`` is written as ``0.0``, as in the CSV; ``start`` (s, e.g. a UNIX time; 0: on receipt)
+    is every message's ``header.stamp``.
+    """
+    times, stamp = nanoseconds(trajectory.t), _sec_nanosec(start)
+
+    def message(name: str, joints: slice, joint_names: tuple[str, ...]) -> JointTrajectory:
+        return JointTrajectory(
+            name=name,
+            joint_names=joint_names,
             time_from_start=times,
-            positions=trajectory.q[:, 2 * k : 2 * k + 2] + 0.0,
-            velocities=trajectory.qd[:, 2 * k : 2 * k + 2] + 0.0,
-            accelerations=trajectory.qdd[:, 2 * k : 2 * k + 2] + 0.0,
+            positions=trajectory.q[:, joints] + 0.0,
+            velocities=trajectory.qd[:, joints] + 0.0,
+            accelerations=trajectory.qdd[:, joints] + 0.0,
+            stamp=stamp,
         )
+
+    arms = [
+        message(name, slice(2 * k, 2 * k + 2), robot.arm.joint_names)
         for k, (name, robot) in enumerate(zip(ROBOTS, scenario.robots, strict=True))
-    )
+    ]
+    every_joint = tuple(name for robot in scenario.robots for name in robot.arm.joint_names)
+    return (*arms, message(CELL, slice(0, len(every_joint)), every_joint))
+
+
+def _sec_nanosec(seconds: float) -> tuple[int, int]:
+    """A time in s as whole seconds and nanoseconds, the fraction rounded on its own (a UNIX time in ns
+    is beyond a double's 53 bits)."""
+    whole = int(seconds // 1)
+    nanos = round((seconds - whole) * NANOSECONDS)
+    return (whole + 1, 0) if nanos == NANOSECONDS else (whole, nanos)
 
 
 def require_rosbags() -> None:
@@ -111,8 +145,9 @@ def require_rosbags() -> None:
         raise ImportError(MISSING_ROSBAGS) from None
 
 
-def ros_outputs(scenario: Scenario, trajectory: Trajectory, folder: str | Path) -> list[Output]:
-    """``robot1.yaml``, ``robot2.yaml`` and the bag folder in ``folder``, for :func:`~.export.commit_all`.
+def ros_outputs(scenario: Scenario, trajectory: Trajectory, folder: str | Path, start: float = 0.0) -> list[Output]:
+    """``robot1.yaml``, ``robot2.yaml``, ``cell.yaml`` and the bag folder in ``folder``, for
+    :func:`~.files.commit_all`; ``start`` is every message's ``header.stamp``, s (0: on receipt).
 
     Raises
     ------
@@ -121,8 +156,8 @@ def ros_outputs(scenario: Scenario, trajectory: Trajectory, folder: str | Path) 
     """
     require_rosbags()
     folder = Path(folder)
-    messages = joint_trajectories(scenario, trajectory)
-    files: list[Output] = [(folder / f"{m.robot}.yaml", yaml_writer(m)) for m in messages]
+    messages = joint_trajectories(scenario, trajectory, start)
+    files: list[Output] = [(folder / f"{m.name}.yaml", yaml_writer(m)) for m in messages]
     files.append((folder / BAG_NAME, FolderWriter(lambda path: write_bag(path, messages))))
     return files
 
@@ -135,9 +170,13 @@ def yaml_writer(message: JointTrajectory) -> Writer:
 
     def write(handle: IO[str]) -> None:
         names = "".join(f"- {json.dumps(name, ensure_ascii=False)}\n" for name in message.joint_names)
-        handle.write(f"header:\n  stamp: {{sec: 0, nanosec: 0}}\n  frame_id: ''\njoint_names:\n{names}points:\n")
+        sec, nanosec = message.stamp_sec_nanosec()
+        handle.write(
+            f"header:\n  stamp: {{sec: {sec}, nanosec: {nanosec}}}\n  frame_id: ''\njoint_names:\n{names}points:\n"
+        )
+        values = ", ".join(["%s"] * len(message.joint_names))
         point = (
-            "- positions: [%s, %s]\n  velocities: [%s, %s]\n  accelerations: [%s, %s]\n  effort: []\n"
+            f"- positions: [{values}]\n  velocities: [{values}]\n  accelerations: [{values}]\n  effort: []\n"
             "  time_from_start: {sec: %d, nanosec: %d}\n"
         )
         rows = _yaml_rows(np.column_stack([message.positions, message.velocities, message.accelerations]))
@@ -163,7 +202,7 @@ def _yaml_rows(table: FloatArray) -> list[list[float | str]]:
 
 
 def write_bag(path: Path, messages: tuple[JointTrajectory, ...]) -> None:
-    """Create the rosbag2 folder ``path`` (MCAP storage): one message per arm on its topic, received at t = 0."""
+    """Create the rosbag2 folder ``path`` (MCAP storage): one message per topic, received at t = 0."""
     from rosbags.rosbag2 import StoragePlugin, Writer
     from rosbags.typesys import Stores, get_typestore
 
@@ -171,14 +210,15 @@ def write_bag(path: Path, messages: tuple[JointTrajectory, ...]) -> None:
     with Writer(path, version=BAG_VERSION, storage_plugin=StoragePlugin.MCAP) as bag:
         for message in messages:
             connection = bag.add_connection(message.topic, MESSAGE_TYPE, typestore=store)
-            # A receive time of 0 keeps the bag the same from run to run; both arms start together.
+            # A receive time of 0 keeps the bag the same from run to run; header.stamp says when to start.
             bag.write(connection, 0, store.serialize_cdr(_message(store, message), MESSAGE_TYPE))
 
 
 def _message(store: Any, message: JointTrajectory) -> Any:
     """The rosbags message object; a zero header stamp tells a controller to start on receipt."""
     types = store.types
-    stamp = types["builtin_interfaces/msg/Time"](sec=0, nanosec=0)
+    sec, nanosec = message.stamp_sec_nanosec()
+    stamp = types["builtin_interfaces/msg/Time"](sec=sec, nanosec=nanosec)
     point, duration = types["trajectory_msgs/msg/JointTrajectoryPoint"], types["builtin_interfaces/msg/Duration"]
     no_effort = np.empty(0)  # one array for every point: a bag of two million points is held in memory
     points = [

@@ -17,7 +17,9 @@ from ...chart.coordination import CoordinationChart
 from ...chart.scenario import Scenario
 from ...version import coordchart_version
 from ..checking.verify import link_surface_distance
-from ..execution import handshakes as handshake_rules
+from ..execution.handshakes import PAIRS as HANDSHAKE_PAIRS
+from ..execution.handshakes import handshakes as find_handshakes
+from ..execution.handshakes import handshakes_json
 from ..execution.margin import timing_margin
 from ..io.files import Output, commit_all, json_writer, trajectory_writer
 from ..model.candidate import Candidate
@@ -205,7 +207,12 @@ class Result:
         return summary
 
     def outputs(
-        self, folder: str | Path, handshakes: bool = False, ros: str | Path | None = None, smooth: bool = False
+        self,
+        folder: str | Path,
+        handshakes: bool = False,
+        ros: str | Path | None = None,
+        smooth: bool = False,
+        ros_start: float = 0.0,
     ) -> list[Output]:
         """``trajectory.csv``, ``summary.json`` (and ``handshakes.json``, and with ``smooth`` the jerk-limited
         ``trajectory_smooth.csv``) in ``folder``, and with ``ros`` the ROS 2 export in that folder
@@ -221,18 +228,20 @@ class Result:
                 raise ValueError("no jerk-limited schedule to write: solve with smooth=True")
             files.append((folder / "trajectory_smooth.csv", trajectory_writer(self.jerk.candidate.trajectory)))
         if handshakes:
-            found = handshake_rules.handshakes(self.chart, self.best.motion, handshake_rules.PAIRS)
-            document = handshake_rules.handshakes_json(self.scenario, self.timing_margin, found)
+            found = find_handshakes(self.chart, self.best.motion, HANDSHAKE_PAIRS)
+            document = handshakes_json(self.scenario, self.timing_margin, found)
             files.append((folder / "handshakes.json", json_writer(document)))
         if ros is not None:
             from ..io.ros import ros_outputs
 
-            files.extend(ros_outputs(self.scenario, self.trajectory, ros))
+            files.extend(ros_outputs(self.scenario, self.trajectory, ros, ros_start))
         return files
 
-    def write(self, folder: str | Path, handshakes: bool = False, ros: str | Path | None = None) -> list[Path]:
+    def write(
+        self, folder: str | Path, handshakes: bool = False, ros: str | Path | None = None, ros_start: float = 0.0
+    ) -> list[Path]:
         """Write :meth:`outputs` atomically: all of them or none."""
-        return commit_all(self.outputs(folder, handshakes, ros))
+        return commit_all(self.outputs(folder, handshakes, ros, ros_start=ros_start))
 
     def to_csv(self, path: str | Path) -> Path:
         """Write the chosen trajectory as ``trajectory.csv`` (atomically)."""

@@ -19,9 +19,16 @@ from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
 from support.cells import scenario_data, solved, toml_text
 
-TOPICS = ("/robot1/joint_trajectory", "/robot2/joint_trajectory")
 #: Robot 1 named in the file, robot 2 left to the default.
 NAMES = {"robot1": ("shoulder", 'elbow "inner"'), "robot2": ("robot2_joint1", "robot2_joint2")}
+#: Each message: its name, its topic, its joint names and the CSV columns it holds; the cell's has all four
+#: joints (one controller keeps the arms in step).
+MESSAGES = (
+    ("robot1", "/robot1/joint_trajectory", NAMES["robot1"], slice(0, 2)),
+    ("robot2", "/robot2/joint_trajectory", NAMES["robot2"], slice(2, 4)),
+    ("cell", "/cell/joint_trajectory", (*NAMES["robot1"], *NAMES["robot2"]), slice(0, 4)),
+)
+TOPICS = tuple(topic for _, topic, _, _ in MESSAGES)
 
 
 @pytest.fixture(scope="module")
@@ -52,11 +59,11 @@ def _seconds(sec: int, nanosec: int) -> float:
     return sec + nanosec * 1e-9
 
 
-def _check_points(csv, k: int, times, positions, velocities, accelerations) -> None:
-    """The points of robot ``k`` against the CSV: times to 1 ns, the rest to 1e-9."""
+def _check_points(csv, joints: slice, times, positions, velocities, accelerations) -> None:
+    """The points of the CSV's ``joints`` columns: times to 1 ns, the rest to 1e-9."""
     assert np.max(np.abs(np.asarray(times) - csv.t)) <= 1e-9
     for values, column in ((positions, csv.q), (velocities, csv.qd), (accelerations, csv.qdd)):
-        np.testing.assert_allclose(values, column[:, 2 * k : 2 * k + 2], rtol=0.0, atol=1e-9)
+        np.testing.assert_allclose(values, column[:, joints], rtol=0.0, atol=1e-9)
 
 
 @pytest.mark.slow
@@ -64,15 +71,15 @@ def test_the_bag_holds_one_message_per_arm_with_the_csv_rows(run):
     csv = read_trajectory(run / "trajectory.csv")
     messages = _bag_messages(run / "ros" / "bag")
     assert {topic: len(found) for topic, found in messages.items()} == dict.fromkeys(TOPICS, 1)
-    for k, topic in enumerate(TOPICS):
+    for _, topic, names, joints in MESSAGES:
         (message,) = messages[topic]
-        assert tuple(message.joint_names) == NAMES[f"robot{k + 1}"]
+        assert tuple(message.joint_names) == names
         assert (message.header.stamp.sec, message.header.stamp.nanosec) == (0, 0)
         points = message.points
         assert len(points) == len(csv.t) and all(len(p.effort) == 0 for p in points)
         _check_points(
             csv,
-            k,
+            joints,
             [_seconds(p.time_from_start.sec, p.time_from_start.nanosec) for p in points],
             [p.positions for p in points],
             [p.velocities for p in points],
@@ -83,18 +90,18 @@ def test_the_bag_holds_one_message_per_arm_with_the_csv_rows(run):
 @pytest.mark.slow
 def test_the_yaml_files_are_the_messages_in_their_own_field_names(run):
     csv = read_trajectory(run / "trajectory.csv")
-    for k, robot in enumerate(("robot1", "robot2")):
-        document = yaml.safe_load((run / "ros" / f"{robot}.yaml").read_text())
+    for name, _, names, joints in MESSAGES:
+        document = yaml.safe_load((run / "ros" / f"{name}.yaml").read_text())
         assert set(document) == {"header", "joint_names", "points"}
         assert document["header"] == {"stamp": {"sec": 0, "nanosec": 0}, "frame_id": ""}
-        assert tuple(document["joint_names"]) == NAMES[robot]
+        assert tuple(document["joint_names"]) == names
         points = document["points"]
         assert all(set(p) == {"positions", "velocities", "accelerations", "effort", "time_from_start"} for p in points)
         numbers = [v for p in points for key in ("positions", "velocities", "accelerations") for v in p[key]]
         assert all(type(v) is float for v in numbers)  # no string or int where ROS expects float64
         _check_points(
             csv,
-            k,
+            joints,
             [_seconds(**p["time_from_start"]) for p in points],
             *([p[key] for p in points] for key in ("positions", "velocities", "accelerations")),
         )
@@ -145,7 +152,7 @@ def test_a_rerun_replaces_the_bag_whole(tmp_path):
     (tmp_path / "bag" / "from_an_earlier_run.db3").write_text("stale")
     result.write(tmp_path, ros=tmp_path)
     assert sorted(p.name for p in (tmp_path / "bag").iterdir()) == ["bag.mcap", "metadata.yaml"]
-    assert sum(len(found) for found in _bag_messages(tmp_path / "bag").values()) == 2
+    assert sum(len(found) for found in _bag_messages(tmp_path / "bag").values()) == len(TOPICS)
     assert not [p for p in tmp_path.rglob(".*")]
 
 
@@ -226,3 +233,19 @@ def test_an_invalid_joint_names_is_exit_2_with_one_sentence(tmp_path, capsys, na
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "robot2: key 'joint_names' must be two distinct non-empty names" in err
     assert not (tmp_path / "out").exists() and not (tmp_path / "ros").exists()
+
+
+def test_a_start_time_stamps_every_message_alike():
+    """--ros-start: one header.stamp for every message, so separately fed controllers start together."""
+    result = solved("transit_b")
+    messages = ros.joint_trajectories(result.scenario, result.trajectory, start=1_700_000_000.25)
+    assert [m.name for m in messages] == ["robot1", "robot2", "cell"]
+    assert {m.stamp_sec_nanosec() for m in messages} == {(1_700_000_000, 250_000_000)}
+    assert all(np.array_equal(m.time_from_start, messages[0].time_from_start) for m in messages)
+
+
+@pytest.mark.parametrize("value", ["-1", "nan", "1e300", "soon"])
+def test_a_start_time_out_of_range_is_one_sentence(value, capsys):
+    with pytest.raises(SystemExit) as exit_:
+        main(["solve", "--out", "x", "--ros", "r", "--ros-start", value])
+    assert exit_.value.code == 2 and "--ros-start must be seconds from 0 to 2147483647" in capsys.readouterr().err
