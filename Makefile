@@ -27,12 +27,13 @@ $(TEST_STAMP): pyproject.toml | $(BIN)/python
 demo: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/coordchart solve --out $(OUT)
 
+# Two workers that take tests from each other as they run out (the slow ones are a few long notebooks and cells).
 test: lint docs
-	MPLBACKEND=Agg $(BIN)/python -m pytest -q
+	MPLBACKEND=Agg $(BIN)/python -m pytest -q -n 2 --dist worksteal
 
 # The edit loop: everything but the tests marked slow (whole-suite solves, notebooks, examples).
 test-fast: $(TEST_STAMP)
-	MPLBACKEND=Agg $(BIN)/python -m pytest -q -m "not slow"
+	MPLBACKEND=Agg $(BIN)/python -m pytest -q -n 2 --dist worksteal -m "not slow"
 
 lint: $(TEST_STAMP)
 	$(BIN)/ruff check $(SOURCES)

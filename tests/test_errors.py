@@ -27,7 +27,15 @@ def _swallowing_solver() -> str:
     return "Solve_Succeeded"
 
 
-def test_a_ctrl_c_the_solver_swallowed_is_raised_once_it_returns():
+@pytest.fixture
+def python_ctrl_c(monkeypatch):
+    """Python's own SIGINT handler, whatever the test runner's worker set (a parallel worker may ignore SIGINT)."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, previous)
+
+
+def test_a_ctrl_c_the_solver_swallowed_is_raised_once_it_returns(python_ctrl_c):
     with recording_interrupts():
         assert _swallowing_solver() == "NonIpopt_Exception_Thrown"
         with pytest.raises(KeyboardInterrupt):
@@ -36,7 +44,7 @@ def test_a_ctrl_c_the_solver_swallowed_is_raised_once_it_returns():
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
 
 
-def test_a_ctrl_c_during_ipopt_ends_the_solve(monkeypatch):
+def test_a_ctrl_c_during_ipopt_ends_the_solve(monkeypatch, python_ctrl_c):
     """SIGINT sent while IPOPT iterates: solve() raises KeyboardInterrupt instead of carrying on."""
     from coordchart.schedule import solve
 
