@@ -31,6 +31,7 @@ _EXPORTS = {
     "ScenarioWarning": "coordchart.errors",
     "NoCoordinationError": "coordchart.errors",
     "PlanningError": "coordchart.errors",
+    "OutputError": "coordchart.errors",
     "solve": "coordchart.schedule.pipeline.solve",
     "Result": "coordchart.schedule.report.result",
 }
@@ -38,6 +39,7 @@ _EXPORTS = {
 __all__ = [
     "CoordChartError",
     "NoCoordinationError",
+    "OutputError",
     "PlanningError",
     "Result",
     "Scenario",
@@ -55,7 +57,14 @@ if TYPE_CHECKING:
     __version__: str
 
     from .chart.scenario import Scenario, bundled_scenario_path, bundled_scenarios, load_scenario, parse_scenario
-    from .errors import CoordChartError, NoCoordinationError, PlanningError, ScenarioError, ScenarioWarning
+    from .errors import (
+        CoordChartError,
+        NoCoordinationError,
+        OutputError,
+        PlanningError,
+        ScenarioError,
+        ScenarioWarning,
+    )
     from .schedule.pipeline.solve import solve
     from .schedule.report.result import Result
 
