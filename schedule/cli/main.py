@@ -15,6 +15,7 @@ import time
 import warnings
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
+from functools import partial
 from pathlib import Path
 from typing import Any, NoReturn
 
@@ -41,7 +42,14 @@ EXIT_CODES = (
     "4 (replay) the replayed run collides; 130 interrupted (Ctrl-C)"
 )
 #: Outputs ``solve`` writes only when asked; those a run does not write are removed with its commit.
-OPTIONAL_OUTPUTS = ("chart.png", "joints.png", "animation.gif", "handshakes.json", "trajectory_smooth.csv")
+OPTIONAL_OUTPUTS = (
+    "chart.png",
+    "joints.png",
+    "joints_smooth.png",
+    "animation.gif",
+    "handshakes.json",
+    "trajectory_smooth.csv",
+)
 
 
 class _Version(argparse.Action):
@@ -212,7 +220,7 @@ def _targets(args: argparse.Namespace) -> list[tuple[Path, bool]]:
     else:
         names = ["trajectory.csv", "summary.json", *([] if args.no_figures else ["chart.png", "joints.png"])]
         names += ["animation.gif"] * args.animate + ["handshakes.json"] * (args.handshakes or args.handshake_plan)
-        names += ["trajectory_smooth.csv"] * args.smooth
+        names += ["trajectory_smooth.csv"] * args.smooth + ["joints_smooth.png"] * (args.smooth and not args.no_figures)
     targets = [(args.out / name, False) for name in names]
     if getattr(args, "ros", None) is not None:
         targets += [(args.ros / f"{name}.yaml", False) for name in ("robot1", "robot2", "cell")]
@@ -378,6 +386,9 @@ def _solve(scenario: Scenario, args: argparse.Namespace) -> int:
     if not args.no_figures:
         files.append((args.out / "chart.png", figure_writer(result.plot_chart, size=(9.5, 6))))
         files.append((args.out / "joints.png", figure_writer(result.plot_joints, shape=(3, 2), size=(11, 8.5))))
+        if args.smooth:
+            smooth = partial(result.plot_joints, smooth=True)
+            files.append((args.out / "joints_smooth.png", figure_writer(smooth, shape=(3, 2), size=(11, 8.5))))
     if args.animate:
         from ..report.animation import animation_writer, frame_count
 

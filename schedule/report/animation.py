@@ -117,10 +117,12 @@ def _draw_moving(result: Result, axes, share: float) -> list:
     s1, s2 = trajectory.s[k]
     before = len(ax_arms.lines), len(ax_arms.patches)
     draw_arms(result.scenario, s1, s2, ax_arms)
-    # The method names the schedule once, in the title; the chart's key just says "schedule".
+    # The method names the schedule once, in the figure's title, which starts at the figure's left edge (centred
+    # over the arms it ran past it); the chart's key just says "schedule".
     title = f"t = {trajectory.t[k]:.3f} s of {result.duration:.3f} s: {result.method}"
-    ax_arms.set_title(wrapped(title, 2 * LABEL_WIDTH), fontsize=9)
-    cursor = ax_chart.plot([s1], [s2], "o", color="tab:red", ms=9, zorder=6)
+    ax_arms.figure.suptitle(wrapped(title, 3 * LABEL_WIDTH), x=0.01, ha="left", fontsize=9)
+    # Above the start and goal markers and past the frame as they are, so that it shows at both ends too.
+    cursor = ax_chart.plot([s1], [s2], "o", color="tab:red", mec="white", mew=1.0, ms=9, zorder=7, clip_on=False)
     return [*ax_arms.lines[before[0] :], *ax_arms.patches[before[1] :], *cursor]
 
 

@@ -315,23 +315,32 @@ class Result:
         ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
         return ax
 
-    def plot_joints(self, axes: np.ndarray | None = None) -> np.ndarray:
+    def plot_joints(self, axes: np.ndarray | None = None, smooth: bool = False) -> np.ndarray:
         """Joint positions, velocities and accelerations of both arms against their limits.
 
         Parameters
         ----------
         axes : ndarray of Axes, shape (3, 2), optional
             Rows position, velocity, acceleration; columns robot 1, robot 2.
+        smooth : bool
+            Draw the jerk-limited motion (``trajectory_smooth.csv``) rather than the returned schedule.
 
         Returns
         -------
         ndarray of Axes, shape (3, 2)
+
+        Raises
+        ------
+        ValueError
+            ``smooth`` without a jerk-limited schedule (solve with ``smooth=True``).
         """
+        if smooth and self.jerk is None:
+            raise ValueError("no jerk-limited schedule to draw: solve with smooth=True")
         if axes is None:
             import matplotlib.pyplot as plt
 
             _, axes = plt.subplots(3, 2, figsize=(11, 8.5), sharex=True)
-        trajectory = self.trajectory
+        trajectory = self.jerk.candidate.trajectory if smooth and self.jerk is not None else self.trajectory
         for i, arm in enumerate(self.scenario.arms):
             rows = (
                 ("position", trajectory.q, arm.joint_limits, "rad"),

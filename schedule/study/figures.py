@@ -121,17 +121,24 @@ def draw_line(result: StudyResult, x: Dimension, ax: Axes) -> Axes:
     baseline = "best baseline" + (f" ({methods.pop()})" if len(methods) == 1 else "")
     # The best baseline often equals coordchart's duration: dashed with hollow markers on top of a thick solid
     # line, so both stay visible where they coincide.
+    # The axis spans the schedule, the baseline and the chart bound: max(T1*, T2*) often lies far below them,
+    # and an axis down to it would draw the three as one line.
+    shown = [r[c] for r in rows for c in ("duration", "best_baseline", "chart_lower_bound") if r[c] is not None]
+    low, high = (min(shown), max(shown)) if shown else (0.0, 1.0)
+    pad = 0.08 * (high - low) or 0.01 * max(abs(high), 1.0)
+    below = all(r["lower_bound"] is None or r["lower_bound"] < low - pad for r in rows)
     series = (
         ("duration", "coordchart", "o-", "tab:red", {"lw": 3.0, "ms": 5, "zorder": 2}),
         ("best_baseline", baseline, "s--", "tab:blue", {"lw": 1.2, "ms": 9, "mfc": "none", "mew": 1.5, "zorder": 3}),
         ("chart_lower_bound", "chart lower bound", "^:", "tab:green", {"ms": 5}),
-        ("lower_bound", "max(T1*, T2*)", "v:", "tab:grey", {"ms": 4}),
+        ("lower_bound", "max(T1*, T2*)" + (" (below the axis)" if below else ""), "v:", "tab:grey", {"ms": 4}),
     )
     for column, label, style, colour, look in series:
         ys = [np.nan if r[column] is None else r[column] for r in rows]
         ax.plot(xs, ys, style, color=colour, label=label, **look)
-    bottom = min((r["lower_bound"] for r in rows), default=0.0)
-    _mark_failures(result, lambda r: (x.value(r), bottom), ax)
+    ax.set_ylim(low - pad, high + pad)
+    # Cases with no duration are marked along the bottom of the axis, at their x.
+    _mark_failures(result, lambda r: (x.value(r), low - 0.5 * pad), ax)
     ax.set_xlabel(x.label)
     ax.set_ylabel("duration (s)")
     ax.set_title(f"{result.study.scenario_path.stem}: cycle time against {x.label.split(' (')[0]}")

@@ -56,3 +56,26 @@ def test_a_chart_saved_with_default_settings_keeps_its_legend_whole():
     figure.canvas.draw()
     legend = ax.get_legend().get_window_extent()
     assert figure.bbox.x0 <= legend.x0 and legend.x1 <= figure.bbox.x1 and legend.y0 >= figure.bbox.y0
+
+
+def test_the_smoothed_joint_profiles_are_asked_for_by_name():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    result = solved("transit_b")
+    with pytest.raises(ValueError, match="no jerk-limited schedule to draw"):
+        result.plot_joints(smooth=True)
+
+
+@pytest.mark.slow
+def test_the_smoothed_joint_profiles_draw_the_jerk_limited_motion():
+    import matplotlib
+    import numpy as np
+    from coordchart.schedule import solve
+    from support.cells import scenario
+
+    matplotlib.use("Agg")
+    result = solve(scenario("transit_b"), smooth=True)
+    drawn = result.plot_joints(smooth=True)[2, 0].lines[0].get_ydata()  # robot 1 joint 1 acceleration
+    assert np.array_equal(drawn, result.jerk.candidate.trajectory.qdd[:, 0])
+    assert not np.array_equal(result.plot_joints()[2, 0].lines[0].get_ydata(), drawn)

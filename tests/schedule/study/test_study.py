@@ -225,7 +225,17 @@ def test_a_stopped_run_resumes_with_only_the_missing_cases(tmp_path, how):
     out = tmp_path / "out"
     command = [sys.executable, "-m", "coordchart", "study", str(study), "--out", str(out), "--workers", "1"]
     env = {**os.environ, "MPLBACKEND": "Agg", "PYTHONPATH": str(ROOT)}
-    run = subprocess.Popen(command, cwd=ROOT, env=env, start_new_session=True, stderr=subprocess.PIPE, text=True)
+    # SIGINT as a terminal has it: a parallel test worker may ignore it, and an ignored signal stays ignored in
+    # the processes it starts.
+    run = subprocess.Popen(
+        command,
+        cwd=ROOT,
+        env=env,
+        start_new_session=True,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
     try:
         deadline = time.monotonic() + 120
         while len(list((out / "cases").glob("*.json"))) < 2 and run.poll() is None and time.monotonic() < deadline:
