@@ -223,8 +223,9 @@ def _targets(args: argparse.Namespace) -> list[tuple[Path, bool]]:
         names += ["trajectory_smooth.csv"] * args.smooth + ["joints_smooth.png"] * (args.smooth and not args.no_figures)
     targets = [(args.out / name, False) for name in names]
     if getattr(args, "ros", None) is not None:
-        targets += [(args.ros / f"{name}.yaml", False) for name in ("robot1", "robot2", "cell")]
-        targets.append((args.ros / "bag", True))
+        from ..io.ros import ros_targets
+
+        targets += ros_targets(args.ros)
     return targets
 
 

@@ -162,6 +162,13 @@ def ros_outputs(scenario: Scenario, trajectory: Trajectory, folder: str | Path, 
     return files
 
 
+def ros_targets(folder: str | Path) -> list[tuple[Path, bool]]:
+    """What :func:`ros_outputs` writes in ``folder``, known before there is a trajectory: each path and whether
+    it is a folder (for :func:`~.files.check_targets`)."""
+    folder = Path(folder)
+    return [(folder / f"{name}.yaml", False) for name in (*ROBOTS, CELL)] + [(folder / BAG_NAME, True)]
+
+
 def yaml_writer(message: JointTrajectory) -> Writer:
     """A writer of the message as YAML in the message's field names; floats lossless (shortest ``repr``).
 

@@ -249,3 +249,12 @@ def test_a_start_time_out_of_range_is_one_sentence(value, capsys):
     with pytest.raises(SystemExit) as exit_:
         main(["solve", "--out", "x", "--ros", "r", "--ros-start", value])
     assert exit_.value.code == 2 and "--ros-start must be seconds from 0 to 2147483647" in capsys.readouterr().err
+
+
+def test_the_targets_checked_before_planning_are_the_files_the_export_writes(tmp_path):
+    result = solved("transit_b")
+    written = {
+        (path, isinstance(write, ros.FolderWriter))
+        for path, write in ros.ros_outputs(result.scenario, result.trajectory, tmp_path)
+    }
+    assert written == set(ros.ros_targets(tmp_path))
