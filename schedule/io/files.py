@@ -214,13 +214,20 @@ def _umask() -> int:
 
 
 def trajectory_writer(trajectory: Trajectory) -> Writer:
-    """A writer of ``trajectory.csv``: the contract's columns, 17 significant digits (lossless doubles)."""
+    """A writer of ``trajectory.csv``: the contract's columns, every number lossless.
+
+    Times are written as the shortest decimal that reads back as the same double (the last
+    one as summary.json's ``duration``), the other columns with 17 significant digits.
+    """
     # Adding 0.0 turns -0.0 into 0.0, so a controller reading "at rest" sees plain zeros.
-    table = np.column_stack([trajectory.t, trajectory.s, trajectory.q, trajectory.qd, trajectory.qdd]) + 0.0
+    table = np.column_stack([trajectory.s, trajectory.q, trajectory.qd, trajectory.qdd]) + 0.0
+    row_format = ",".join(["%.17g"] * table.shape[1])
 
     def write(handle: IO[str]) -> None:
         handle.write(CSV_COLUMNS + "\n")
-        np.savetxt(handle, table, delimiter=",", fmt="%.17g")
+        handle.writelines(
+            f"{t!r},{row_format % tuple(row)}\n" for t, row in zip(trajectory.t.tolist(), table.tolist(), strict=True)
+        )
 
     return text_writer(write)
 

@@ -60,14 +60,17 @@ def sample(scenario: Scenario, motion: Motion, dt: float) -> tuple[Trajectory, M
         The samples and the (slightly slowed) motion they were taken from.
     """
     steps = max(int(np.ceil(motion.duration / dt - 1e-9)), 1)
-    motion = motion.scaled(steps * dt / motion.duration)
-    t: FloatArray = np.arange(steps + 1, dtype=float) * dt
-    t[-1] = motion.duration  # equal up to rounding; exact so the arms are exactly at rest in the last row
+    # Times are the floats nearest to the decimals k * dt (to 1e-12 s), so the last one reads as the
+    # duration summary.json reports, not as the product's round-off next to it.
+    t: FloatArray = np.round(np.arange(steps + 1, dtype=float) * dt, TIME_DECIMALS)
+    motion = motion.scaled(float(t[-1]) / motion.duration)
     s, sd, sdd = motion.progress(t)
     s[0], s[-1] = 0.0, 1.0
     return Trajectory(t, s, *joint_motion(scenario, s, sd, sdd)), motion
 
 
+#: Decimal places of the sample times, s (far below any controller's clock, above float noise).
+TIME_DECIMALS = 12
 #: Sample steps of the exported trajectory allowed, s.
 DT_RANGE = (1e-4, 0.05)
 #: Most rows an exported trajectory may have.

@@ -167,11 +167,15 @@ class Result:
         return timing_margin(self.scenario, self.chart, self.best.motion)
 
     def summary(self) -> dict[str, Any]:
-        """The ``summary.json`` object; durations rounded to 1e-9 s (a ``jerk`` block only with a jerk plan)."""
+        """The ``summary.json`` object (a ``jerk`` block only with a jerk plan).
+
+        ``duration`` is the exported trajectory's last time, exactly; the other durations are
+        rounded to 1e-9 s (their float noise is not information).
+        """
         summary = {
             "coordchart_version": coordchart_version(),
             "schema_version": SCHEMA_VERSION,
-            "duration": _rounded(self.duration),
+            "duration": self.duration,
             "lower_bound": _rounded(self.arms_alone_bound),
             "chart_lower_bound": _rounded(self.chart_lower_bound),
             "optimality_gap": round(self.optimality_gap, 9),
