@@ -64,7 +64,8 @@ def sample(scenario: Scenario, motion: Motion, dt: float) -> tuple[Trajectory, M
     # duration summary.json reports, not as the product's round-off next to it.
     t: FloatArray = np.round(np.arange(steps + 1, dtype=float) * dt, TIME_DECIMALS)
     motion = motion.scaled(float(t[-1]) / motion.duration)
-    s, sd, sdd = motion.progress(t)
+    # The scaled duration may be an ulp off t[-1]: the last row is taken at the motion's own end, at rest.
+    s, sd, sdd = motion.progress(np.append(t[:-1], motion.duration))
     s[0], s[-1] = 0.0, 1.0
     return Trajectory(t, s, *joint_motion(scenario, s, sd, sdd)), motion
 
