@@ -34,9 +34,9 @@ from .passes import (
     MIN_SEGMENTS,
     NO_JOINTS,
     PathFunction,
+    _checked_samples,
     _excess,
     _grid_velocity_cap,
-    _halved_samples,
     _inner_rows,
     _Level,
     _maximal_profile,
@@ -197,7 +197,7 @@ def time_optimal_law(
         duration = _duration(grid, x)
         if abs(previous - duration) <= convergence * duration or segments >= MAX_DENSITY * max(b - a, 1.0):
             level = _Level(stage, x, controllable)
-            law = feasible_law(grid, *_halved_samples(evaluate, grid, dq, ddq), vlim, alim, level=level)
+            law = feasible_law(grid, *_checked_samples(evaluate, grid, dq, ddq), vlim, alim, level=level)
             return TimeLaw.from_grid(grid, np.sqrt(law))
         previous, segments, coarse = duration, 2 * segments, (grid, controllable, x)
 

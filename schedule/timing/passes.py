@@ -63,9 +63,13 @@ CONVERGENCE = 1e-4
 MAX_DENSITY = 32768
 #: Interior points per segment of the samples of each grid level: the midpoint.
 LEVEL_POINTS = 1
-#: Interior points per segment of the dense check between grid points: the level's samples and the
-#: points halfway between them (:func:`_halved_samples`).
+#: Interior points per segment of the lower bounds' samples: the level's samples and the points halfway
+#: between them (:func:`_halved_samples`).
 CHECK_POINTS = 2 * LEVEL_POINTS + 1
+#: Halvings of the level's samples in the dense check of a law (7 interior points per segment): a law
+#: that rides a velocity and an acceleration limit at once bends between the quarter points by more
+#: than the rows' margin.
+CHECK_HALVINGS = 2
 #: Share of each limit the rows use.
 LIMIT_TARGET = 1.0 - 1e-5
 #: Share of each limit the dense check accepts, between the rows' share and 1: round-off at the rows
@@ -447,6 +451,15 @@ def _halved_samples(
     return samples[0], samples[1]
 
 
+def _checked_samples(
+    evaluate: PathFunction, grid: FloatArray, dq: FloatArray, ddq: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """The dense check's samples: a level's (:func:`_segment_samples`) halved :data:`CHECK_HALVINGS` times."""
+    for _ in range(CHECK_HALVINGS):
+        dq, ddq = _halved_samples(evaluate, grid, dq, ddq)
+    return dq, ddq
+
+
 def _sample_offsets(grid: FloatArray, count: int) -> FloatArray:
     """``s - s_k`` of the ``count`` samples per segment of :func:`_segment_samples`, shape (N, count)."""
     return np.diff(grid)[:, None] * np.linspace(0.0, 1.0, count)[None, :]
@@ -460,12 +473,16 @@ def _inner_rows(
     alim: FloatArray,
     shrink: FloatArray | float = LIMIT_TARGET,
 ) -> _Rows:
-    """The feasible rows: acceleration at the start, middle and end of each segment; velocity over each segment.
+    """The feasible rows: acceleration at the start, middle and end of each segment; velocity at the grid points.
 
     With ``x = x_k + 2 u (s - s_k)`` on segment ``k``, ``qdd_j(s) = (q_j'(s) + 2 (s - s_k) q_j''(s)) u +
-    q_j''(s) x_k`` is linear in ``(u, x_k)`` at every ``s``. ``x_k`` is capped by the least velocity cap
-    over both segments that meet at grid point ``k``, so the linear ``x`` between grid points stays
-    under the cap at every sample. ``shrink`` (scalar or shape (N,)) scales segment ``k``'s limits.
+    q_j''(s) x_k`` is linear in ``(u, x_k)`` at every ``s``. ``x_k`` is capped by the velocity limit at
+    grid point ``k`` itself, so the law rides a velocity limit as closely as an acceleration limit; where
+    the linear ``x`` rises above the cap between grid points (by the cap's curvature, a second-order
+    amount), the dense check tightens that segment (:func:`~coordchart.schedule.timing.laws.feasible_law`).
+    A cap taken as the least over whole segments would lag the limit by a segment, and the law would
+    drop onto it in one short brake: a needle in the joint accelerations. ``shrink`` (scalar or
+    shape (N,)) scales segment ``k``'s limits.
     """
     count = dq.shape[1]
     offsets = _sample_offsets(grid, count)
@@ -488,7 +505,7 @@ def _inner_rows(
 
 
 def _grid_velocity_cap(dq: FloatArray, vlim: FloatArray, share: FloatArray) -> FloatArray:
-    """The feasible rows' ``x_max``: the least velocity cap at the samples of both segments at each grid point.
+    """The feasible rows' ``x_max``: the velocity cap at each grid point, seen from both segments that meet there.
 
     Parameters
     ----------
@@ -501,8 +518,9 @@ def _grid_velocity_cap(dq: FloatArray, vlim: FloatArray, share: FloatArray) -> F
     -------
     ndarray, shape (N + 1,)
     """
-    segment_cap = _least(_velocity_cap(dq, share[:, None, None] * vlim))
-    return np.minimum(np.append(segment_cap, np.inf), np.insert(segment_cap, 0, np.inf))
+    limits = share[:, None] * vlim
+    starts, ends = _velocity_cap(dq[:, 0], limits), _velocity_cap(dq[:, -1], limits)
+    return np.minimum(np.append(starts, np.inf), np.insert(ends, 0, np.inf))
 
 
 def _velocity_cap(dq: FloatArray, vlim: FloatArray) -> FloatArray:
@@ -542,10 +560,9 @@ class _Level:
         """The profile of :func:`feasible_law`'s first round on the level's grid, ``x`` and controllable.
 
         Its rows pick the same start, middle and end of every segment, so they
-        are the level's but for ``x_max`` (shape (N + 1,)), which also sees the
-        velocity at the quarter points: only the passes run again, from the
-        level's profile. (They run even where no cap moved, so that the law is
-        the passes' to the bit: the search downstream takes discrete decisions
-        on the laws' durations.)
+        are the level's, with ``x_max`` (shape (N + 1,)): only the passes run
+        again, from the level's profile. (They run even where no cap moved, so
+        that the law is the passes' to the bit: the search downstream takes
+        discrete decisions on the laws' durations.)
         """
         return _stage_profile(self.stage.capped(x_max), (self.controllable, self.x))

@@ -36,7 +36,7 @@ from .site_rows import Site, SiteRows
 INTERVALS = 48
 #: Where in each time interval (share of its length) limits and clearance are imposed. The ends are
 #: taken just inside, so that at a knot on a path joint each side sees its own curvature.
-CHECK_SHARES = (1e-3, 1.0 / 3.0, 2.0 / 3.0, 1.0 - 1e-3)
+CHECK_SHARES = (1e-3, 0.25, 0.5, 0.75, 1.0 - 1e-3)
 #: Shortest interval of the fitted mesh, share of the mean (events closer than this share a knot).
 SHORTEST_INTERVAL = 0.25
 #: Weight of the acceleration jumps at knots (keeps the exported accelerations from chattering; negligible

@@ -150,11 +150,17 @@ def test_time_domain_derivatives_are_casadis_ad_of_its_rows(name):
         assert np.allclose(assembled, hessian, rtol=1e-8, atol=1e-9 * np.abs(hessian).max())
 
 
+#: Largest error of the NLP's linear derivative tables, share of the largest value.
+TABLE_ERROR = 5e-3
+
+
 @pytest.mark.parametrize("name", ["corridor", "swap_c"])
 def test_time_domain_limit_rows_are_the_joint_kinematics(name):
     """The time-domain NLP's limit rows against the exact joint path (``JointPath.evaluate``) on a law written
     by hand: both arms at ``s = tau^2``, so ``ds/dtau = 2 tau`` and ``d2s/dtau2 = 2`` at every check point,
-    and each row plus ``T`` (or ``T^2``) is a joint's speed (or acceleration) over its limit."""
+    and each row plus ``T`` (or ``T^2``) is a joint's speed (or acceleration) over its limit, to the error of
+    the NLP's derivative tables (linear between exact samples: under 0.5 % of the largest value where the path
+    bends fastest)."""
     from coordchart.schedule.planning.nlp.time_domain import _TD_ARM_ROWS, _TD_ROWS, CHECK_SHARES, TimeDomainNlp
 
     result = solved(name)
@@ -174,10 +180,10 @@ def test_time_domain_limit_rows_are_the_joint_kinematics(name):
             accel = (ddq * (2 * tau)[:, None] ** 2 + 2 * dq) / np.asarray(arm.acceleration_limit)
             block = rows[_TD_ARM_ROWS * i : _TD_ARM_ROWS * (i + 1), k].T  # accel +, accel -, speed +, speed -
             scale = np.abs(accel).max()
-            assert np.allclose(block[:, 0:2] + total**2, accel, atol=2e-3 * scale)
-            assert np.allclose(block[:, 2:4] + total**2, -accel, atol=2e-3 * scale)
-            assert np.allclose(block[:, 4:6] + total, speed, atol=2e-3 * np.abs(speed).max())
-            assert np.allclose(block[:, 6:8] + total, -speed, atol=2e-3 * np.abs(speed).max())
+            assert np.allclose(block[:, 0:2] + total**2, accel, atol=TABLE_ERROR * scale)
+            assert np.allclose(block[:, 2:4] + total**2, -accel, atol=TABLE_ERROR * scale)
+            assert np.allclose(block[:, 4:6] + total, speed, atol=TABLE_ERROR * np.abs(speed).max())
+            assert np.allclose(block[:, 6:8] + total, -speed, atol=TABLE_ERROR * np.abs(speed).max())
 
 
 def test_time_domain_curve_stays_off_the_exhaustively_sampled_chart():
