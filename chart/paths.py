@@ -45,16 +45,13 @@ class Piece:
     def evaluate(self, u: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
         """Point, unit tangent and curvature vector at arc lengths ``u``, each shape (n, 2)."""
         u = np.asarray(u, dtype=float)
-        heading = self.direction + self.curvature * u
-        cos, sin = np.cos(heading), np.sin(heading)
-        tangent = np.stack([cos, sin], axis=-1)
-        normal = np.stack([-sin, cos], axis=-1)
-        if self.curvature == 0.0:
-            offset = u[:, None] * tangent
-        else:
-            k = self.curvature
-            offset = np.stack([sin - np.sin(self.direction), np.cos(self.direction) - cos], axis=-1) / k
-        return np.asarray(self.start) + offset, tangent, self.curvature * normal
+        count = u.shape
+        return _on_pieces(
+            np.broadcast_to(self.start, (*count, 2)),
+            np.full(count, self.direction),
+            np.full(count, self.curvature),
+            u,
+        )
 
     def radius_range(self, centre: FloatArray) -> tuple[float, float]:
         """Exact least and greatest distance from ``centre`` to this piece."""
@@ -89,6 +86,33 @@ class Piece:
         return bool(swept <= abs(self.curvature) * self.length + 1e-12)
 
 
+def _on_pieces(
+    start: FloatArray, direction: FloatArray, curvature: FloatArray, u: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Point, unit tangent and curvature vector at arc length ``u`` along pieces of constant curvature.
+
+    Parameters
+    ----------
+    start : ndarray, shape (n, 2)
+        Each sample's piece start, length unit.
+    direction, curvature, u : ndarray, shape (n,)
+        Its start direction (rad), signed curvature (1/length unit) and the arc length along it.
+
+    Returns
+    -------
+    point, tangent, curvature vector : ndarray, shape (n, 2)
+    """
+    heading = direction + curvature * u
+    cos, sin = np.cos(heading), np.sin(heading)
+    tangent = np.stack([cos, sin], axis=-1)
+    normal = np.stack([-sin, cos], axis=-1)
+    straight = curvature == 0.0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        turned = np.stack([sin - np.sin(direction), np.cos(direction) - cos], axis=-1) / curvature[..., None]
+    offset = np.where(straight[..., None], u[..., None] * tangent, turned)
+    return start + offset, tangent, curvature[..., None] * normal
+
+
 @dataclass(frozen=True)
 class CartesianPath:
     """A designated path: a chain of pieces, parametrized by normalized arc length.
@@ -107,10 +131,18 @@ class CartesianPath:
     corners: tuple[float, ...] = ()
     kind: str = "line"
     _breaks: FloatArray = field(init=False, repr=False, compare=False)
+    _table: tuple[FloatArray, FloatArray, FloatArray] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         lengths = np.array([piece.length for piece in self.pieces])
         object.__setattr__(self, "_breaks", np.concatenate([[0.0], np.cumsum(lengths)]))
+        # The pieces as arrays, so that a path of thousands of pieces evaluates in one vectorized step.
+        table = (
+            np.array([piece.start for piece in self.pieces], dtype=float),
+            np.array([piece.direction for piece in self.pieces], dtype=float),
+            np.array([piece.curvature for piece in self.pieces], dtype=float),
+        )
+        object.__setattr__(self, "_table", table)
 
     @property
     def length(self) -> float:
@@ -138,16 +170,9 @@ class CartesianPath:
         s = np.clip(np.atleast_1d(np.asarray(s, dtype=float)), 0.0, 1.0)
         arc = s * self.length
         index = np.clip(np.searchsorted(self._breaks, arc, side="right") - 1, 0, len(self.pieces) - 1)
-        p = np.empty((s.size, 2))
-        dp = np.empty((s.size, 2))
-        ddp = np.empty((s.size, 2))
-        # Sorted parameters (the planner's grids) give each piece one stretch: slices copy much faster than masks.
-        ascending = bool(np.all(index[1:] >= index[:-1]))
-        for k in np.flatnonzero(np.bincount(index, minlength=len(self.pieces))):
-            at = slice(*np.searchsorted(index, [k, k + 1])) if ascending else index == k
-            pk, tk, nk = self.pieces[k].evaluate(arc[at] - self._breaks[k])
-            p[at], dp[at], ddp[at] = pk, tk * self.length, nk * self.length**2
-        return p, dp, ddp
+        starts, directions, curvatures = self._table
+        p, tangent, normal = _on_pieces(starts[index], directions[index], curvatures[index], arc - self._breaks[index])
+        return p, tangent * self.length, normal * self.length**2
 
     def points(self, s: FloatArray) -> FloatArray:
         """Positions at ``s``, shape (n, 2)."""

@@ -73,6 +73,9 @@ MAX_FILE_BYTES = 2**20
 MAX_LENGTH = 1e6
 #: Largest magnitude of a heading, rad: larger ones make every angle lose its precision.
 MAX_HEADING = 1e3
+#: Most sharp corners (a polyline with ``blend = 0``) on one path. The arm rests at each, and each is
+#: a time law of its own; a CAD path of thousands of points wants a blend radius instead.
+MAX_SHARP_CORNERS = 200
 #: Longest text of a value quoted in a message; longer ones are cut.
 SHOWN_CHARACTERS = 60
 
@@ -295,7 +298,13 @@ def _path(table: Mapping[str, Any], robot: str) -> CartesianPath:
             )
         points = _points(spec, "points", robot, minimum=2, prefix="path.")
         blend = _number(spec, "blend", robot, default=0.0, minimum=0.0, prefix="path.", bound=MAX_LENGTH)
-        return polyline_path(points, blend)
+        path = polyline_path(points, blend)
+        if len(path.corners) > MAX_SHARP_CORNERS:
+            raise ScenarioError(
+                f"{where}.points' has {len(path.corners)} sharp corners (blend = 0), more than the "
+                f"{MAX_SHARP_CORNERS} planned: the arm rests at each; give 'path.blend' a radius"
+            )
+        return path
     except ValueError as exc:
         if isinstance(exc, ScenarioError):
             raise

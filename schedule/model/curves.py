@@ -129,18 +129,17 @@ class MonotoneCurve:
         """``sigma`` where ``s_arm`` first reaches each level in ``levels`` (inside (0, 1)), sorted."""
         sigma = np.linspace(0.0, 1.0, 4001)
         s = self.evaluate(sigma)[0][:, arm]
-        spline, found = self._splines[arm], []
-        for level in levels:
-            k = int(np.searchsorted(s, level, side="left"))
-            if 0 < k < len(sigma):
-                lo, hi = sigma[k - 1], sigma[k]
-                for _ in range(50):
-                    # Inside (0, 1) evaluate's s is the spline's value clipped to [0, 1]; an array of one, as
-                    # there, since numpy's scalar and array arithmetic may round differently.
-                    mid = 0.5 * (lo + hi)
-                    lo, hi = (mid, hi) if min(max(float(spline(np.array([mid]))[0]), 0.0), 1.0) < level else (lo, mid)
-                found.append(0.5 * (lo + hi))
-        return np.unique(np.asarray(found, dtype=float))
+        levels = np.asarray(levels, dtype=float)
+        k = np.searchsorted(s, levels, side="left")
+        inside = (k > 0) & (k < len(sigma))
+        levels, lo, hi = levels[inside], sigma[k[inside] - 1], sigma[k[inside]]
+        spline = self._splines[arm]
+        # All levels bisected at once; inside (0, 1) evaluate's s is the spline's value clipped to [0, 1].
+        for _ in range(50):
+            mid = 0.5 * (lo + hi)
+            below = np.clip(spline(mid), 0.0, 1.0) < levels
+            lo, hi = np.where(below, mid, lo), np.where(below, hi, mid)
+        return np.unique(0.5 * (lo + hi))
 
 
 @dataclass(frozen=True)

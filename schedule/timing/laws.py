@@ -116,12 +116,37 @@ def piece_grid(
     grid[[0, -1]] = a, b
     joints, knots = (points[(points > a + 2 * JOINT_GAP) & (points < b - 2 * JOINT_GAP)] for points in (joints, knots))
     # A knot next to a joint would thin the joint away (the later of two close points goes).
-    knots = knots[np.all(np.abs(knots[:, None] - joints[None, :]) > JOINT_GAP, axis=1)]
-    local_step = (b - a) / (segments * JOINT_REFINEMENT)
-    windows = [np.arange(max(a, joint - JOINT_WINDOW), min(b, joint + JOINT_WINDOW), local_step) for joint in joints]
-    jumps = np.concatenate([joints, knots])
-    points = np.unique(np.concatenate([grid, *windows, jumps]))
-    return _thinned(points, 0.5 * JOINT_GAP)
+    knots = knots[_distance_to(knots, joints) > JOINT_GAP]
+    # Regular points next to a joint give way to it, so that thinning keeps the joint itself.
+    regular = np.concatenate([grid, _joint_windows(a, b, segments, joints)])
+    regular = regular[(_distance_to(regular, joints) > JOINT_GAP) | (regular == a) | (regular == b)]
+    return _thinned(np.unique(np.concatenate([regular, joints, knots])), 0.5 * JOINT_GAP)
+
+
+def _joint_windows(a: float, b: float, segments: int, joints: FloatArray) -> FloatArray:
+    """The finer lattice points of ``[a, b]`` within :data:`JOINT_WINDOW` of a joint (sorted ``joints``).
+
+    One lattice serves all windows, so overlapping windows (a path of many
+    short pieces) share their points: the grid grows with the length they
+    cover, not with the number of joints.
+    """
+    if not joints.size:
+        return NO_JOINTS
+    lattice = np.linspace(a, b, segments * JOINT_REFINEMENT + 1)
+    return lattice[_distance_to(lattice, joints) < JOINT_WINDOW]
+
+
+def _distance_to(points: FloatArray, joints: FloatArray) -> FloatArray:
+    """Distance from each of ``points`` to the nearest of ``joints`` (inf if there are none), shape of ``points``.
+
+    By bisection in the sorted joints, so thousands of points and joints cost no more than sorting them.
+    """
+    if not joints.size:
+        return np.full(points.shape, np.inf)
+    joints = np.sort(joints)
+    after = np.searchsorted(joints, points)
+    before, after = joints[np.maximum(after - 1, 0)], joints[np.minimum(after, len(joints) - 1)]
+    return np.minimum(np.abs(points - before), np.abs(points - after))
 
 
 def _thinned(points: FloatArray, gap: float) -> FloatArray:

@@ -21,7 +21,7 @@ from coordchart.chart import (
     parse_scenario,
     polyline_path,
 )
-from coordchart.chart.scenario import MAX_FILE_BYTES, bundled_scenario_path
+from coordchart.chart.scenario import MAX_FILE_BYTES, MAX_SHARP_CORNERS, bundled_scenario_path
 from coordchart.schedule.cli.main import main
 from support.cells import INDEPENDENT_CHECK, ROOT, scenario_data, solved, toml_text
 
@@ -343,6 +343,40 @@ def test_nearly_collinear_points_do_not_bend_a_merged_piece_away_from_them():
     assert path.corners == () and len(path.pieces) < len(points) - 1
     along = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(points, axis=0).T))])
     assert np.abs(path.points(along / along[-1]) - points).max() < 1e-9
+
+
+def arc_polyline(points: int) -> np.ndarray:
+    """``points`` points on robot 1's radius-40 arc over 100 degrees (a CAD export of a curve)."""
+    angle = np.radians(np.linspace(30.0, 130.0, points))
+    return 40.0 * np.column_stack([np.cos(angle), np.sin(angle)])
+
+
+@pytest.mark.slow
+def test_a_blended_polyline_of_10000_points_solves_and_passes_the_independent_check(tmp_path):
+    """Every corner becomes an arc, 19,996 pieces in all: the time laws' grids share one lattice around the
+    piece joints, so they grow with the path's length, not with its number of pieces."""
+    data = scenario_data("transit_a")
+    data["robot1"]["path"] = {"type": "polyline", "points": arc_polyline(10_000).tolist(), "blend": 20.0}
+    path = tmp_path / "cad.toml"
+    path.write_text(toml_text(data))
+    assert len(load_scenario(path).robots[0].path.pieces) == 2 * 10_000 - 3
+    assert main(["solve", str(path), "--out", str(tmp_path / "out"), "--no-figures", "--quiet"]) == 0
+    audit = [sys.executable, str(INDEPENDENT_CHECK), str(path), str(tmp_path / "out")]
+    checked = subprocess.run(audit, capture_output=True, text=True, timeout=GUARD_SECONDS)
+    assert checked.returncode == 0, checked.stdout + checked.stderr
+
+
+def test_a_path_with_more_sharp_corners_than_the_cap_is_refused(tmp_path, capsys):
+    data = scenario_data("transit_a")
+    data["robot1"]["path"] = {"type": "polyline", "points": arc_polyline(MAX_SHARP_CORNERS + 2).tolist()}
+    assert len(parse_scenario(data).robots[0].corners) == MAX_SHARP_CORNERS
+    data["robot1"]["path"]["points"] = arc_polyline(MAX_SHARP_CORNERS + 3).tolist()
+    path = tmp_path / "sharp.toml"
+    path.write_text(toml_text(data))
+    assert main(["check", str(path)]) == 2
+    message = capsys.readouterr().err
+    assert f"robot1: key 'path.points' has {MAX_SHARP_CORNERS + 1} sharp corners" in message
+    assert "'path.blend'" in message and message.count("\n") == 1
 
 
 @pytest.mark.parametrize(

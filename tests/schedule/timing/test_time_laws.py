@@ -13,7 +13,14 @@ from coordchart.schedule.best_known import ARM_OPTIMA, BEST_KNOWN
 from coordchart.schedule.cli.main import main
 from coordchart.schedule.model.timelaw import TimeLaw
 from coordchart.schedule.timing.arms import arm_bound, arm_law
-from coordchart.schedule.timing.passes import _inner_rows, _maximal_profile, _segment_samples
+from coordchart.schedule.timing.laws import piece_grid
+from coordchart.schedule.timing.passes import (
+    JOINT_REFINEMENT,
+    JOINT_WINDOW,
+    _inner_rows,
+    _maximal_profile,
+    _segment_samples,
+)
 from support.cells import FEASIBLE, scenario, solved
 
 #: (scenario, arm): a sharp corner (swap_c robot 1), blended corners, a plain line.
@@ -130,3 +137,19 @@ def test_summary_reports_the_gap_and_the_arm_optima(tmp_path):
     assert summary["optimality_gap"] == pytest.approx(summary["duration"] / summary["chart_lower_bound"] - 1, abs=1e-8)
     assert summary["robot_optimal_durations"] == pytest.approx(list(solved("swap_c").robot_durations), abs=1e-9)
     assert summary["duration"] == round(summary["duration"], 9)
+
+
+@pytest.mark.parametrize("count", [1, 3, 2_000])
+def test_the_grid_around_path_joints_grows_with_the_length_they_cover(count):
+    """Windows of overlapping joints share one finer lattice: each joint is a grid point, the spacing within a
+    window is the lattice's, and thousands of joints add no more than themselves to it."""
+    segments = 256
+    jitter = np.random.default_rng(count).uniform(-0.2, 0.2, count) / count
+    joints = np.linspace(0.05, 0.95, count) + 0.9 * jitter
+    grid = piece_grid(0.0, 1.0, segments, joints)
+    assert len(grid) <= (segments + 1) + (segments * JOINT_REFINEMENT + 1) + count
+    assert np.isin(joints, grid).all()
+    spacing = np.diff(grid)
+    middle = 0.5 * (grid[:-1] + grid[1:])
+    near = np.min(np.abs(middle[:, None] - joints[None, :]), axis=1) < 0.5 * JOINT_WINDOW
+    assert spacing[near].max() <= 1.0 / (segments * JOINT_REFINEMENT) * (1.0 + 1e-9)
