@@ -41,6 +41,10 @@ TOUCH_CELL = 2.0**-12
 BATCH = 2**15
 
 
+#: A chart interval as ``(s1, lo, hi)``.
+Entry = tuple[float, float, float]
+
+
 @dataclass(frozen=True)
 class CoordinationChart:
     """Collision intervals of ``s2`` for each sampled ``s1``.
@@ -168,25 +172,60 @@ class CoordinationChart:
         -------
         list of ndarray, shape (m, 2)
         """
-        chains: list[list[tuple[float, float, float]]] = []
-        previous: list[tuple[int, float, float]] = []
+        return [_outline(np.asarray(chain)) for chain, _, _ in self._chains()]
+
+    def regions(self) -> list[FloatArray]:
+        """Closed polygons ``(s1, s2)`` whose union is the drawn chart obstacles, a few per obstacle.
+
+        Each chain of :meth:`outlines` is joined to the interval it forks
+        from or merges into in the neighbouring column, so branches meet
+        without a gap, and a chain that starts or ends inside the chart is
+        closed half a column beyond its last interval (where the sampled
+        obstacle ends between two columns). Their edges are straight between
+        the certified interval ends of neighbouring columns.
+
+        Returns
+        -------
+        list of ndarray, shape (m, 2)
+        """
+        half = 0.5 / max(self.columns - 1, 1)
+        regions = []
+        for chain, before, after in self._chains():
+            table = np.asarray(chain)
+            first, last = table[:1].copy(), table[-1:].copy()
+            first[0, 0], last[0, 0] = max(first[0, 0] - half, 0.0), min(last[0, 0] + half, 1.0)
+            start = np.asarray([before]) if before is not None else first
+            end = np.asarray([after]) if after is not None else last
+            regions.append(_outline(np.vstack([start, table, end])))
+        return regions
+
+    def _chains(self) -> list[tuple[list[Entry], Entry | None, Entry | None]]:
+        """Chains of overlapping intervals ``(s1, lo, hi)``, each with the interval of the column before that
+        it forks from (or None) and the interval of the column after that it merges into (or None)."""
+        chains: list[list[Entry]] = []
+        forks: list[Entry | None] = []
+        merges: list[Entry | None] = []
+        previous: list[tuple[int, Entry]] = []
         for s1, column in zip(self.s1, self.intervals, strict=True):
-            current: list[tuple[int, float, float]] = []
+            current: list[tuple[int, Entry]] = []
             for lo, hi in column:
-                taken = {c for c, _, _ in current}
-                match = next((c for c, a, b in previous if a <= hi and b >= lo and c not in taken), None)
+                entry = (float(s1), float(lo), float(hi))
+                taken = {c for c, _ in current}
+                touching = [(c, e) for c, e in previous if e[1] <= hi and e[2] >= lo]
+                match = next((c for c, _ in touching if c not in taken), None)
                 if match is None:
                     chains.append([])
+                    forks.append(touching[0][1] if touching else None)
+                    merges.append(None)
                     match = len(chains) - 1
-                chains[match].append((float(s1), float(lo), float(hi)))
-                current.append((match, float(lo), float(hi)))
+                chains[match].append(entry)
+                current.append((match, entry))
+            continued = {c for c, _ in current}
+            for c, (_, a, b) in previous:
+                if c not in continued:
+                    merges[c] = next((e for _, e in current if a <= e[2] and b >= e[1]), None)
             previous = current
-        outlines = []
-        for chain in chains:
-            table = np.asarray(chain)
-            lower, upper = table[:, [0, 1]], table[::-1][:, [0, 2]]
-            outlines.append(np.vstack([lower, upper, lower[:1]]))
-        return outlines
+        return list(zip(chains, forks, merges, strict=True))
 
     def signed_distance(self, s2: FloatArray, column_step: int = 1) -> tuple[FloatArray, FloatArray]:
         """Euclidean signed distance to the chart obstacles, negative inside.
@@ -225,6 +264,12 @@ class CoordinationChart:
     def connectivity(self) -> Connectivity:
         """Whether a monotone collision-free curve joins (0, 0) to (1, 1)."""
         return monotone_connectivity(self)
+
+
+def _outline(table: FloatArray) -> FloatArray:
+    """The closed outline (m, 2) of a chain of intervals ``(s1, lo, hi)`` (n, 3): lower ends out, upper ends back."""
+    lower, upper = table[:, [0, 1]], table[::-1][:, [0, 2]]
+    return np.vstack([lower, upper, lower[:1]])
 
 
 def _distance_to_set(s2: FloatArray, intervals: FloatArray) -> FloatArray:

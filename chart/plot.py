@@ -157,18 +157,9 @@ def draw_chart(chart: CoordinationChart, ax: Axes | None = None, colour: str = "
     from matplotlib.collections import PolyCollection
     from matplotlib.patches import Patch
 
-    half = 0.5 / max(chart.columns - 1, 1)
-    cells = [
-        [(s1 - half, lo), (s1 + half, lo), (s1 + half, hi), (s1 - half, hi)]
-        for s1, column in zip(chart.s1, chart.intervals, strict=True)
-        for lo, hi in column
-    ]
-    # One collection rather than a patch per interval: the same picture, drawn many times faster (GIF frames).
-    ax.add_collection(PolyCollection(cells, facecolors=colour, edgecolors="none", linewidths=0))
-
-    # Outlines in the fill's own colour: smooth edges, and no seam where two outline chains meet inside.
-    for outline in chart.outlines():
-        ax.plot(outline[:, 0], outline[:, 1], color=colour, lw=1.0)
+    # A few polygons traced through the certified interval ends: edges straight between columns, no seams.
+    regions = PolyCollection(chart.regions(), facecolors=colour, edgecolors=colour, linewidths=0.6)
+    ax.add_collection(regions)
     ax.plot([0, 1], [0, 1], ":", color="0.6", lw=0.8)
     # Markers drawn past the frame so they are not cut in half at the corners.
     ax.plot(0, 0, "o", color="tab:green", ms=8, clip_on=False, zorder=5, label="start (0, 0)")

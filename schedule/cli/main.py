@@ -377,6 +377,7 @@ def _chart(scenario: Scenario, args: argparse.Namespace) -> int:
 def _solve(scenario: Scenario, args: argparse.Namespace) -> int:
     from ..io.files import commit_all, figure_writer
     from ..pipeline.solve import solve
+    from ..report.result import CHART_FIGURE, JOINTS_FIGURE
 
     with stage_line(scenario.name, args.quiet) as progress:
         result = solve(scenario, dt=args.dt, smooth=args.smooth, handshake_plan=args.handshake_plan, progress=progress)
@@ -385,11 +386,15 @@ def _solve(scenario: Scenario, args: argparse.Namespace) -> int:
         args.out, handshakes=with_handshakes, ros=args.ros, smooth=args.smooth, ros_start=args.ros_start
     )
     if not args.no_figures:
-        files.append((args.out / "chart.png", figure_writer(result.plot_chart, size=(9.5, 6))))
-        files.append((args.out / "joints.png", figure_writer(result.plot_joints, shape=(3, 2), size=(11, 8.5))))
+        chart_size, chart_margins = CHART_FIGURE
+        joints_size, joints_margins = JOINTS_FIGURE
+        files.append((args.out / "chart.png", figure_writer(result.plot_chart, size=chart_size, margins=chart_margins)))
+        joints = figure_writer(result.plot_joints, (3, 2), joints_size, joints_margins, share_x=True)
+        files.append((args.out / "joints.png", joints))
         if args.smooth:
             smooth = partial(result.plot_joints, smooth=True)
-            files.append((args.out / "joints_smooth.png", figure_writer(smooth, shape=(3, 2), size=(11, 8.5))))
+            smooth_writer = figure_writer(smooth, (3, 2), joints_size, joints_margins, share_x=True)
+            files.append((args.out / "joints_smooth.png", smooth_writer))
     if args.animate:
         from ..report.animation import animation_writer, frame_count
 

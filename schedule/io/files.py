@@ -232,6 +232,10 @@ def trajectory_writer(trajectory: Trajectory) -> Writer:
     return text_writer(write)
 
 
+#: Resolution of the written figures, dots per inch.
+FIGURE_DPI = 110
+
+
 def json_writer(document: Any) -> Writer:
     """A writer of a JSON document (NaN written as null)."""
 
@@ -242,17 +246,47 @@ def json_writer(document: Any) -> Writer:
     return text_writer(write)
 
 
-def figure_writer(draw: Callable[[Any], Any], shape: tuple[int, int] = (1, 1), size=(6.5, 6)) -> Writer:
-    """A :data:`Writer` of a PNG: ``draw`` fills a new figure's Axes (one, or an array for ``shape``)."""
+def new_figure(
+    shape: tuple[int, int] = (1, 1),
+    size: tuple[float, float] = (6.5, 6),
+    margins: dict[str, float] | None = None,
+    share_x: bool = False,
+) -> tuple[Any, Any]:
+    """A figure and its Axes (one, or an array for ``shape``), outside pyplot's global state.
+
+    ``margins`` (``Figure.subplots_adjust``'s keywords, shares of the figure) fix the layout, so the
+    figure is drawn once; without them the layout is measured (constrained). ``share_x``: the plots
+    of a column share their x axis (tick labels on the bottom row only).
+    """
+    from matplotlib.figure import Figure  # no pyplot: no global backend or figure manager
+
+    figure = Figure(figsize=size, layout=None if margins else "constrained")
+    if margins:
+        figure.subplots_adjust(**margins)
+    return figure, figure.subplots(*shape, sharex="col" if share_x else False)
+
+
+def figure_writer(
+    draw: Callable[[Any], Any],
+    shape: tuple[int, int] = (1, 1),
+    size: tuple[float, float] = (6.5, 6),
+    margins: dict[str, float] | None = None,
+    share_x: bool = False,
+) -> Writer:
+    """A :data:`Writer` of a PNG: ``draw`` fills the Axes of a :func:`new_figure`.
+
+    With ``margins`` the figure is drawn once. Without them the layout is measured (constrained,
+    then a tight bounding box), which draws it twice and takes most of a second for a grid of plots.
+    """
 
     def write(handle: IO[bytes]) -> None:
-        from matplotlib.figure import Figure  # no pyplot: no global backend or figure manager
-
-        fig = Figure(figsize=size, layout="constrained")
-        axes = fig.subplots(*shape)
+        figure, axes = new_figure(shape, size, margins, share_x)
         draw(axes)
-        # A tight bounding box keeps a legend placed beside its Axes inside the picture.
-        fig.savefig(handle, format="png", dpi=110, bbox_inches="tight", pad_inches=0.1)
+        if margins:
+            figure.savefig(handle, format="png", dpi=FIGURE_DPI)
+        else:
+            # A tight bounding box keeps a legend placed beside its Axes inside the picture.
+            figure.savefig(handle, format="png", dpi=FIGURE_DPI, bbox_inches="tight", pad_inches=0.1)
 
     return write
 

@@ -38,6 +38,15 @@ if TYPE_CHECKING:
 #: Colours of the schedules not chosen (the chosen one alone is red).
 OTHER_COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:purple", "tab:brown", "tab:pink", "tab:olive", "tab:cyan")
 
+#: Size (inches) and margins (shares) of the chart figure: the square chart at the left, its legend beside it.
+CHART_FIGURE = ((9.5, 6.0), {"left": 0.07, "right": 0.63, "bottom": 0.09, "top": 0.94})
+#: Colours of joint 1 and joint 2 in the joints figure.
+JOINT_COLOURS = ("tab:blue", "tab:orange")
+#: Size and margins of the joints figure (3 x 2 plots).
+JOINTS_FIGURE = (
+    (11.0, 8.5),
+    {"left": 0.06, "right": 0.985, "bottom": 0.06, "top": 0.93, "wspace": 0.16, "hspace": 0.3},
+)
 #: Version of the ``summary.json`` layout (CHANGELOG.md): 3 makes ``method`` the short name of the last step and
 #: adds ``provenance``, the steps that made the schedule.
 SCHEMA_VERSION = 3
@@ -284,9 +293,9 @@ class Result:
         if ax is None:
             import matplotlib.pyplot as plt
 
-            figure, ax = plt.subplots(figsize=(8.6, 5.5))
-            figure.subplots_adjust(left=0.08, right=0.62, bottom=0.1, top=0.93)
-            ax.set_anchor("W")  # the square chart at the left of its box, the legend in the room beside it
+            figure, ax = plt.subplots(figsize=CHART_FIGURE[0])
+            figure.subplots_adjust(**CHART_FIGURE[1])
+        ax.set_anchor("W")  # the square chart at the left of its box, the legend in the room beside it
         ax = draw_chart(self.chart, ax)
         others = self.candidates[1:] if baselines else ()
         # The others unclipped, dashed and above the chosen curve, so a schedule running along the frame (one
@@ -343,7 +352,8 @@ class Result:
         if axes is None:
             import matplotlib.pyplot as plt
 
-            _, axes = plt.subplots(3, 2, figsize=(11, 8.5), sharex=True)
+            figure, axes = plt.subplots(3, 2, figsize=JOINTS_FIGURE[0], sharex=True)
+            figure.subplots_adjust(**JOINTS_FIGURE[1])
         trajectory = self.jerk.candidate.trajectory if smooth and self.jerk is not None else self.trajectory
         for i, arm in enumerate(self.scenario.arms):
             rows = (
@@ -353,19 +363,38 @@ class Result:
             )
             for ax, (name, values, limits, unit) in zip(axes[:, i], rows, strict=True):
                 _draw_joint_row(ax, trajectory.t, values[:, 2 * i : 2 * i + 2], limits)
-                ax.set_title(f"robot {i + 1} {name}")
+                # A fixed title height: placing titles clear of tick labels measures every tick.
+                ax.set_title(f"robot {i + 1} {name}", y=1.0, pad=4)
                 ax.set_ylabel(unit)
         for ax in axes[-1]:
             ax.set_xlabel("t (s)")
+        _joints_legend(axes[0, 0])
         return axes
 
 
 def _draw_joint_row(ax: Axes, t: np.ndarray, values: np.ndarray, limits) -> None:
     """Both joints of one arm against time, each with its (lo, hi) limit lines if it has limits."""
     for j in range(2):
-        line = ax.plot(t, values[:, j], label=f"joint {j + 1}")[0]
+        line = ax.plot(t, values[:, j], color=JOINT_COLOURS[j])[0]
         if limits is not None:
             lo, hi = limits[j]
-            ax.axhline(hi, color=line.get_color(), ls=":", lw=0.8, label=f"joint {j + 1} limit")
+            ax.axhline(hi, color=line.get_color(), ls=":", lw=0.8)
             ax.axhline(lo, color=line.get_color(), ls=":", lw=0.8)
-    ax.legend(fontsize=7)
+
+
+def _joints_legend(ax: Axes) -> None:
+    """One legend for the whole grid, at its top right: every plot draws the same joints the same way."""
+    from matplotlib.layout_engine import ConstrainedLayoutEngine
+    from matplotlib.lines import Line2D
+
+    handles = [Line2D([], [], color=c) for c in JOINT_COLOURS] + [Line2D([], [], color="0.4", ls=":", lw=0.8)]
+    figure = ax.figure
+    outside = isinstance(figure.get_layout_engine(), ConstrainedLayoutEngine)
+    figure.legend(
+        handles,
+        ["joint 1", "joint 2", "limits (dotted, in the joint's colour)"],
+        loc="outside upper right" if outside else "upper right",
+        ncol=3,
+        fontsize=8,
+        frameon=False,
+    )

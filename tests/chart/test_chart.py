@@ -155,3 +155,25 @@ def test_outlines_are_closed_and_run_through_interval_ends(name):
         assert np.allclose(outline[0], outline[-1])
         assert {(round(float(a), 12), round(float(b), 12)) for a, b in outline} <= ends
     assert sum(len(o) - 1 for o in outlines) == sum(2 * len(iv) for iv in chart.intervals)
+
+
+@pytest.mark.parametrize("name", ["transit_a", "swap_c", "corridor", "deadlock"])
+def test_drawn_regions_cover_every_interval_and_no_free_column_point(name):
+    """The few polygons drawn for the obstacles hold every certified interval (sampled inside each) and no point
+    that is free in its own column and in both neighbouring columns."""
+    from matplotlib.path import Path
+
+    chart = chart_of(name)
+    regions = [Path(region) for region in chart.regions()]
+    assert 0 < len(regions) == len(chart.outlines())
+
+    def covered(points: np.ndarray) -> np.ndarray:
+        return np.any([region.contains_points(points, radius=1e-9) for region in regions], axis=0)
+
+    s2 = np.linspace(0.0, 1.0, 401)
+    for k in range(0, chart.columns, 7):
+        inside = np.concatenate([np.linspace(lo, hi, 9)[1:-1] for lo, hi in chart.intervals[k]] or [np.zeros(0)])
+        assert covered(np.column_stack([np.full(inside.shape, chart.s1[k]), inside])).all()
+        if 0 < k < chart.columns - 1:
+            free = ~np.any([chart.blocked(j, s2) for j in (k - 1, k, k + 1)], axis=0)
+            assert not covered(np.column_stack([np.full(s2.shape, chart.s1[k]), s2])[free]).any()

@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
+import itertools
 import json
 
 import pytest
-from support.cells import solved
+from support.cells import FEASIBLE, solved
 
 
 def test_repr_is_a_few_lines_naming_the_schedule_and_its_bounds():
@@ -56,6 +57,36 @@ def test_a_chart_saved_with_default_settings_keeps_its_legend_whole():
     figure.canvas.draw()
     legend = ax.get_legend().get_window_extent()
     assert figure.bbox.x0 <= legend.x0 and legend.x1 <= figure.bbox.x1 and legend.y0 >= figure.bbox.y0
+
+
+def _inside(figure, box) -> bool:
+    return (
+        figure.bbox.x0 <= box.x0 and box.x1 <= figure.bbox.x1 and figure.bbox.y0 <= box.y0 and box.y1 <= figure.bbox.y1
+    )
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", FEASIBLE)
+def test_the_written_figures_fixed_layouts_hold_their_legends_titles_and_labels(name):
+    """The command's figures are laid out by fixed margins (drawn once, not measured): every legend, title and
+    tick label of every bundled cell's figures lies inside the picture, and no two plots overlap."""
+    from coordchart.schedule.io.files import new_figure
+    from coordchart.schedule.report.result import CHART_FIGURE, JOINTS_FIGURE
+
+    result = solved(name)
+    figure, ax = new_figure(size=CHART_FIGURE[0], margins=CHART_FIGURE[1])
+    result.plot_chart(ax)
+    renderer = figure._get_renderer()
+    assert _inside(figure, ax.get_legend().get_window_extent(renderer))
+    assert _inside(figure, ax.get_tightbbox(renderer))
+    figure, axes = new_figure((3, 2), JOINTS_FIGURE[0], JOINTS_FIGURE[1], share_x=True)
+    result.plot_joints(axes)
+    renderer = figure._get_renderer()
+    boxes = [ax.get_tightbbox(renderer) for ax in axes.ravel()]
+    assert all(_inside(figure, box) for box in boxes)
+    assert _inside(figure, figure.legends[0].get_window_extent(renderer))
+    for first, second in itertools.combinations(boxes, 2):
+        assert not first.overlaps(second)
 
 
 def test_the_smoothed_joint_profiles_are_asked_for_by_name():
