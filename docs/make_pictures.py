@@ -213,7 +213,7 @@ def joints(result) -> None:
     """``result.plot_joints()``: joint positions, velocities and accelerations against their limits."""
     fig, axes = plt.subplots(3, 2, figsize=(9.0, 7.5), sharex=True, layout="constrained")
     result.plot_joints(axes)
-    fig.suptitle(f"joint profiles: {result.scenario.name}, {result.duration:.3f} s")
+    fig.suptitle(f"joint profiles: {result.scenario.name}, {result.duration:.3f} s", x=0.02, ha="left")
     save(fig, "joints.png")
 
 
