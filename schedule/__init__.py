@@ -3,17 +3,32 @@
 >>> from coordchart import schedule
 >>> result = schedule.solve("scenario.toml")  # doctest: +SKIP
 >>> result.duration, result.method  # doctest: +SKIP
+
+The names below are loaded on first use, so that the command line's ``check``
+and ``--help`` do not pay for the planner's imports.
 """
 
-from ..errors import NoCoordinationError, PlanningError, ScenarioError
-from .checking.verify import verify_trajectory
-from .model.candidate import Candidate
-from .model.curves import MonotoneCurve, QuadraticCurve
-from .model.motion import CurveMotion, IndependentMotion
-from .model.trajectory import Trajectory
-from .model.verification import Verification
-from .pipeline.solve import solve
-from .report.result import Result
+from __future__ import annotations
+
+from importlib import import_module
+from typing import TYPE_CHECKING, Any
+
+#: Public name -> the module (relative to this package) that defines it.
+_EXPORTS = {
+    "Candidate": ".model.candidate",
+    "CurveMotion": ".model.motion",
+    "IndependentMotion": ".model.motion",
+    "MonotoneCurve": ".model.curves",
+    "NoCoordinationError": "..errors",
+    "PlanningError": "..errors",
+    "QuadraticCurve": ".model.curves",
+    "Result": ".report.result",
+    "ScenarioError": "..errors",
+    "Trajectory": ".model.trajectory",
+    "Verification": ".model.verification",
+    "solve": ".pipeline.solve",
+    "verify_trajectory": ".checking.verify",
+}
 
 __all__ = [
     "Candidate",
@@ -30,3 +45,22 @@ __all__ = [
     "solve",
     "verify_trajectory",
 ]
+
+if TYPE_CHECKING:
+    from ..errors import NoCoordinationError, PlanningError, ScenarioError
+    from .checking.verify import verify_trajectory
+    from .model.candidate import Candidate
+    from .model.curves import MonotoneCurve, QuadraticCurve
+    from .model.motion import CurveMotion, IndependentMotion
+    from .model.trajectory import Trajectory
+    from .model.verification import Verification
+    from .pipeline.solve import solve
+    from .report.result import Result
+
+
+def __getattr__(name: str) -> Any:
+    if name in _EXPORTS:
+        value = getattr(import_module(_EXPORTS[name], __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

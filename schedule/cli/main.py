@@ -22,7 +22,7 @@ from typing import Any, NoReturn
 from ...chart.scenario import Scenario, default_scenario_path, load_scenario
 from ...errors import CoordChartError, NoCoordinationError, OutputError, ScenarioError
 from ..io.files import check_targets
-from ..model.trajectory import DT_RANGE
+from ..model.sampling import DT_RANGE
 
 EXIT_INVALID = 2
 EXIT_NO_COORDINATION = 3
@@ -303,7 +303,7 @@ def _run(argv: list[str] | None) -> int:
 
         return run(args)
     if args.command == "solve":
-        from ..model.trajectory import check_dt
+        from ..model.sampling import check_dt
 
         try:
             check_dt(args.dt, "--dt")

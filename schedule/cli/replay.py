@@ -13,7 +13,7 @@ from ...errors import ScenarioError
 from ..execution.handshakes import handshakes
 from ..execution.replay import DONE, REPLAY_STEP, Fault, Faults, Replay, replay
 from ..model.motion import Motion
-from ..model.trajectory import MAX_ROWS
+from ..model.sampling import MAX_ROWS
 
 
 def command_faults(delays: list[Fault], pauses: list[Fault], slows: list[Fault]) -> Faults:

@@ -15,12 +15,14 @@ import tempfile
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import IO, Any
+from typing import IO, TYPE_CHECKING, Any
 
 import numpy as np
 
 from ...errors import OutputError
-from ..model.trajectory import Trajectory
+
+if TYPE_CHECKING:
+    from ..model.trajectory import Trajectory
 
 CSV_COLUMNS = (
     "t,s1,s2,robot1_q1,robot1_q2,robot2_q1,robot2_q2,robot1_qd1,robot1_qd2,robot2_qd1,robot2_qd2,"
@@ -305,5 +307,7 @@ def _finite(value: Any) -> Any:
 
 def read_trajectory(path: str | Path) -> Trajectory:
     """Read a ``trajectory.csv`` back into a :class:`Trajectory` (the first 15 columns)."""
+    from ..model.trajectory import Trajectory  # the command line checks output places before it loads the model
+
     table = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
     return Trajectory(table[:, 0], table[:, 1:3], table[:, 3:7], table[:, 7:11], table[:, 11:15])

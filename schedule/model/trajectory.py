@@ -12,8 +12,8 @@ import numpy as np
 
 from ...chart.scenario import Scenario
 from ...chart.types import FloatArray
-from ...errors import ScenarioError
 from .motion import Motion, joint_motion
+from .sampling import TIME_DECIMALS
 
 
 @dataclass(frozen=True)
@@ -68,30 +68,3 @@ def sample(scenario: Scenario, motion: Motion, dt: float) -> tuple[Trajectory, M
     s, sd, sdd = motion.progress(np.append(t[:-1], motion.duration))
     s[0], s[-1] = 0.0, 1.0
     return Trajectory(t, s, *joint_motion(scenario, s, sd, sdd)), motion
-
-
-#: Decimal places of the sample times, s (far below any controller's clock, above float noise).
-TIME_DECIMALS = 12
-#: Sample steps of the exported trajectory allowed, s.
-DT_RANGE = (1e-4, 0.05)
-#: Most rows an exported trajectory may have.
-MAX_ROWS = 2_000_000
-
-
-def check_dt(dt: float, name: str = "dt") -> None:
-    """Refuse a sample step outside :data:`DT_RANGE` with a sentence naming it as the caller spells it.
-
-    Parameters
-    ----------
-    dt : float
-        The sample step, s.
-    name : str
-        How the caller names it: ``"dt"`` in Python, ``"--dt"`` on the command line.
-
-    Raises
-    ------
-    ScenarioError
-    """
-    low, high = DT_RANGE
-    if not (isinstance(dt, (int, float)) and low <= dt <= high):
-        raise ScenarioError(f"{name} must be between {low:g} and {high:g} s, got {dt!r}")

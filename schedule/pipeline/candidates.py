@@ -12,7 +12,7 @@ from ..checking.acceptance import realize, short_of_standoff
 from ..model.candidate import Candidate
 from ..model.motion import Motion
 from ..model.provenance import Provenance
-from ..model.trajectory import MAX_ROWS
+from ..model.sampling import MAX_ROWS
 
 
 @dataclass

@@ -23,7 +23,7 @@ from ...errors import NoCoordinationError, PlanningError, ScenarioError, recordi
 from ..checking.acceptance import kept_standoff, realize, short_of_standoff
 from ..model.candidate import Candidate
 from ..model.provenance import Provenance
-from ..model.trajectory import check_dt
+from ..model.sampling import check_dt
 from ..planning.baselines import BASELINES
 from ..planning.chart_bound import chart_lower_bound
 from ..planning.search import find_routes

@@ -281,7 +281,7 @@ def _seeds(spec: Any) -> tuple[int, ...]:
 
 
 def _solve_options(spec: Any) -> dict[str, Any]:
-    from ..model.trajectory import DT_RANGE
+    from ..model.sampling import DT_RANGE
 
     if not isinstance(spec, Mapping) or set(spec) - set(SOLVE_OPTIONS):
         raise StudyError(f"[solve] may hold only {', '.join(SOLVE_OPTIONS)}, got {_shown(spec)}")
