@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from .outlines import outlines, regions
 from .scenario import Scenario
 from .types import BoolArray, FloatArray
 from .virtual import Obstacle, VirtualObstacle, links_obstacle
@@ -39,10 +40,6 @@ TOUCH_RELATIVE = 1e-12
 TOUCH_CELL = 2.0**-12
 #: Gaps evaluated per batch: bounds the temporary arrays however many cells are refined.
 BATCH = 2**15
-
-
-#: A chart interval as ``(s1, lo, hi)``.
-Entry = tuple[float, float, float]
 
 
 @dataclass(frozen=True)
@@ -160,72 +157,24 @@ class CoordinationChart:
         return self._occupancy_cache[key]
 
     def outlines(self) -> list[FloatArray]:
-        """Closed outlines ``(s1, s2)`` of the chart obstacles, one per chain of overlapping intervals.
-
-        Intervals in neighbouring columns that overlap are chained into one
-        obstacle; its outline runs along the lower ends from left to right
-        and back along the upper ends. Where an obstacle forks (two
-        intervals of one column overlap the same chain) the second branch
-        starts a chain of its own.
+        """Closed outlines ``(s1, s2)`` of the chart obstacles, one per chain of overlapping intervals
+        (:func:`~coordchart.chart.outlines.outlines`).
 
         Returns
         -------
         list of ndarray, shape (m, 2)
         """
-        return [_outline(np.asarray(chain)) for chain, _, _ in self._chains()]
+        return outlines(self.s1, self.intervals)
 
     def regions(self) -> list[FloatArray]:
-        """Closed polygons ``(s1, s2)`` whose union is the drawn chart obstacles, a few per obstacle.
-
-        Each chain of :meth:`outlines` is joined to the interval it forks
-        from or merges into in the neighbouring column, so branches meet
-        without a gap, and a chain that starts or ends inside the chart is
-        closed half a column beyond its last interval (where the sampled
-        obstacle ends between two columns). Their edges are straight between
-        the certified interval ends of neighbouring columns.
+        """Closed polygons ``(s1, s2)`` whose union is the drawn chart obstacles
+        (:func:`~coordchart.chart.outlines.regions`).
 
         Returns
         -------
         list of ndarray, shape (m, 2)
         """
-        half = 0.5 / max(self.columns - 1, 1)
-        regions = []
-        for chain, before, after in self._chains():
-            table = np.asarray(chain)
-            first, last = table[:1].copy(), table[-1:].copy()
-            first[0, 0], last[0, 0] = max(first[0, 0] - half, 0.0), min(last[0, 0] + half, 1.0)
-            start = np.asarray([before]) if before is not None else first
-            end = np.asarray([after]) if after is not None else last
-            regions.append(_outline(np.vstack([start, table, end])))
-        return regions
-
-    def _chains(self) -> list[tuple[list[Entry], Entry | None, Entry | None]]:
-        """Chains of overlapping intervals ``(s1, lo, hi)``, each with the interval of the column before that
-        it forks from (or None) and the interval of the column after that it merges into (or None)."""
-        chains: list[list[Entry]] = []
-        forks: list[Entry | None] = []
-        merges: list[Entry | None] = []
-        previous: list[tuple[int, Entry]] = []
-        for s1, column in zip(self.s1, self.intervals, strict=True):
-            current: list[tuple[int, Entry]] = []
-            for lo, hi in column:
-                entry = (float(s1), float(lo), float(hi))
-                taken = {c for c, _ in current}
-                touching = [(c, e) for c, e in previous if e[1] <= hi and e[2] >= lo]
-                match = next((c for c, _ in touching if c not in taken), None)
-                if match is None:
-                    chains.append([])
-                    forks.append(touching[0][1] if touching else None)
-                    merges.append(None)
-                    match = len(chains) - 1
-                chains[match].append(entry)
-                current.append((match, entry))
-            continued = {c for c, _ in current}
-            for c, (_, a, b) in previous:
-                if c not in continued:
-                    merges[c] = next((e for _, e in current if a <= e[2] and b >= e[1]), None)
-            previous = current
-        return list(zip(chains, forks, merges, strict=True))
+        return regions(self.s1, self.intervals)
 
     def signed_distance(self, s2: FloatArray, column_step: int = 1) -> tuple[FloatArray, FloatArray]:
         """Euclidean signed distance to the chart obstacles, negative inside.
@@ -264,12 +213,6 @@ class CoordinationChart:
     def connectivity(self) -> Connectivity:
         """Whether a monotone collision-free curve joins (0, 0) to (1, 1)."""
         return monotone_connectivity(self)
-
-
-def _outline(table: FloatArray) -> FloatArray:
-    """The closed outline (m, 2) of a chain of intervals ``(s1, lo, hi)`` (n, 3): lower ends out, upper ends back."""
-    lower, upper = table[:, [0, 1]], table[::-1][:, [0, 2]]
-    return np.vstack([lower, upper, lower[:1]])
 
 
 def _distance_to_set(s2: FloatArray, intervals: FloatArray) -> FloatArray:
