@@ -16,6 +16,7 @@ from ..chart.types import FloatArray
 if TYPE_CHECKING:
     from .report.result import Result
 import argparse
+import io
 import statistics
 import subprocess
 import sys
@@ -111,6 +112,7 @@ def main(argv: list[str] | None = None) -> None:
     _execution_table()
     _jerk_table()
     _start_up(args.runs)
+    _command_table(args.runs)
 
 
 def _process_wall(argv: list[str], runs: int) -> float:
@@ -227,3 +229,29 @@ def _execution_table() -> None:
 
 if __name__ == "__main__":
     main()
+
+
+def _command_table(runs: int) -> None:
+    """The whole ``coordchart solve`` per cell as a new process, with its default figures and without."""
+    print()
+    print(f"coordchart solve per cell as a new process, wall s, median of {runs} runs (target: 1.0 with figures)")
+    print("| scenario | with figures | --no-figures | figures in process (chart + joints) | solve() cpu in process |")
+    print("|---" * 5 + "|")
+    for name in FEASIBLE:
+        path = str(bundled_scenario_path(name))
+        with tempfile.TemporaryDirectory() as out:
+            figures = _process_wall(["solve", path, "--out", out, "--quiet"], runs)
+            plain = _process_wall(["solve", path, "--out", out, "--quiet", "--no-figures"], runs)
+        cpu = time.process_time()
+        result = solve(load_scenario(path))
+        cpu = time.process_time() - cpu
+        drawn = statistics.median(_figure_seconds(result) for _ in range(runs))
+        print(f"| {name} | {figures:.2f} | {plain:.2f} | {drawn:.2f} | {cpu:.2f} |", flush=True)
+
+
+def _figure_seconds(result: Result) -> float:
+    """Wall time of drawing and encoding the command's two default figures of a result, s."""
+    wall = time.perf_counter()
+    for _, write in result.figures("."):
+        write(io.BytesIO())
+    return time.perf_counter() - wall

@@ -15,7 +15,6 @@ import time
 import warnings
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-from functools import partial
 from pathlib import Path
 from typing import Any, NoReturn
 
@@ -375,9 +374,8 @@ def _chart(scenario: Scenario, args: argparse.Namespace) -> int:
 
 
 def _solve(scenario: Scenario, args: argparse.Namespace) -> int:
-    from ..io.files import commit_all, figure_writer
+    from ..io.files import commit_all
     from ..pipeline.solve import solve
-    from ..report.result import CHART_FIGURE, JOINTS_FIGURE
 
     with stage_line(scenario.name, args.quiet) as progress:
         result = solve(scenario, dt=args.dt, smooth=args.smooth, handshake_plan=args.handshake_plan, progress=progress)
@@ -386,15 +384,7 @@ def _solve(scenario: Scenario, args: argparse.Namespace) -> int:
         args.out, handshakes=with_handshakes, ros=args.ros, smooth=args.smooth, ros_start=args.ros_start
     )
     if not args.no_figures:
-        chart_size, chart_margins = CHART_FIGURE
-        joints_size, joints_margins = JOINTS_FIGURE
-        files.append((args.out / "chart.png", figure_writer(result.plot_chart, size=chart_size, margins=chart_margins)))
-        joints = figure_writer(result.plot_joints, (3, 2), joints_size, joints_margins, share_x=True)
-        files.append((args.out / "joints.png", joints))
-        if args.smooth:
-            smooth = partial(result.plot_joints, smooth=True)
-            smooth_writer = figure_writer(smooth, (3, 2), joints_size, joints_margins, share_x=True)
-            files.append((args.out / "joints_smooth.png", smooth_writer))
+        files.extend(result.figures(args.out, smooth=args.smooth))
     if args.animate:
         from ..report.animation import animation_writer, frame_count
 

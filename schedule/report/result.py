@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import itertools
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cached_property, partial
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -21,7 +21,7 @@ from ..execution.handshakes import PAIRS as HANDSHAKE_PAIRS
 from ..execution.handshakes import handshakes as find_handshakes
 from ..execution.handshakes import handshakes_json
 from ..execution.margin import timing_margin
-from ..io.files import Output, commit_all, json_writer, trajectory_writer
+from ..io.files import Output, commit_all, figure_writer, json_writer, trajectory_writer
 from ..model.candidate import Candidate
 from ..model.provenance import Provenance
 from ..model.trajectory import Trajectory
@@ -248,6 +248,21 @@ class Result:
             from ..io.ros import ros_outputs
 
             files.extend(ros_outputs(self.scenario, self.trajectory, ros, ros_start))
+        return files
+
+    def figures(self, folder: str | Path, smooth: bool = False) -> list[Output]:
+        """The command's default figures in ``folder``: ``chart.png`` and ``joints.png`` (and with ``smooth``
+        ``joints_smooth.png``), laid out by fixed margins so that each is drawn once."""
+        folder = Path(folder)
+        chart_size, chart_margins = CHART_FIGURE
+        joints_size, joints_margins = JOINTS_FIGURE
+        files: list[Output] = [
+            (folder / "chart.png", figure_writer(self.plot_chart, size=chart_size, margins=chart_margins)),
+            (folder / "joints.png", figure_writer(self.plot_joints, (3, 2), joints_size, joints_margins, share_x=True)),
+        ]
+        if smooth:
+            draw = partial(self.plot_joints, smooth=True)
+            files.append((folder / "joints_smooth.png", figure_writer(draw, (3, 2), joints_size, joints_margins, True)))
         return files
 
     def write(
