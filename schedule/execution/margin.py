@@ -107,20 +107,42 @@ def lag_slack(
     start, end = window if window is not None else (min(0.0, lag), motion.duration + max(0.0, lag))
     if end < start:
         return np.inf
-    t = np.linspace(start, end, max(int(np.ceil((end - start) / step)), 1) + 1)
-    s1 = motion.progress(t)[0][:, 0]
-    s2 = motion.progress(t - lag)[0][:, 1]
-    return float(scenario.slack(s1, s2).min())
+    return float(_lagged_slack(scenario, motion, lag, _lag_times(start, end, step)).min())
+
+
+def _lag_times(start: float, end: float, step: float) -> FloatArray:
+    """The times of a lag check over ``[start, end]``, about ``step`` apart, s."""
+    return np.linspace(start, end, max(int(np.ceil((end - start) / step)), 1) + 1)
+
+
+def _lagged_slack(scenario: Scenario, motion: Motion, lag: float, t: FloatArray) -> FloatArray:
+    """Slack at times ``t`` with robot 2 ``lag`` seconds behind its plan, length unit."""
+    return scenario.slack(motion.progress(t)[0][:, 0], motion.progress(t - lag)[0][:, 1])
+
+
+def _link_speed(arm) -> float:
+    """Fastest any point of an arm's links can move within its velocity limits, length unit / s."""
+    return float((arm.links[0] + arm.links[1]) * arm.velocity_limit[0] + arm.links[1] * arm.velocity_limit[1])
 
 
 @dataclass(frozen=True)
 class _LagCheck:
-    """Exact lag checks restricted to the times both arms are inside their shared zones (only there can they meet)."""
+    """Exact lag checks restricted to the times both arms are inside their shared zones (only there can they meet).
+
+    The plan's own slack is tabulated once. Running robot 2 ``lag`` late moves
+    its links by at most its link speed times ``|lag|``, and between table
+    times both arms' links move no faster than their speeds, so a time whose
+    table slack exceeds those bounds is clear for the lag: only the others are
+    evaluated on the exact geometry, with the same outcome as evaluating all.
+    """
 
     scenario: Scenario
     motion: Motion
     window1: tuple[float, float]
     window2: tuple[float, float]
+    table_t: FloatArray
+    table_slack: FloatArray
+    speeds: tuple[float, float]
 
     @classmethod
     def of(cls, scenario: Scenario, chart: CoordinationChart, motion: Motion, table: PlanTable) -> _LagCheck:
@@ -132,13 +154,30 @@ class _LagCheck:
             (float(table.first(i, np.array([lo]))[0]), float(table.last(i, np.array([hi]))[0]))
             for i, (lo, hi) in enumerate((zone1, zone2))
         ]
-        return cls(scenario, motion, windows[0], windows[1])
+        table_t = _lag_times(0.0, motion.duration, LAG_CHECK_STEP / 4)
+        plan_slack = _lagged_slack(scenario, motion, 0.0, table_t)
+        speeds = (_link_speed(scenario.arms[0]), _link_speed(scenario.arms[1]))
+        return cls(scenario, motion, windows[0], windows[1], table_t, plan_slack, speeds)
 
-    def slack(self, lag: float, step: float = LAG_CHECK_STEP) -> float:
-        """:func:`lag_slack` at ``lag`` over the window where both arms are in their zones."""
-        start = max(self.window1[0], self.window2[0] + lag, min(0.0, lag) - step)
-        end = min(self.window1[1], self.window2[1] + lag, self.motion.duration + max(0.0, lag) + step)
-        return lag_slack(self.scenario, self.motion, lag, step, (start - step, end + step))
+    def window(self, lag: float, step: float) -> tuple[float, float]:
+        """The times a lag check covers: where both arms can be in their zones, a step wider each side, s."""
+        start = max(self.window1[0], self.window2[0] + lag, min(0.0, lag) - step) - step
+        end = min(self.window1[1], self.window2[1] + lag, self.motion.duration + max(0.0, lag) + step) + step
+        return start, end
+
+    def collides(self, lag: float, step: float = LAG_CHECK_STEP) -> bool:
+        """Whether the plan with robot 2 ``lag`` s late collides at the check times of its :meth:`window`."""
+        start, end = self.window(lag, step)
+        if end < start:
+            return False
+        t = _lag_times(start, end, step)
+        # Before the start and after the end both arms rest, so the plan's slack there is its slack at the ends.
+        inside = np.clip(t, 0.0, self.motion.duration)
+        k = np.clip(np.rint(inside / (self.table_t[1] - self.table_t[0])).astype(int), 0, len(self.table_t) - 1)
+        drift = (self.speeds[0] + self.speeds[1]) * np.abs(inside - self.table_t[k]) + self.speeds[1] * abs(lag)
+        # A percent on the bound, and the contact tolerance as a rounding floor, keep the proof on the safe side.
+        doubtful = self.table_slack[k] <= 1.01 * drift + self.scenario.contact_tolerance
+        return bool(doubtful.any()) and bool((_lagged_slack(self.scenario, self.motion, lag, t[doubtful]) < 0.0).any())
 
     def first_colliding(self, sign: float, span: float) -> float:
         """The least ``|lag|`` of the given sign within ``span`` at which the lagged plan collides, from below.
@@ -147,12 +186,12 @@ class _LagCheck:
         """
         clear = 0.0
         for size in np.linspace(0.0, span, LAG_SAMPLES + 1)[1:]:
-            if self.slack(sign * size) < 0.0:
+            if self.collides(sign * size):
                 lo, hi = clear, float(size)
                 # Relative as well as absolute: a plan that touches its clearance has a margin far below 1e-7 s.
                 while hi - lo > min(LAG_TOLERANCE, 0.01 * hi):
                     mid = 0.5 * (lo + hi)
-                    lo, hi = (mid, hi) if self.slack(sign * mid, LAG_CHECK_STEP / 4) >= 0.0 else (lo, mid)
+                    lo, hi = (lo, mid) if self.collides(sign * mid, LAG_CHECK_STEP / 4) else (mid, hi)
                 # The largest lag proven clear, so the margin is never overstated.
                 return lo
             clear = float(size)

@@ -10,7 +10,14 @@ import numpy as np
 import pytest
 from coordchart.schedule.checking.verify import link_surface_distance
 from coordchart.schedule.execution.handshakes import PAIRS, handshakes, handshakes_json
-from coordchart.schedule.execution.margin import TABLE_STEP, PlanTable, chart_timing_margin
+from coordchart.schedule.execution.margin import (
+    LAG_CHECK_STEP,
+    TABLE_STEP,
+    PlanTable,
+    _LagCheck,
+    chart_timing_margin,
+    lag_slack,
+)
 from coordchart.schedule.execution.plan import HandshakePlan
 from coordchart.schedule.execution.practice import practice
 from coordchart.schedule.execution.replay import CLOCK_SHARE, REPLAY_STEP, Clocks, Faults, replay
@@ -60,6 +67,20 @@ def test_timing_margin_agrees_with_the_chart_reading(name):
     tau = margin_of(name)
     # The chart sees only its columns' obstacle points, so it can only overestimate (to the table step).
     assert 0.0 < tau <= estimate + 2.0 * TABLE_STEP
+
+
+@pytest.mark.parametrize("name", ["transit_a", "swap_c", "corridor"])
+def test_the_prefiltered_lag_check_decides_as_the_full_exact_check(name):
+    """Lags around the margin and far beyond it: the check that evaluates only the times its Lipschitz bound
+    cannot clear says "collides" exactly when the exact slack at every check time has a negative value."""
+    result = solved(name)
+    motion = result.best.motion
+    check = _LagCheck.of(result.scenario, result.chart, motion, PlanTable.of(motion))
+    tau = margin_of(name)
+    for lag in np.concatenate([np.linspace(-6.0, 6.0, 25) * tau, [-0.05, -0.01, 0.01, 0.05]]):
+        for step in (LAG_CHECK_STEP, LAG_CHECK_STEP / 4):
+            window = check.window(lag, step)
+            assert check.collides(lag, step) == (lag_slack(result.scenario, motion, lag, step, window) < 0.0)
 
 
 @pytest.mark.slow
