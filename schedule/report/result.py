@@ -21,7 +21,7 @@ from ..execution.handshakes import PAIRS as HANDSHAKE_PAIRS
 from ..execution.handshakes import handshakes as find_handshakes
 from ..execution.handshakes import handshakes_json
 from ..execution.margin import timing_margin
-from ..io.files import Output, commit_all, figure_writer, json_writer, trajectory_writer
+from ..io.files import Output, Writer, commit_all, figure_writer, json_writer, trajectory_writer
 from ..model.candidate import Candidate
 from ..model.provenance import Provenance
 from ..model.trajectory import Trajectory
@@ -250,13 +250,13 @@ class Result:
             files.extend(ros_outputs(self.scenario, self.trajectory, ros, ros_start))
         return files
 
-    def figures(self, folder: str | Path, smooth: bool = False) -> list[Output]:
+    def figures(self, folder: str | Path, smooth: bool = False) -> list[tuple[Path, Writer]]:
         """The command's default figures in ``folder``: ``chart.png`` and ``joints.png`` (and with ``smooth``
         ``joints_smooth.png``), laid out by fixed margins so that each is drawn once."""
         folder = Path(folder)
         chart_size, chart_margins = CHART_FIGURE
         joints_size, joints_margins = JOINTS_FIGURE
-        files: list[Output] = [
+        files: list[tuple[Path, Writer]] = [
             (folder / "chart.png", figure_writer(self.plot_chart, size=chart_size, margins=chart_margins)),
             (folder / "joints.png", figure_writer(self.plot_joints, (3, 2), joints_size, joints_margins, share_x=True)),
         ]

@@ -144,8 +144,8 @@ def _distance_to(points: FloatArray, joints: FloatArray) -> FloatArray:
     if not joints.size:
         return np.full(points.shape, np.inf)
     joints = np.sort(joints)
-    after = np.searchsorted(joints, points)
-    before, after = joints[np.maximum(after - 1, 0)], joints[np.minimum(after, len(joints) - 1)]
+    index = np.searchsorted(joints, points)
+    before, after = joints[np.maximum(index - 1, 0)], joints[np.minimum(index, len(joints) - 1)]
     return np.minimum(np.abs(points - before), np.abs(points - after))
 
 
