@@ -106,10 +106,13 @@ def _on_pieces(
     cos, sin = np.cos(heading), np.sin(heading)
     tangent = np.stack([cos, sin], axis=-1)
     normal = np.stack([-sin, cos], axis=-1)
-    straight = curvature == 0.0
-    with np.errstate(divide="ignore", invalid="ignore"):
-        turned = np.stack([sin - np.sin(direction), np.cos(direction) - cos], axis=-1) / curvature[..., None]
-    offset = np.where(straight[..., None], u[..., None] * tangent, turned)
+    offset = u[..., None] * tangent
+    curved = curvature != 0.0
+    if curved.any():
+        # Only the arcs: most paths are lines, and their samples need no second pair of sines.
+        k, first = curvature[curved], direction[curved]
+        turned = np.stack([sin[curved] - np.sin(first), np.cos(first) - cos[curved]], axis=-1)
+        offset[curved] = turned / k[..., None]
     return start + offset, tangent, curvature[..., None] * normal
 
 
