@@ -12,20 +12,20 @@ from __future__ import annotations
 
 #: Scenario -> (best known duration, s; how it was found).
 BEST_KNOWN: dict[str, tuple[float, str]] = {
-    "corridor": (1.2474, "time-domain NLP, a time law per arm"),
-    "swap_a": (1.5480, "minimum delay (robot 2 first)"),
-    "swap_b": (1.5727, "minimum delay"),
-    "swap_c": (1.5716, "minimum delay"),
-    "transit_a": (1.1067, "minimum delay"),
-    "transit_b": (0.9819, "minimum delay"),
-    "transit_c": (1.0594, "minimum delay"),
+    "corridor": (1.2453, "time-domain NLP, a time law per arm, 700 intervals"),
+    "swap_a": (1.5475, "minimum delay (planned, before the 1 ms grid)"),
+    "swap_b": (1.5694, "minimum delay (planned)"),
+    "swap_c": (1.5701, "minimum delay (planned)"),
+    "transit_a": (1.1066, "minimum delay (planned)"),
+    "transit_b": (0.9818, "minimum delay (planned)"),
+    "transit_c": (1.0593, "minimum delay (planned)"),
 }
 #: Scenario -> each arm's converged time-optimal duration alone, s.
 ARM_OPTIMA: dict[str, tuple[float, float]] = {
     "corridor": (1.1327, 0.7762),
     "swap_a": (1.1192, 1.0862),
-    "swap_b": (0.9694, 1.2669),
-    "swap_c": (1.2099, 1.0653),
+    "swap_b": (0.9694, 1.2648),
+    "swap_c": (1.2099, 1.0643),
     "transit_a": (1.0344, 0.8370),
     "transit_b": (0.8839, 0.9555),
     "transit_c": (0.7857, 0.8392),
