@@ -227,10 +227,6 @@ def _execution_table() -> None:
     )
 
 
-if __name__ == "__main__":
-    main()
-
-
 def _command_table(runs: int) -> None:
     """The whole ``coordchart solve`` per cell as a new process, with its default figures and without."""
     print()
@@ -255,3 +251,7 @@ def _figure_seconds(result: Result) -> float:
     for _, write in result.figures("."):
         write(io.BytesIO())
     return time.perf_counter() - wall
+
+
+if __name__ == "__main__":
+    main()
