@@ -6,8 +6,8 @@ STAMP := $(VENV)/.installed
 TEST_STAMP := $(VENV)/.installed-test
 OUT ?= out/demo
 # Everything ruff checks and formats; mypy checks the package files as configured in pyproject.toml.
-SOURCES := __init__.py __main__.py errors.py version.py chart schedule tests examples docs
-MYPY_FILES := __init__.py errors.py version.py chart schedule
+SOURCES := __init__.py __main__.py errors.py version.py lazy.py chart schedule tests examples docs
+MYPY_FILES := __init__.py errors.py version.py lazy.py chart schedule
 
 .PHONY: demo test test-fast lint docs bench bench-study pictures clean
 

@@ -15,7 +15,7 @@ from support.cells import ROOT
 
 #: What the distribution is built from (a copy, so that no earlier build/ folder can leak into it).
 SOURCES = (
-    *("pyproject.toml", "README.md", "__init__.py", "__main__.py", "py.typed", "errors.py", "version.py"),
+    *("pyproject.toml", "README.md", "__init__.py", "__main__.py", "py.typed", "errors.py", "version.py", "lazy.py"),
     *("chart", "schedule"),
 )
 
