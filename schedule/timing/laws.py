@@ -124,7 +124,7 @@ def piece_grid(
 
 
 def _joint_windows(a: float, b: float, segments: int, joints: FloatArray) -> FloatArray:
-    """The finer lattice points of ``[a, b]`` within :data:`JOINT_WINDOW` of a joint (sorted ``joints``).
+    """The finer lattice points of ``[a, b]`` within :data:`JOINT_WINDOW` of a joint.
 
     One lattice serves all windows, so overlapping windows (a path of many
     short pieces) share their points: the grid grows with the length they
