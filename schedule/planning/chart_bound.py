@@ -29,6 +29,25 @@ sample spacing. The bound is the least largest cost over every gap sequence
 these rules allow: a min-max path through the columns, found by dynamic
 programming.
 
+That bound prices one obstacle point at a time. Chains of events are priced
+too (:func:`_chain_bound`). Intervals joined by certified pairs form a
+component, and a schedule passes a whole component on one side: over a pair
+``(a, b)`` it can neither drop from over ``a`` to under ``b`` (they overlap,
+and the curve does not go down) nor rise from under ``a`` to over ``b`` (the
+segment between them collides). Given the side of every component, each
+column's gap follows, and the gap sequence must obey the rules above. For
+such a side assignment every obstacle interval ``(c, [lo, hi])`` orders two
+events of any schedule: under the curve, robot 2 reaches ``hi`` no later
+than robot 1 first reaches ``c``; over it, robot 1 first reaches ``c`` no
+later than robot 2 first reaches ``lo``. With each arm's first arrival times
+at its bound grid at least its provable segment times apart, the earliest
+times that satisfy all of this are a longest path from rest at 0, computed
+as a fixpoint of each arm's max-plus scan; a schedule's own arrival times
+satisfy every constraint, so they are at least those. The bound is the
+least over the assignments of the later arm's earliest arrival at 1. It
+drops the arms' acceleration coupling between events (an arm may stop at
+once).
+
 Each rule only removes sequences no schedule can follow, and a connection
 that is not certified is simply not used. Obstacle points are the chart's
 certified collision intervals with each end pulled inside by twice
@@ -40,6 +59,7 @@ out. Leaving points or connections out only lowers the bound.
 from __future__ import annotations
 
 import itertools
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
@@ -51,6 +71,10 @@ from ..timing.law_bounds import TimeBound
 
 #: Samples along a segment between neighbouring columns to certify it in collision.
 SEGMENT_SAMPLES = 9
+#: Most obstacle components whose side assignments are all tried (2^12); beyond, chains are not priced.
+MAX_COMPONENTS = 12
+#: Share taken off the chain bound for the rounding of its scans (far below any gap it measures).
+ROUNDING_SHARE = 1e-9
 
 
 def chart_lower_bound(scenario: Scenario, chart: CoordinationChart, bounds: tuple[TimeBound, TimeBound]) -> float:
@@ -71,7 +95,8 @@ def chart_lower_bound(scenario: Scenario, chart: CoordinationChart, bounds: tupl
     """
     floor = max(bounds[0].duration, bounds[1].duration)
     confirmed = _confirmed(scenario, chart)
-    return max(floor, _min_max_path(confirmed, _connections(scenario, confirmed), bounds))
+    connections = _connections(scenario, confirmed)
+    return max(floor, _min_max_path(confirmed, connections, bounds), _chain_bound(confirmed, connections, bounds))
 
 
 def _confirmed(scenario: Scenario, chart: CoordinationChart) -> CoordinationChart:
@@ -171,3 +196,133 @@ def _min_max_path(
         allowed = _moves(columns.intervals[k], columns.intervals[k + 1], joined)
         best = np.maximum(np.where(allowed, best[None, :], np.inf).min(axis=1), costs[k + 1])
     return float(best[-1])
+
+
+def _chain_bound(
+    columns: CoordinationChart, connections: list[NDArray[np.intp]], bounds: tuple[TimeBound, TimeBound]
+) -> float:
+    """The least over realizable side assignments of the earliest finish that orders every obstacle's events, s.
+
+    See the module docstring; ``-inf`` (no bound) when there are no components, more than
+    :data:`MAX_COMPONENTS`, or no realizable assignment.
+    """
+    label = _components(columns, connections)
+    if not label.size or label.max() >= MAX_COMPONENTS:
+        return -np.inf
+    events = _Events.of(columns, bounds)
+    fastest = np.inf
+    for bits in range(2 ** (int(label.max()) + 1)):
+        over = ((bits >> label) & 1).astype(bool)  # True: the interval lies over the curve
+        gaps = _gap_sequence(columns, over)
+        if gaps is not None and all(
+            _moves(columns.intervals[k], columns.intervals[k + 1], joined)[gaps[k + 1], gaps[k]]
+            for k, joined in enumerate(connections)
+        ):
+            fastest = min(fastest, events.earliest_finish(over))
+    # No realizable assignment cannot happen once the chart is connected; if it did, nothing would be proven.
+    return fastest * (1.0 - ROUNDING_SHARE) if np.isfinite(fastest) else -np.inf
+
+
+def _components(columns: CoordinationChart, connections: list[NDArray[np.intp]]) -> NDArray[np.intp]:
+    """A component label per interval (in :func:`_flattened` order), intervals joined by certified pairs sharing one."""
+    offsets = np.concatenate([[0], np.cumsum([len(column) for column in columns.intervals])])
+    parent = np.arange(offsets[-1])
+
+    def root(x: int) -> int:
+        while parent[x] != x:
+            parent[x] = parent[parent[x]]
+            x = int(parent[x])
+        return x
+
+    for k, joined in enumerate(connections):
+        for a, b in joined:
+            parent[root(int(offsets[k] + a))] = root(int(offsets[k + 1] + b))
+    roots = np.array([root(x) for x in range(offsets[-1])], dtype=np.intp)
+    return np.unique(roots, return_inverse=True)[1].astype(np.intp)
+
+
+def _gap_sequence(columns: CoordinationChart, over: NDArray[np.bool_]) -> list[int] | None:
+    """Each column's gap under sides ``over`` (per interval), or None if a column's sides admit no gap.
+
+    The intervals under the curve must all lie below those over it; the curve starts in the lowest gap
+    of the first column and ends in the highest of the last.
+    """
+    gaps, start = [], 0
+    for column in columns.intervals:
+        sides = over[start : start + len(column)]
+        start += len(column)
+        gap = int(np.count_nonzero(~sides))
+        if sides[:gap].any() or not sides[gap:].all():
+            return None
+        gaps.append(gap)
+    if gaps[0] != 0 or gaps[-1] != len(columns.intervals[-1]):
+        return None
+    return gaps
+
+
+@dataclass(frozen=True)
+class _Events:
+    """The obstacle intervals' events on each arm's bound grid, for :meth:`earliest_finish`.
+
+    Attributes
+    ----------
+    elapsed : (ndarray, ndarray)
+        Each arm's provable time from rest at 0 to every grid point (:class:`TimeBound`), s.
+    column_before, column_after : ndarray of int, shape (n,)
+        Robot 1's grid points at or before, and at or after, each interval's column.
+    low_after, high_before : ndarray of int, shape (n,)
+        Robot 2's grid points at or after each interval's lower end, and at or before its upper end.
+    """
+
+    elapsed: tuple[FloatArray, FloatArray]
+    column_before: NDArray[np.intp]
+    column_after: NDArray[np.intp]
+    low_after: NDArray[np.intp]
+    high_before: NDArray[np.intp]
+
+    @classmethod
+    def of(cls, columns: CoordinationChart, bounds: tuple[TimeBound, TimeBound]) -> _Events:
+        c, ends, _ = _flattened(columns)
+        first, second = bounds[0].grid, bounds[1].grid
+        return cls(
+            (bounds[0].elapsed, bounds[1].elapsed),
+            _at_or_before(first, c),
+            _at_or_after(first, c),
+            _at_or_after(second, ends[:, 0]),
+            _at_or_before(second, ends[:, 1]),
+        )
+
+    def earliest_finish(self, over: NDArray[np.bool_]) -> float:
+        """The later arm's earliest first arrival at 1 with every interval's events in the order ``over`` gives, s.
+
+        Moving an event to a grid point keeps its constraint valid: an arrival is no later at an earlier
+        point. A cycle of positive length (sides no schedule can take) stops the fixpoint from settling
+        within one round per constraint: ``inf``.
+        """
+        under = ~over
+        times = [_scan(np.zeros(len(e)), e) for e in self.elapsed]
+        for _ in range(len(over) + 2):
+            second = np.zeros(len(times[1]))
+            np.maximum.at(second, self.low_after[over], times[0][self.column_before[over]])
+            first = np.zeros(len(times[0]))
+            np.maximum.at(first, self.column_after[under], times[1][self.high_before[under]])
+            settled = [_scan(first, self.elapsed[0]), _scan(second, self.elapsed[1])]
+            if all(np.array_equal(new, old) for new, old in zip(settled, times, strict=True)):
+                return float(max(times[0][-1], times[1][-1]))
+            times = settled
+        return np.inf
+
+
+def _scan(floor: FloatArray, elapsed: FloatArray) -> FloatArray:
+    """Earliest times at grid points at least ``floor`` and at least ``elapsed``'s steps apart (a max-plus scan)."""
+    return elapsed + np.maximum.accumulate(floor - elapsed)
+
+
+def _at_or_before(grid: FloatArray, x: FloatArray) -> NDArray[np.intp]:
+    """Index of the grid point at or before each ``x``."""
+    return np.clip(np.searchsorted(grid, x, side="right") - 1, 0, len(grid) - 1)
+
+
+def _at_or_after(grid: FloatArray, x: FloatArray) -> NDArray[np.intp]:
+    """Index of the grid point at or after each ``x``."""
+    return np.clip(np.searchsorted(grid, x, side="left"), 0, len(grid) - 1)

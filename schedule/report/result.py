@@ -335,10 +335,11 @@ class Result:
             draw_curve(s[:, 0], s[:, 1], ax, label=wrapped(label), clip_on=False, **style)
         # The bounds are durations, not curves: legend entries without a line, so the chart says what nothing beats.
         for text in (
-            f"chart lower bound {self.chart_lower_bound:.3f} s: no schedule is faster",
+            f"chart lower bound {self.chart_lower_bound:.3f} s: no schedule is faster "
+            f"(the chosen one is {100 * self.optimality_gap:.2f} % above it)",
             f"max(T1*, T2*) {self.arms_alone_bound:.3f} s: each arm alone",
         ):
-            ax.plot([], [], " ", label=text)
+            ax.plot([], [], " ", label=wrapped(text))
         # Beside the chart rather than on it: no curve hides under the legend.
         ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
         return ax
