@@ -63,7 +63,7 @@ def execution_row(result: Result) -> str:
 
 #: The bundled scenarios that have a schedule (``deadlock`` has none by design).
 FEASIBLE = tuple(name for name in bundled_scenarios() if name != "deadlock")
-STAGES = ("chart", "time laws", "baselines", "search", "nlp", "verification")
+STAGES = ("chart", "time laws", "bound", "baselines", "search", "nlp", "verification")
 #: The jerk-limited cells: a scenario file with ``jerk_limit`` (transit_a with limits on every joint), and a
 #: bundled cell with blends smoothed at the default limits (``--smooth``).
 JERK_CELLS = (

@@ -83,7 +83,7 @@ def solve(
         verification, the next fastest schedule's is returned (:func:`_handshake_plan`).
         Not with ``smooth`` or a ``jerk_limit`` (its braking is acceleration-limited only).
     progress : callable or None
-        Called with each stage's name (``"chart"``, ``"time laws"``, ``"baselines"``, ``"search"``,
+        Called with each stage's name (``"chart"``, ``"time laws"``, ``"bound"``, ``"baselines"``, ``"search"``,
         ``"nlp"``, ``"verification"``, ...) as the pipeline moves on to it.
 
     Returns
@@ -124,7 +124,7 @@ def _planned(
     if connectivity.blocked:
         raise NoCoordinationError(connectivity.message)
     profiles = stages.timed("time laws", lambda: arm_profiles(scenario))
-    chart_bound = stages.timed("search", lambda: chart_lower_bound(scenario, chart, profiles.bounds))
+    chart_bound = stages.timed("bound", lambda: chart_lower_bound(scenario, chart, profiles.bounds))
     pool = CandidatePool(scenario, dt, stages)
     for name, rule in BASELINES.items():
         pool.consider(Provenance.start(name), attempt(stages, "baselines", partial(rule, scenario, chart, profiles)))
