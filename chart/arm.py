@@ -92,6 +92,15 @@ class Arm:
         l1, l2 = self.links
         return abs(l1 - l2), l1 + l2
 
+    @property
+    def link_speed_limit(self) -> float:
+        """Fastest any point of the links can move within the velocity limits, length unit / s.
+
+        A point of link 1 moves at most ``l1 |qd1|``; one of link 2 at most ``(l1 + l2) |qd1| + l2 |qd2|``.
+        """
+        l1, l2 = self.links
+        return float((l1 + l2) * self.velocity_limit[0] + l2 * self.velocity_limit[1])
+
     def forward(self, q: FloatArray) -> tuple[FloatArray, FloatArray]:
         """Elbow and tip positions.
 

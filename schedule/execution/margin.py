@@ -120,11 +120,6 @@ def _lagged_slack(scenario: Scenario, motion: Motion, lag: float, t: FloatArray)
     return scenario.slack(motion.progress(t)[0][:, 0], motion.progress(t - lag)[0][:, 1])
 
 
-def _link_speed(arm) -> float:
-    """Fastest any point of an arm's links can move within its velocity limits, length unit / s."""
-    return float((arm.links[0] + arm.links[1]) * arm.velocity_limit[0] + arm.links[1] * arm.velocity_limit[1])
-
-
 @dataclass(frozen=True)
 class _LagCheck:
     """Exact lag checks restricted to the times both arms are inside their shared zones (only there can they meet).
@@ -156,7 +151,7 @@ class _LagCheck:
         ]
         table_t = _lag_times(0.0, motion.duration, LAG_CHECK_STEP / 4)
         plan_slack = _lagged_slack(scenario, motion, 0.0, table_t)
-        speeds = (_link_speed(scenario.arms[0]), _link_speed(scenario.arms[1]))
+        speeds = (scenario.arms[0].link_speed_limit, scenario.arms[1].link_speed_limit)
         return cls(scenario, motion, windows[0], windows[1], table_t, plan_slack, speeds)
 
     def window(self, lag: float, step: float) -> tuple[float, float]:

@@ -210,14 +210,12 @@ def _chain_bound(
     if not label.size or label.max() >= MAX_COMPONENTS:
         return -np.inf
     events = _Events.of(columns, bounds)
+    moves = [_moves(columns.intervals[k], columns.intervals[k + 1], joined) for k, joined in enumerate(connections)]
     fastest = np.inf
     for bits in range(2 ** (int(label.max()) + 1)):
         over = ((bits >> label) & 1).astype(bool)  # True: the interval lies over the curve
         gaps = _gap_sequence(columns, over)
-        if gaps is not None and all(
-            _moves(columns.intervals[k], columns.intervals[k + 1], joined)[gaps[k + 1], gaps[k]]
-            for k, joined in enumerate(connections)
-        ):
+        if gaps is not None and all(allowed[gaps[k + 1], gaps[k]] for k, allowed in enumerate(moves)):
             fastest = min(fastest, events.earliest_finish(over))
     # No realizable assignment cannot happen once the chart is connected; if it did, nothing would be proven.
     return fastest * (1.0 - ROUNDING_SHARE) if np.isfinite(fastest) else -np.inf

@@ -262,7 +262,8 @@ class Result:
         ]
         if smooth:
             draw = partial(self.plot_joints, smooth=True)
-            files.append((folder / "joints_smooth.png", figure_writer(draw, (3, 2), joints_size, joints_margins, True)))
+            smoothed = figure_writer(draw, (3, 2), joints_size, joints_margins, share_x=True)
+            files.append((folder / "joints_smooth.png", smoothed))
         return files
 
     def write(
