@@ -29,6 +29,7 @@ from .execution.handshakes import handshakes
 from .execution.plan import handshake_plan
 from .execution.practice import practice
 from .execution.replay import Faults, replay
+from .pipeline import EFFORTS
 from .pipeline.solve import solve
 from .report.result import Result
 
@@ -109,6 +110,7 @@ def main(argv: list[str] | None = None) -> None:
         "the best known verified schedule (BEST_KNOWN.md), in ms; stage columns: wall seconds per stage"
     )
     _nlp_table()
+    _effort_table()
     _execution_table()
     _jerk_table()
     _start_up(args.runs)
@@ -181,6 +183,25 @@ def _nlp_table() -> None:
         "gap closed: the share of the gap between minimum delay and the chart bound that the fastest schedule "
         "closes (0 where minimum delay stays fastest; - where it collides)"
     )
+
+
+def _effort_table() -> None:
+    """Each planning effort per cell: planned duration (unrounded), solve CPU, and the planned gap to the best known."""
+    print()
+    print(
+        "each planning effort: planned duration (s, before the 1 ms grid), solve cpu s, planned minus best known (ms)"
+    )
+    print("| scenario | default | cpu s | vs best | max | cpu s | vs best | best known |")
+    print("|---" * 8 + "|")
+    for name in FEASIBLE:
+        scenario, best = load_scenario(bundled_scenario_path(name)), BEST_KNOWN[name][0]
+        cells = [name]
+        for effort in EFFORTS:
+            cpu = time.process_time()
+            planned = solve(scenario, effort=effort).best.planned_duration
+            cells += [f"{planned:.5f}", f"{time.process_time() - cpu:.2f}", f"{1000 * (planned - best):+.2f}"]
+        print("| " + " | ".join([*cells, f"{best:.4f}"]) + " |", flush=True)
+    print("max: the time-domain NLP's schedule refined once more on a finer mesh, where the NLP runs")
 
 
 def _nlp_row(result: Result) -> str:

@@ -22,6 +22,7 @@ from ...chart.scenario import Scenario, default_scenario_path, load_scenario
 from ...errors import CoordChartError, NoCoordinationError, OutputError, ScenarioError
 from ..io.files import check_targets
 from ..model.sampling import DT_RANGE
+from ..pipeline import EFFORTS
 
 EXIT_INVALID = 2
 EXIT_NO_COORDINATION = 3
@@ -96,6 +97,13 @@ def _parser() -> argparse.ArgumentParser:
                 help=f"sample step of trajectory.csv, s, from {low:g} to {high:g} (default: %(default)g)",
             )
             command.add_argument("--animate", action="store_true", help="also write animation.gif")
+            command.add_argument(
+                "--effort",
+                choices=EFFORTS,
+                default="default",
+                help="max: refine the time-domain NLP's schedule once more on a finer mesh, a few seconds more where "
+                "the NLP runs (default: %(default)s)",
+            )
             command.add_argument(
                 "--quiet", action="store_true", help="show no progress on stderr (shown only on a terminal)"
             )
@@ -378,7 +386,14 @@ def _solve(scenario: Scenario, args: argparse.Namespace) -> int:
     from ..pipeline.solve import solve
 
     with stage_line(scenario.name, args.quiet) as progress:
-        result = solve(scenario, dt=args.dt, smooth=args.smooth, handshake_plan=args.handshake_plan, progress=progress)
+        result = solve(
+            scenario,
+            dt=args.dt,
+            smooth=args.smooth,
+            handshake_plan=args.handshake_plan,
+            progress=progress,
+            effort=args.effort,
+        )
     with_handshakes = args.handshakes or args.handshake_plan
     files = result.outputs(
         args.out, handshakes=with_handshakes, ros=args.ros, smooth=args.smooth, ros_start=args.ros_start

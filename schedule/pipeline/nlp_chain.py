@@ -21,7 +21,7 @@ from ..model.curves import MonotoneCurve, QuadraticCurve, settled
 from ..model.motion import Motion
 from ..model.provenance import Provenance
 from ..planning.search import Route
-from ..timing.arms import time_curve
+from ..timing.arms import CURVE_CONVERGENCE, time_curve
 from .candidates import CandidatePool, Stages, attempt
 
 if TYPE_CHECKING:
@@ -165,7 +165,13 @@ def run_path_rate_nlps(
 
 
 def run_time_domain_nlp(
-    scenario: Scenario, chart: CoordinationChart, stages: Stages, pool: CandidatePool, distance: ca.Function
+    scenario: Scenario,
+    chart: CoordinationChart,
+    stages: Stages,
+    pool: CandidatePool,
+    distance: ca.Function,
+    intervals: int | None = None,
+    convergence: float = CURVE_CONVERGENCE,
 ) -> list[ArmTimeLaws]:
     """The time-domain NLP from the fastest verified schedule, its chart offset shrinking while it screens clear.
 
@@ -177,22 +183,25 @@ def run_time_domain_nlp(
     (:func:`~coordchart.schedule.planning.nlp.time_domain.blended`), which brings the schedule as
     close to the obstacle as the exact geometry allows. Only the boldest
     curve that screened clear is timed exactly and verified; the ones before
-    it are timed only if it fails.
+    it are timed only if it fails. ``intervals`` is the mesh's
+    (:data:`~coordchart.schedule.planning.nlp.time_domain.INTERVALS` if ``None``) and
+    ``convergence`` the exact timing's (:func:`~coordchart.schedule.timing.arms.time_curve`).
     """
-    from ..planning.nlp.time_domain import TimeDomainNlp
+    from ..planning.nlp.time_domain import INTERVALS, TimeDomainNlp
 
     best = pool.best
     assert best is not None
-    nlp = stages.timed("nlp", lambda: TimeDomainNlp(scenario, chart, distance=distance))
+    nlp = stages.timed("nlp", lambda: TimeDomainNlp(scenario, chart, intervals or INTERVALS, distance=distance))
     solutions: list[ArmTimeLaws] = []
     for offsets in (TIME_DOMAIN_OFFSETS, *((m,) for m in TIME_DOMAIN_WIDER_OFFSETS)):
         chain = stages.timed("nlp", lambda m=offsets: nlp.solve(best.motion, m))
         solutions.extend(chain)
-        clear = _screened_chain(scenario, stages, pool, best.provenance, offsets, chain)
+        mesh = {} if nlp.intervals == INTERVALS else {"intervals": nlp.intervals}
+        clear = _screened_chain(scenario, stages, pool, best.provenance, offsets, chain, mesh)
         if clear:
             break
     for made, curve in reversed(clear):
-        if _timed(scenario, stages, pool, made, curve):
+        if _timed(scenario, stages, pool, made, curve, convergence=convergence):
             break
     return solutions
 
@@ -204,12 +213,16 @@ def _screened_chain(
     origin: Provenance,
     offsets: tuple[float, ...],
     chain: list[ArmTimeLaws],
+    mesh: dict[str, int],
 ) -> list[tuple[Provenance, QuadraticCurve]]:
-    """The curves of a chain of solves that pass the screen, in order, and the blends that do, boldest last."""
+    """The curves of a chain of solves that pass the screen, in order, and the blends that do, boldest last.
+
+    ``mesh`` (``{"intervals": N}`` or empty for the default mesh) goes into each step's provenance.
+    """
     clear: list[tuple[Provenance, QuadraticCurve]] = []
     made = origin
     for offset, solution in zip(offsets, chain, strict=False):
-        made = made.then("time-domain NLP", chart_offset=offset)  # each solve of the chain starts from the last
+        made = made.then("time-domain NLP", chart_offset=offset, **mesh)  # each solve of the chain starts from the last
         if solution.curve is None:
             pool.consider(made, None, f"IPOPT diverged: {solution.status}")
             break
@@ -282,8 +295,9 @@ def _timed(
     made: Provenance,
     curve: MonotoneCurve | QuadraticCurve,
     missing: str = "no time law on the NLP's curve",
+    convergence: float = CURVE_CONVERGENCE,
 ) -> bool:
-    """Time a curve exactly and offer the schedule to the pool (``missing``: why, if it has no law); whether it
-    verified."""
-    motion = attempt(stages, "time laws", partial(time_curve, scenario, curve))
+    """Time a curve exactly (to ``convergence``) and offer the schedule to the pool (``missing``: why, if it has no
+    law); whether it verified."""
+    motion = attempt(stages, "time laws", partial(time_curve, scenario, curve, convergence))
     return pool.consider(made, motion, missing)

@@ -29,6 +29,7 @@ from ..planning.chart_bound import chart_lower_bound
 from ..planning.search import find_routes
 from ..report.result import Result
 from ..timing.arms import arm_profiles, time_curve
+from . import EFFORTS
 from .candidates import CandidatePool, Stages, attempt
 from .nlp_chain import SearchedRoutes, run_path_rate_nlps, run_time_domain_nlp
 
@@ -46,6 +47,11 @@ NLP_WORTHWHILE = 0.02
 #: Refinement share of the searched routes' first laws (:func:`~coordchart.schedule.timing.arms.time_curve`): they
 #: are warm starts, and only a route that may win is timed again at the curves' own share.
 ROUTE_CONVERGENCE = 1e-2
+#: Time intervals of the second, finer time-domain NLP of ``effort="max"``, and the refinement share to which
+#: its curves are timed (:func:`~coordchart.schedule.timing.arms.time_curve`): where one arm rides its speed
+#: limit while the other brakes, the timing along the curve gives back what a coarser law loses.
+FINE_INTERVALS = 96
+FINE_CONVERGENCE = 1e-5
 #: Verified schedules, fastest first, whose handshake plans are tried until one verifies.
 HANDSHAKE_PLAN_TRIES = 3
 
@@ -58,6 +64,7 @@ def solve(
     smooth: bool = False,
     handshake_plan: bool = False,
     progress: Callable[[str], None] | None = None,
+    effort: str = "default",
 ) -> Result:
     """Plan the minimum-time collision-free coordination of a scenario.
 
@@ -85,6 +92,10 @@ def solve(
     progress : callable or None
         Called with each stage's name (``"chart"``, ``"time laws"``, ``"bound"``, ``"baselines"``, ``"search"``,
         ``"nlp"``, ``"verification"``, ...) as the pipeline moves on to it.
+    effort : {"default", "max"}
+        ``"max"`` refines the time-domain NLP's schedule once more, from its
+        result, on a mesh of :data:`FINE_INTERVALS` timed to :data:`FINE_CONVERGENCE`:
+        a few seconds more where the NLP runs, for the last tenth of a per cent.
 
     Returns
     -------
@@ -104,6 +115,8 @@ def solve(
     check_dt(dt)
     if nlp not in ("auto", "always", "never"):
         raise ValueError(f"nlp must be 'auto', 'always' or 'never', got {nlp!r}")
+    if effort not in EFFORTS:
+        raise ValueError(f"effort must be 'default' or 'max', got {effort!r}")
     if handshake_plan and (smooth or has_jerk_limit(scenario)):
         raise ScenarioError(
             "--handshake-plan cannot be combined with --smooth or a jerk_limit: its braking for the handshakes "
@@ -112,11 +125,18 @@ def solve(
     _check_end_slack(scenario)
     # IPOPT (through CasADi) swallows a Ctrl-C and returns: noting it lets the NLPs raise it again.
     with recording_interrupts():
-        return _planned(scenario, dt, columns, nlp, smooth, handshake_plan, Stages(progress))
+        return _planned(scenario, dt, columns, nlp, smooth, handshake_plan, Stages(progress), effort)
 
 
 def _planned(
-    scenario: Scenario, dt: float, columns: int, nlp: str, smooth: bool, handshake_plan: bool, stages: Stages
+    scenario: Scenario,
+    dt: float,
+    columns: int,
+    nlp: str,
+    smooth: bool,
+    handshake_plan: bool,
+    stages: Stages,
+    effort: str = "default",
 ) -> Result:
     """The pipeline behind :func:`solve`, its arguments checked."""
     chart = stages.timed("chart", lambda: build_chart(scenario, columns=columns))
@@ -145,6 +165,10 @@ def _planned(
         searched.time_contenders(scenario, stages, pool)  # one may be the time-domain NLP's start
         if pool.best is not None:
             solutions.extend(run_time_domain_nlp(scenario, chart, stages, pool, distance))
+        if pool.best is not None and effort == "max":
+            solutions.extend(
+                run_time_domain_nlp(scenario, chart, stages, pool, distance, FINE_INTERVALS, FINE_CONVERGENCE)
+            )
     searched.time_contenders(scenario, stages, pool)
     jerk_limited = smooth or has_jerk_limit(scenario)
     if jerk_limited:

@@ -31,11 +31,11 @@ def chart_of(name: str):
 
 
 @functools.cache
-def solved(name: str, nlp: str = "auto"):
+def solved(name: str, nlp: str = "auto", effort: str = "default"):
     """The solve result of a bundled scenario."""
     from coordchart.schedule import solve
 
-    return solve(scenario(name), nlp=nlp)
+    return solve(scenario(name), nlp=nlp, effort=effort)
 
 
 def scenario_data(name: str) -> dict:

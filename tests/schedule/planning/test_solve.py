@@ -10,6 +10,7 @@ from coordchart.chart import NoCoordinationError, PlanningError, ScenarioError, 
 from coordchart.schedule import solve, verify_trajectory
 from coordchart.schedule.best_known import BEST_KNOWN
 from coordchart.schedule.cli.main import main
+from coordchart.schedule.pipeline.solve import FINE_INTERVALS
 from coordchart.schedule.planning.search import cheapest_staircase, find_routes, smooth_curve
 from coordchart.schedule.timing.arms import time_curve
 from hypothesis import given, settings
@@ -97,10 +98,21 @@ def test_time_domain_nlp_refines_its_warm_start_in_the_corridor():
     assert [s.formulation for s in result.nlp].count("time-domain") >= 2
 
 
-@pytest.mark.xfail(strict=True, reason="issue 24: the 48-interval mesh plans 1.2467 s, the best known is 1.2453 s")
-def test_the_corridor_is_within_one_step_of_the_best_known_schedule():
-    result = solved("corridor")
-    assert result.duration <= BEST_KNOWN["corridor"][0] + result.dt
+@pytest.mark.slow
+def test_the_most_effort_brings_the_corridor_within_one_step_of_the_best_known_schedule():
+    """effort="max" refines the default's schedule on a finer mesh (its steps say so), within 0.05 % of the best
+    known plan and one 1 ms step of its export; the default plans 1.2467 s."""
+    default, most = solved("corridor"), solved("corridor", effort="max")
+    assert most.best.planned_duration <= 1.0005 * BEST_KNOWN["corridor"][0]
+    assert most.duration <= BEST_KNOWN["corridor"][0] + most.dt
+    assert most.best.planned_duration < default.best.planned_duration
+    assert ("intervals", FINE_INTERVALS) in most.best.provenance.steps[-1].parameters
+    assert most.duration >= most.chart_lower_bound
+
+
+def test_an_unknown_effort_is_refused():
+    with pytest.raises(ValueError, match="effort must be"):
+        solve(scenario("transit_a"), effort="most")
 
 
 @pytest.mark.slow
