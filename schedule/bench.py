@@ -65,11 +65,11 @@ def execution_row(result: Result) -> str:
 #: The bundled scenarios that have a schedule (``deadlock`` has none by design).
 FEASIBLE = tuple(name for name in bundled_scenarios() if name != "deadlock")
 STAGES = ("chart", "time laws", "bound", "baselines", "search", "nlp", "verification")
-#: The jerk-limited cells: a scenario file with ``jerk_limit`` (transit_a with limits on every joint), and a
-#: bundled cell with blends smoothed at the default limits (``--smooth``).
+#: The jerk-limited cells: every bundled cell with the default limits (``--smooth``), and a scenario file with
+#: ``jerk_limit`` (transit_a with limits on every joint).
 JERK_CELLS = (
+    *((bundled_scenario_path(name), True) for name in FEASIBLE),
     (Path(__file__).resolve().parents[1] / "examples" / "transit_a_jerk.toml", False),
-    (bundled_scenario_path("corridor"), True),
 )
 
 
@@ -149,26 +149,38 @@ def _start_up(runs: int) -> None:
 
 
 def _jerk_table() -> None:
-    """Durations with and without a jerk limit (one run each: the jerk stage's time is in its column)."""
+    """Every cell without and with a jerk limit, against each arm's own jerk-limited optimum (one run each)."""
     print()
-    print("jerk-limited schedules at 1 ms: the same cell planned without and with a jerk limit")
     print(
-        "| scenario file | jerk limits rad/s^3 (source) | without s | jerk-limited s | extra ms | extra % | method "
-        "| rests | jerk stage s |"
+        "jerk-limited schedules at 1 ms (bundled cells with --smooth, and the example with its jerk_limit): "
+        "T* and T^J each arm alone without and with the jerk limit"
     )
-    print("|---" * 9 + "|")
+    print(
+        "| scenario | T1* | T2* | T1^J | T2^J | best jerk baseline s | without s | jerk-limited s | by | extra ms "
+        "| 1.5 x arm extra ms | jerk stage s | solve wall s |"
+    )
+    print("|---" * 13 + "|")
     for path, smooth in JERK_CELLS:
+        wall = time.perf_counter()
         result = solve(load_scenario(path), smooth=smooth)
+        wall = time.perf_counter() - wall
         jerk = result.jerk
         assert jerk is not None
-        limits = f"{jerk.limits[:2].round(1).tolist()}, {jerk.limits[2:].round(1).tolist()} ({jerk.source})"
+        own, alone = jerk.robot_durations, result.robot_durations
+        baselines = [t for t in jerk.baselines.values() if t is not None]
+        arm_extra = max(own[k] - alone[k] for k in range(2))
         print(
-            f"| {path.name} | {limits} | {jerk.unlimited.duration:.4f} | {jerk.candidate.duration:.4f} "
-            f"| {1000 * jerk.extra_time:+.1f} | {100 * jerk.extra_time / jerk.unlimited.duration:.1f} "
-            f"| {jerk.candidate.name} | {jerk.rests} | {result.stages['jerk']:.2f} |",
+            f"| {Path(path).stem} | {alone[0]:.4f} | {alone[1]:.4f} | {own[0]:.4f} | {own[1]:.4f} "
+            f"| {min(baselines, default=float('nan')):.4f} | {jerk.unlimited.duration:.4f} "
+            f"| {jerk.candidate.duration:.4f} | {jerk.candidate.provenance.steps[0].method} "
+            f"| {1000 * jerk.extra_time:+.1f} | {1500 * arm_extra:.1f} | {result.stages['jerk']:.2f} | {wall:.2f} |",
             flush=True,
         )
-    print("rests: where both arms stop because a path turns a sharp corner or a blend meets a segment")
+    print(
+        "T^J: each arm alone on its own jerk-limited time-optimal law (converged to 0.1 %); best jerk baseline: "
+        "minimum delay or sequential with each arm on that law; by: the first step of how the jerk-limited "
+        "schedule was made; arm extra: max_k T_k^J - T_k*"
+    )
 
 
 def _nlp_table() -> None:

@@ -416,9 +416,12 @@ def _solve(scenario: Scenario, args: argparse.Namespace) -> int:
     )
     if result.jerk is not None:
         jerk = result.jerk
+        alone = " and ".join(f"{t:.4f}" for t in jerk.robot_durations)
+        made = jerk.candidate.provenance.steps[0].method
         print(
-            f"jerk-limited ({jerk.source}): {jerk.candidate.duration:.4f} s, {1000 * jerk.extra_time:+.1f} ms against "
-            f"{jerk.unlimited.duration:.4f} s without a jerk limit"
+            f"jerk-limited ({jerk.source}): {jerk.candidate.duration:.4f} s by {made}, "
+            f"{1000 * jerk.extra_time:+.1f} ms against {jerk.unlimited.duration:.4f} s without a jerk limit "
+            f"(each arm alone: {alone} s)"
         )
     _report(written)
     return 0

@@ -22,7 +22,7 @@ import numpy as np
 from ...chart.scenario import Scenario
 from ...chart.types import FloatArray
 from .curves import MonotoneCurve, QuadraticCurve
-from .timelaw import TimeLaw
+from .timelaw import ArmLaw, TimeLaw
 
 
 class Motion(Protocol):
@@ -58,11 +58,11 @@ class IndependentMotion:
 
     Parameters
     ----------
-    laws : tuple of TimeLaw
+    laws : tuple of ArmLaw
         ``s1(t)`` and ``s2(t)``; each starts at rest at 0 and ends at rest at 1.
     """
 
-    laws: tuple[TimeLaw, TimeLaw]
+    laws: tuple[ArmLaw, ArmLaw]
 
     @property
     def duration(self) -> float:

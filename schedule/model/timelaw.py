@@ -9,11 +9,53 @@ Before the first knot and after the last the parameter holds still.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
 from ...chart.types import FloatArray
 from ...errors import PlanningError
+
+
+class ArmLaw(Protocol):
+    """One arm's progress ``s(t)`` from rest at 0 to rest at 1, as the baselines and
+    :class:`~coordchart.schedule.model.motion.IndependentMotion` use it (a :class:`TimeLaw`, or a jerk-limited law)."""
+
+    @property
+    def t(self) -> FloatArray:
+        """Knot times, s."""
+        ...
+
+    @property
+    def start(self) -> float:
+        """When the arm sets off, s."""
+        ...
+
+    @property
+    def end(self) -> float:
+        """When it rests at s = 1, s."""
+        ...
+
+    @property
+    def duration(self) -> float:
+        """``end - start``, s."""
+        ...
+
+    def evaluate(self, times: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """``s``, ``ds/dt``, ``d2s/dt2`` at ``times`` (shape (m,)), each shape (m,)."""
+        ...
+
+    def time_at(self, x: float) -> float:
+        """First time ``s`` reaches ``x``, s."""
+        ...
+
+    def delayed(self, delay: float) -> ArmLaw:
+        """The same motion ``delay`` s later."""
+        ...
+
+    def scaled(self, factor: float) -> ArmLaw:
+        """Slowed uniformly by ``factor`` about t = 0."""
+        ...
 
 
 @dataclass(frozen=True)

@@ -179,7 +179,7 @@ def _planned(
             "no candidate schedule passed verification: " + "; ".join(f"{k}: {v}" for k, v in pool.rejected.items())
         )
     accepted = tuple(sorted(pool.accepted, key=lambda c: c.planned_duration))
-    jerk = _jerk_limited(scenario, accepted, dt, stages) if jerk_limited else None
+    jerk = _jerk_limited(scenario, chart, accepted, dt, stages) if jerk_limited else None
     if handshake_plan:
         best = stages.timed("handshakes", partial(_handshake_plan, scenario, chart, pool))
     return Result(
@@ -202,10 +202,12 @@ def has_jerk_limit(scenario: Scenario) -> bool:
     return any(arm.jerk_limit is not None for arm in scenario.arms)
 
 
-def _jerk_limited(scenario: Scenario, accepted: tuple[Candidate, ...], dt: float, stages: Stages) -> JerkPlan:
+def _jerk_limited(
+    scenario: Scenario, chart: CoordinationChart, accepted: tuple[Candidate, ...], dt: float, stages: Stages
+) -> JerkPlan:
     from ..planning.jerk.plan import jerk_limited
 
-    return stages.timed("jerk", lambda: jerk_limited(scenario, accepted, dt))
+    return stages.timed("jerk", lambda: jerk_limited(scenario, chart, accepted, dt))
 
 
 def _handshake_plan(scenario: Scenario, chart: CoordinationChart, pool: CandidatePool) -> Candidate:

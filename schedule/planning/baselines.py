@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from functools import partial
+from typing import Protocol
 
 import numpy as np
 
@@ -19,7 +20,7 @@ from ...chart.types import FloatArray
 from ..checking.acceptance import planning_standoff
 from ..model.curves import MonotoneCurve
 from ..model.motion import IndependentMotion, Motion
-from ..model.timelaw import TimeLaw
+from ..model.timelaw import ArmLaw, TimeLaw
 from ..timing.arms import ArmProfiles, arm_law, time_curve
 
 #: Time samples per second used to check a planned motion against the exact slack (link gap minus clearance).
@@ -32,6 +33,16 @@ INTERLOCK_CONVERGENCE = 1e-3
 DELAY_TOLERANCE = 1e-6
 
 
+class OwnLaws(Protocol):
+    """Each arm's own law, alone along its path (an :class:`~coordchart.schedule.timing.arms.ArmProfiles`, or
+    the jerk-limited ones)."""
+
+    @property
+    def laws(self) -> tuple[ArmLaw, ArmLaw]:
+        """``s1(t)`` and ``s2(t)``, each from rest to rest."""
+        ...
+
+
 def least_slack(scenario: Scenario, motion: Motion, rate: float = CHECK_RATE) -> float:
     """Least slack (link gap minus clearance) over the motion, sampled at ``rate`` per second."""
     times = np.linspace(0.0, motion.duration, max(int(motion.duration * rate), 2) + 1)
@@ -39,11 +50,11 @@ def least_slack(scenario: Scenario, motion: Motion, rate: float = CHECK_RATE) ->
     return float(scenario.slack(s[:, 0], s[:, 1]).min())
 
 
-def _ordered(first: int, lead: TimeLaw, follow: TimeLaw) -> IndependentMotion:
+def _ordered(first: int, lead: ArmLaw, follow: ArmLaw) -> IndependentMotion:
     return IndependentMotion((lead, follow) if first == 0 else (follow, lead))
 
 
-def screened_delay(chart: CoordinationChart, laws: tuple[TimeLaw, TimeLaw], first: int) -> float:
+def screened_delay(chart: CoordinationChart, laws: tuple[ArmLaw, ArmLaw], first: int) -> float:
     """Least delay of the other arm that the chart, read conservatively between its columns, calls safe, s.
 
     From the arrival-time tables: robot 1 is between columns ``k`` and
@@ -73,13 +84,13 @@ def screened_delay(chart: CoordinationChart, laws: tuple[TimeLaw, TimeLaw], firs
     return delay
 
 
-def _arrivals(law: TimeLaw, s: FloatArray) -> FloatArray:
+def _arrivals(law: ArmLaw, s: FloatArray) -> FloatArray:
     """First time the law reaches each ``s``; ``-inf`` at ``s = 0`` and ``+inf`` at ``s = 1`` (it rests there)."""
     times = np.array([law.time_at(float(v)) for v in s])
     return np.where(s <= 0.0, -np.inf, np.where(s >= 1.0, np.inf, times))
 
 
-def min_delay(scenario: Scenario, chart: CoordinationChart, profiles: ArmProfiles, first: int) -> Motion | None:
+def min_delay(scenario: Scenario, chart: CoordinationChart, profiles: OwnLaws, first: int) -> Motion | None:
     """Robot ``first`` runs its own optimal motion; the other the same, the least safe delay later.
 
     The delay the chart screen calls safe is confirmed on the exact geometry,
@@ -132,7 +143,7 @@ def _least(holds: Callable[[float], bool], lo: float, hi: float, tolerance: floa
     return hi
 
 
-def sequential(scenario: Scenario, chart: CoordinationChart, profiles: ArmProfiles, first: int) -> Motion | None:
+def sequential(scenario: Scenario, chart: CoordinationChart, profiles: OwnLaws, first: int) -> Motion | None:
     """Robot ``first`` completes its motion, then the other starts (if even that is collision-free)."""
     lead, follow = profiles.laws[first], profiles.laws[1 - first]
     return _if_clear(scenario, _ordered(first, lead, follow.delayed(lead.end)))

@@ -159,6 +159,11 @@ def _hermite_basis() -> FloatArray:
 
 
 HERMITE = _hermite_basis()
+#: The basis's derivatives of each order 0 to 3, as coefficient rows (each shape (6, 6)).
+HERMITE_ORDERS = tuple(
+    np.array([np.pad(np.polynomial.polynomial.polyder(row, order), (0, order)) if order else row for row in HERMITE])
+    for order in range(4)
+)
 
 
 @dataclass(frozen=True)
@@ -197,10 +202,8 @@ class HermiteLaw:
             [self.u[k], h * self.v[k], h**2 * self.a[k], self.u[k + 1], h * self.v[k + 1], h**2 * self.a[k + 1]],
             axis=1,
         )
-        out = []
-        for order in range(4):
-            basis = np.stack([_piece_value(row, tau, order) for row in HERMITE], axis=1)
-            out.append(np.einsum("nm,nm->n", basis, data) / h**order)
+        powers = tau[:, None] ** np.arange(DEGREE + 1)
+        out = [np.einsum("np,mp,nm->n", powers, HERMITE_ORDERS[order], data) / h**order for order in range(4)]
         before, after = times <= self.t[0], times >= self.t[-1]
         u = np.where(before, self.u[0], np.where(after, self.u[-1], out[0]))
         rest = before | after

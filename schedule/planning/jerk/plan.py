@@ -19,18 +19,33 @@ space, not a given path.
 from __future__ import annotations
 
 import itertools
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from ....chart.coordination import CoordinationChart
 from ....chart.scenario import Scenario
 from ....chart.types import FloatArray
 from ....errors import PlanningError
 from ...checking.verify import MOTION_CHECK_RATE, MOTION_CHECK_SAMPLES, jerk_ratio
 from ...model.candidate import Candidate
-from ...model.motion import Motion
+from ...model.motion import IndependentMotion, Motion
+from ...model.provenance import Provenance
+from ..baselines import BASELINES
+from .arms import ArmJerkLaw, JerkProfiles, OwnJerkLawsMotion, jerk_profiles
 from .curve import RetimedMotion, SmoothCurve
 from .segment import Limits, SegmentNlp, jerk_limits, scenario_limits
+
+#: The jerk-limited baselines: these rules of :data:`~coordchart.schedule.planning.baselines.BASELINES` with each
+#: arm on its own jerk-limited optimal law.
+JERK_BASELINES = (
+    "min_delay_robot1_first",
+    "min_delay_robot2_first",
+    "sequential_robot1_first",
+    "sequential_robot2_first",
+)
+#: A motion whose exact joint rates, jerk included, can be taken (:meth:`joint_rates`) and that can be slowed.
+JerkMotion = RetimedMotion | OwnJerkLawsMotion
 
 #: Knot spacings ``W`` of the smoothed curve tried, s of the chosen law's time, widest (smoothest) first.
 SMOOTHING_WIDTHS = (0.02, 0.01, 0.005)
@@ -59,10 +74,11 @@ class JerkPlan:
         Jerk limits of the four joints, rad/s^3.
     source : str
         Where the limits come from (``"scenario"``, or the default's rule).
-    width : float
-        Knot spacing of the smoothed curve, s.
-    deviation : float
-        Largest distance in the chart (units of s) between the smoothed curve and the chosen schedule at the same time.
+    width : float or None
+        Knot spacing of the smoothed curve, s (``None`` for a jerk-limited baseline: no curve is smoothed).
+    deviation : float or None
+        Largest distance in the chart (units of s) between the smoothed curve and the chosen schedule at the same
+        time (``None`` for a baseline).
     rests : int
         Inner rests (path joints passed at rest).
     jerk_ratio : float
@@ -71,18 +87,24 @@ class JerkPlan:
         Largest velocity, acceleration and jerk over their limits on the continuous motion, densely.
     solver : list of dict
         IPOPT figures per segment.
+    robot_durations : tuple of float
+        ``(T1^J, T2^J)``: each arm alone on its own jerk-limited time-optimal law, s (:mod:`.arms`).
+    baselines : dict
+        Each jerk-limited baseline's verified duration (s), or ``None`` where it gives no verified schedule.
     """
 
     candidate: Candidate
     unlimited: Candidate
     limits: FloatArray
     source: str
-    width: float
-    deviation: float
+    width: float | None
+    deviation: float | None
     rests: int
     jerk_ratio: float
     motion_ratios: tuple[float, float, float]
     solver: list[dict]
+    robot_durations: tuple[float, float] = (np.nan, np.nan)
+    baselines: dict[str, float | None] = field(default_factory=dict)
 
     @property
     def extra_time(self) -> float:
@@ -97,6 +119,8 @@ class JerkPlan:
             "duration": round(self.candidate.duration, 9),
             "unlimited_duration": round(self.unlimited.duration, 9),
             "extra_time": round(self.extra_time, 9),
+            "robot_optimal_durations": [round(t, 9) for t in self.robot_durations],
+            "baselines": {name: None if t is None else round(t, 9) for name, t in self.baselines.items()},
             "method": self.candidate.method,
             "provenance": self.candidate.provenance.as_list(),
             "third_difference_ratio": self.jerk_ratio,
@@ -113,25 +137,47 @@ class JerkPlan:
         }
 
 
-def jerk_limited(scenario: Scenario, candidates: tuple[Candidate, ...], dt: float) -> JerkPlan:
-    """The fastest verified schedule re-timed within the jerk limits (see the module notes), verified.
+def jerk_limited(
+    scenario: Scenario, chart: CoordinationChart, candidates: tuple[Candidate, ...], dt: float
+) -> JerkPlan:
+    """The fastest verified jerk-limited schedule: a re-timed plan (see the module notes) or a jerk-limited baseline.
 
     The schedules are tried fastest first, each smoothed with the widths of
     :data:`SMOOTHING_WIDTHS` in turn; a smoothed curve that comes closer than
     the kept standoff beyond the clearance is not timed (a schedule that grazes a
     chart obstacle, as a minimum delay does, loses its clearance when its
-    corner is rounded). The cost is reported against the fastest schedule.
+    corner is rounded). The jerk-limited baselines (:data:`JERK_BASELINES`:
+    each arm on its own jerk-limited optimal law, :mod:`.arms`) are verified
+    the same way, and the faster of the two is returned, so it is never slower
+    than a verified jerk-limited baseline. The cost is reported against the
+    fastest schedule without a jerk limit.
 
     Raises
     ------
     PlanningError
-        No smoothed schedule passed verification.
+        No jerk-limited schedule passed verification.
     """
+    limits = scenario_limits(scenario)
+    own = jerk_profiles(scenario)
+    baselines = _jerk_baselines(scenario, chart, own, limits, dt)
+    reasons: list[str] = []
+    plans = [plan for plan in (_smoothed(scenario, candidates, limits, dt, reasons),) if plan is not None]
+    plans += [plan for plan in baselines.values() if plan is not None]
+    if not plans:
+        raise PlanningError("no jerk-limited schedule passed verification: " + "; ".join(reasons))
+    fastest = min(plans, key=lambda plan: (plan.candidate.duration, plan.candidate.planned_duration))
+    durations = {name: None if plan is None else plan.candidate.duration for name, plan in baselines.items()}
+    return replace(fastest, unlimited=candidates[0], robot_durations=own.durations, baselines=durations)
+
+
+def _smoothed(
+    scenario: Scenario, candidates: tuple[Candidate, ...], limits: Limits, dt: float, reasons: list[str]
+) -> JerkPlan | None:
+    """The first verified schedule re-timed along its smoothed curve, fastest first; why the others fail goes
+    to ``reasons``."""
     from ...checking.acceptance import kept_standoff
 
-    limits = scenario_limits(scenario)
     kept = kept_standoff(scenario)
-    reasons = []
     for unlimited in candidates:
         for width in SMOOTHING_WIDTHS:
             curve = SmoothCurve.of(unlimited.motion, width)
@@ -143,8 +189,34 @@ def jerk_limited(scenario: Scenario, candidates: tuple[Candidate, ...], dt: floa
             if isinstance(plan, str):
                 reasons.append(f"{unlimited.name} smoothed over {1000 * width:g} ms: {plan}")
                 continue
-            return replace(plan, unlimited=candidates[0])
-    raise PlanningError("no jerk-limited schedule passed verification: " + "; ".join(reasons))
+            return plan
+    return None
+
+
+def _jerk_baselines(
+    scenario: Scenario, chart: CoordinationChart, own: JerkProfiles, limits: Limits, dt: float
+) -> dict[str, JerkPlan | None]:
+    """Each of :data:`JERK_BASELINES` with both arms on their own jerk-limited laws, verified (``None`` where the
+    rule gives no collision-free schedule or it fails verification)."""
+    plans: dict[str, JerkPlan | None] = {}
+    for name in JERK_BASELINES:
+        motion = BASELINES[name](scenario, chart, own)  # type: ignore[arg-type]
+        plans[name] = None
+        if motion is None:
+            continue
+        assert isinstance(motion, IndependentMotion)
+        laws: tuple[ArmJerkLaw, ArmJerkLaw] = motion.laws  # type: ignore[assignment]
+        timed, ratios = _within_limits(scenario, OwnJerkLawsMotion(laws), limits)
+        made = Provenance.start(name).then("jerk-limited", laws="each arm's own")
+        verified = _verified(scenario, made, timed, dt, limits)
+        if isinstance(verified, str):
+            continue
+        candidate, third = verified
+        rests = sum(len(robot.path.joints) for robot in scenario.robots)
+        plans[name] = JerkPlan(
+            candidate, candidate, limits.jerk, jerk_limits(scenario)[1], None, None, rests, third, ratios, []
+        )
+    return plans
 
 
 def _plan(scenario: Scenario, unlimited: Candidate, curve: SmoothCurve, limits: Limits, dt: float) -> JerkPlan | str:
@@ -152,12 +224,12 @@ def _plan(scenario: Scenario, unlimited: Candidate, curve: SmoothCurve, limits: 
     rests = rest_points(scenario, curve)
     law, solver = None, []
     for start, stop in itertools.pairwise(rests):
-        piece, figures = SegmentNlp(scenario, curve, float(start), float(stop), limits).solve()
+        piece, figures = SegmentNlp.along(scenario, curve, float(start), float(stop), limits).solve()
         law = piece if law is None else law.then(piece)
         solver.append(figures)
     assert law is not None
     motion, ratios = _within_limits(scenario, RetimedMotion(curve, law), limits)
-    verified = _verified(scenario, unlimited, motion, dt, limits)
+    verified = _verified(scenario, unlimited.provenance.then("jerk-limited"), motion, dt, limits)
     if isinstance(verified, str):
         return verified
     candidate, third = verified
@@ -186,8 +258,8 @@ def _curve_clearance(scenario: Scenario, curve: SmoothCurve) -> float:
 
 
 def _within_limits(
-    scenario: Scenario, motion: RetimedMotion, limits: Limits
-) -> tuple[RetimedMotion, tuple[float, float, float]]:
+    scenario: Scenario, motion: JerkMotion, limits: Limits
+) -> tuple[JerkMotion, tuple[float, float, float]]:
     """Slow the motion uniformly by the least factor that brings its exact rates within the limits, checked densely.
 
     A factor ``f`` divides velocities by ``f``, accelerations by ``f^2`` and jerks by ``f^3``.
@@ -203,12 +275,12 @@ def _within_limits(
 
 
 def _verified(
-    scenario: Scenario, unlimited: Candidate, motion: RetimedMotion, dt: float, limits: Limits
+    scenario: Scenario, made: Provenance, motion: Motion, dt: float, limits: Limits
 ) -> tuple[Candidate, float] | str:
-    """The sampled, verified candidate and its third-difference jerk ratio, or why it failed."""
+    """The sampled, verified candidate (made as ``made``) and its third-difference jerk ratio, or why it failed."""
     from ...checking.acceptance import realize, short_of_standoff
 
-    candidate = realize(scenario, unlimited.provenance.then("jerk-limited"), motion, dt)
+    candidate = realize(scenario, made, motion, dt)
     if isinstance(candidate, str):
         return candidate
     shortfall = short_of_standoff(scenario, candidate.verification)

@@ -14,9 +14,10 @@ eased from and to each rest.
 
 from __future__ import annotations
 
-import itertools
+import functools
 import time
-from dataclasses import dataclass, field
+from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
 import casadi as ca
@@ -26,6 +27,7 @@ from ....chart.scenario import Scenario
 from ....chart.types import FloatArray
 from ....errors import PlanningError, raise_if_interrupted
 from ...model.motion import joint_limits
+from ..nlp.site_rows import Site, SiteRows
 from .curve import HermiteLaw, SmoothCurve, combined_derivatives
 
 #: Without a ``jerk_limit`` in the scenario, ``--smooth`` limits each joint's jerk to its acceleration limit over
@@ -43,6 +45,8 @@ MIN_SLOPE = 1e-6
 #: Nodes of the time law per NLP step, and Gauss-Legendre nodes per node step for its times.
 SUBNODES = 8
 GAUSS_NODES = 12
+#: Where in each step (share of it) the limits are imposed by default.
+SITE_SHARES = (0.0, 0.5, 1.0)
 _NODES, _WEIGHTS = np.polynomial.legendre.leggauss(GAUSS_NODES)
 #: The rule's nodes and weights on [0, 1], built once (every step of every law uses them).
 _GAUSS = ((_NODES + 1.0) / 2.0, _WEIGHTS / 2.0)
@@ -87,9 +91,13 @@ def scenario_limits(scenario: Scenario) -> Limits:
     return Limits(*joint_limits(scenario), jerk_limits(scenario)[0])
 
 
+#: A joint path's derivatives in its parameter: ``u (n,) -> (dQ/du, d2Q/du2, d3Q/du3)``, each shape (n, dof).
+Geometry = Callable[[FloatArray], tuple[FloatArray, FloatArray, FloatArray]]
+
+
 @dataclass
 class SegmentNlp:
-    """The minimum-time jerk-limited law of ``u`` from rest at ``start`` to rest at ``stop``.
+    """The minimum-time jerk-limited law of ``u`` from rest at ``start`` to rest at ``stop`` along a joint path.
 
     Formulated in ``u`` with ``z = (du/dt)^(3/2)``, a C1 quadratic spline on
     ``N`` equal steps (variables: ``z`` and ``z' = dz/du`` at the knots). Then
@@ -109,40 +117,61 @@ class SegmentNlp:
 
     Parameters
     ----------
-    scenario : Scenario
-    curve : SmoothCurve
+    geometry : Geometry
+        The joint path's derivatives in ``u`` (``dof`` joints); asked only inside the segment.
     start, stop : float
-        The segment's ends in ``u``, s.
+        The segment's ends in ``u``.
     limits : Limits
+        Of the ``dof`` joints.
+    intervals : int
+        ``N``.
+    share : float or ndarray, shape (N,)
+        Share of each limit imposed at the sites (per step, if an array).
+    sites : tuple of float
+        Where in each step (share of it) the limits are imposed.
+    grading : float
+        The steps at both ends over the mean step (1: equal steps); between, they grow smoothly.
     """
 
-    scenario: Scenario
-    curve: SmoothCurve
+    geometry: Geometry
     start: float
     stop: float
     limits: Limits
-    intervals: int = field(init=False)
+    intervals: int
+    share: float | FloatArray = NLP_SHARE
+    sites: tuple[float, ...] = SITE_SHARES
+    grading: float = 1.0
 
-    def __post_init__(self) -> None:
-        span = self.stop - self.start
-        self.intervals = int(np.clip(np.ceil(span / STEP_PER_INTERVAL), MIN_INTERVALS, MAX_INTERVALS))
+    @classmethod
+    def along(cls, scenario: Scenario, curve: SmoothCurve, start: float, stop: float, limits: Limits) -> SegmentNlp:
+        """Both arms along a smoothed curve from ``u = start`` to ``stop`` (s of the chosen law's time), one step
+        per :data:`STEP_PER_INTERVAL` of it."""
+        steps = int(np.clip(np.ceil((stop - start) / STEP_PER_INTERVAL), MIN_INTERVALS, MAX_INTERVALS))
+        return cls(lambda u: combined_derivatives(scenario, curve, u)[1:], start, stop, limits, steps)
 
     def _geometry(self, u: FloatArray) -> tuple[FloatArray, ...]:
-        """``dQ/du``, ``d2Q/du2``, ``d3Q/du3`` at ``u`` (each (n, 4)), one-sided at the segment's ends."""
-        inner = np.clip(u, self.start + 1e-9, self.stop - 1e-9)
-        return combined_derivatives(self.scenario, self.curve, inner)[1:]
+        """``dQ/du``, ``d2Q/du2``, ``d3Q/du3`` at ``u`` (each (n, dof)), one-sided at the segment's ends."""
+        return self.geometry(np.clip(u, self.start + 1e-9, self.stop - 1e-9))
+
+    def knots(self) -> FloatArray:
+        """The ``N + 1`` step ends in ``u``, graded toward both rests by :attr:`grading`."""
+        x = np.linspace(0.0, 1.0, self.intervals + 1)
+        graded = x - (1.0 - self.grading) * np.sin(2.0 * np.pi * x) / (2.0 * np.pi)
+        knots: FloatArray = self.start + (self.stop - self.start) * graded
+        knots[[0, -1]] = self.start, self.stop
+        return knots
 
     def warm_start(self) -> FloatArray:
         """The chosen law along the segment (``du/dt`` constant, slowed to ``z = 1/2``), eased from and to rest
         over :data:`RAMP_SHARE` of it each: ``(z, z')`` at the knots."""
-        n, span = self.intervals, self.stop - self.start
-        x = np.linspace(0.0, 1.0, n + 1)
+        knots = self.knots()
+        x = (knots - self.start) / (self.stop - self.start)
         ramp = np.minimum(np.minimum(x, 1.0 - x) / RAMP_SHARE, 1.0)
         z = 0.5 * ramp
-        return np.concatenate([z, np.gradient(z, x * span)])
+        return np.concatenate([z, np.gradient(z, knots)])
 
     def solve(self) -> tuple[HermiteLaw, dict]:
-        """One IPOPT solve: the law and the solver's figures.
+        """One IPOPT solve from :meth:`warm_start`: the law and the solver's figures.
 
         Raises
         ------
@@ -150,35 +179,30 @@ class SegmentNlp:
             IPOPT found no solution.
         """
         n, span = self.intervals, self.stop - self.start
-        h = span / n
-        knots: FloatArray = self.start + h * np.arange(n + 1, dtype=float)
-        x = ca.SX.sym("x", 2 * (n + 1))
-        z, y = x[: n + 1], x[n + 1 :]
-        e = (y[1:] - y[:-1]) / h
-        zm, ym = z[:-1] + y[:-1] * h / 2 + e * h**2 / 8, y[:-1] + e * h / 2
-        g, lbg, ubg = [z[1:] - z[:-1] - (y[:-1] + y[1:]) * h / 2], [np.zeros(n)], [np.zeros(n)]
-        for where, zz, yy in ((knots[:-1], z[:-1], y[:-1]), (knots[1:], z[1:], y[1:]), (knots[:-1] + h / 2, zm, ym)):
-            rows = self._bounded(where, zz, yy, e)
-            for expr, bound in rows:
-                g.append(ca.vec(expr))
-                lbg.append(np.full(expr.numel(), -bound))
-                ubg.append(np.full(expr.numel(), bound))
-        # Time by the midpoint rule: a surrogate; the law's duration is integrated exactly afterwards.
-        objective = h * ca.sum1(ca.fmax(zm, 1e-12) ** (-2.0 / 3.0))  # fmax: iterates may dip below 0
+        knots = self.knots()
+        h = np.diff(knots)
+        scaled = [self._scaled_geometry(knots[:-1] + share * h) for share in self.sites]
+        dof = scaled[0].shape[2]
         lbx = np.concatenate([np.zeros(n + 1), np.full(n + 1, -np.inf)])
         ubx = np.full(2 * (n + 1), np.inf)
         ubx[0] = ubx[n] = 0.0
         # A rest is left and reached at a finite slope of z: a zero slope would take infinite time.
         lbx[n + 1], ubx[-1] = MIN_SLOPE / span, -MIN_SLOPE / span
-        options: dict[str, Any] = {
-            "ipopt.print_level": 0,
-            "print_time": False,
-            "ipopt.sb": "yes",
-            "ipopt.max_iter": 1000,
-        }
-        solver = ca.nlpsol("jerk_segment", "ipopt", {"x": x, "f": objective, "g": ca.vertcat(*g)}, options)
+        # Rows site by site (share-major over the steps), each site's velocities, accelerations, then jerks.
+        per_row = np.repeat(np.tile(np.broadcast_to(self.share, (n,)), len(self.sites)), 3 * dof)
+        bound = per_row ** np.tile(np.repeat([1.5, 3.0, 1.0], dof), len(self.sites) * n)
+        parameters = np.concatenate([h, *(block.transpose(1, 2, 0).ravel() for block in scaled)])
+        x0 = self.warm_start()
+        solver = _segment_solver(n, dof, self.sites)
         started = time.perf_counter()
-        result = solver(x0=self.warm_start(), lbx=lbx, ubx=ubx, lbg=np.concatenate(lbg), ubg=np.concatenate(ubg))
+        result = solver(
+            x0=np.clip(x0, lbx, ubx),
+            p=parameters,
+            lbx=lbx,
+            ubx=ubx,
+            lbg=np.concatenate([np.zeros(n), -bound]),
+            ubg=np.concatenate([np.zeros(n), bound]),
+        )
         raise_if_interrupted()
         stats = solver.stats()
         figures = {
@@ -192,38 +216,105 @@ class SegmentNlp:
                 f"IPOPT could not time the segment u in [{self.start:.4g}, {self.stop:.4g}]: {stats['return_status']}"
             )
         solution = np.asarray(result["x"]).ravel()
-        return self.law(knots, solution[: n + 1], solution[n + 1 :]), figures
+        z, slope = solution[: n + 1], solution[n + 1 :]
+        if _lowest_inside(knots, z, slope) <= 0.0:
+            raise PlanningError(f"IPOPT's law on the segment u in [{self.start:.4g}, {self.stop:.4g}] stops inside it")
+        return self.law(knots, z, slope), figures
 
-    def _bounded(self, where: FloatArray, z, y, e) -> list[tuple]:
-        """Joint velocity (as ``|Q1|^(3/2) z``), acceleration (cubed) and jerk over their limits at ``where``,
-        each with its bound (a share :data:`NLP_SHARE` of the limit)."""
-        q1, q2, q3 = (ca.DM(part) for part in self._geometry(where))
-        zr, yr, er = (ca.repmat(v, 1, 4) for v in (z, y, e))
-
-        def per_limit(limit: FloatArray, power: float):
-            return ca.repmat(ca.DM(limit).T ** power, len(where), 1)
-
-        velocity = ca.fabs(q1) ** 1.5 * zr / per_limit(self.limits.velocity, 1.5)
-        accel = zr * (q2 * zr + (2.0 / 3.0) * q1 * yr) ** 3 / per_limit(self.limits.acceleration, 3)
-        jerk = q3 * zr**2 + 2.0 * q2 * zr * yr + q1 * ((2.0 / 3.0) * zr * er + (2.0 / 9.0) * yr**2)
-        return [(velocity, NLP_SHARE**1.5), (accel, NLP_SHARE**3), (jerk / per_limit(self.limits.jerk, 1), NLP_SHARE)]
+    def _scaled_geometry(self, where: FloatArray) -> FloatArray:
+        """The rows' coefficients at ``where`` (m,), shape (6, m, dof): ``|Q1|^1.5 / v^1.5``, ``Q1 / a``,
+        ``Q2 / a``, ``Q1 / j``, ``Q2 / j``, ``Q3 / j`` (``v``, ``a``, ``j`` the limits)."""
+        q1, q2, q3 = self._geometry(where)
+        v, a, j = self.limits.velocity, self.limits.acceleration, self.limits.jerk
+        return np.stack([np.abs(q1) ** 1.5 / v**1.5, q1 / a, q2 / a, q1 / j, q2 / j, q3 / j])
 
     @staticmethod
     def law(knots: FloatArray, z: FloatArray, slope: FloatArray) -> HermiteLaw:
         """The time law of the spline ``z(u)``: exact ``u``, ``du/dt``, ``d2u/dt2`` at :data:`SUBNODES` nodes per
         step, their times integrated by Gauss-Legendre (``u - u0 = r^3`` at a rest, where ``dt/du`` is singular)."""
-        h = knots[1] - knots[0]
+        h = np.diff(knots)
         curvature = np.diff(slope) / h
         fine = np.linspace(0.0, 1.0, SUBNODES + 1)[:-1]
-        u = np.concatenate([(knots[:-1, None] + h * fine[None, :]).ravel(), knots[-1:]])
+        u = np.concatenate([(knots[:-1, None] + h[:, None] * fine[None, :]).ravel(), knots[-1:]])
         zu, yu = _spline(knots, z, slope, curvature, u)
         zu = np.maximum(zu, 0.0)
         zu[0] = zu[-1] = 0.0
-        steps = [
-            _step_time(knots, z, slope, curvature, lo, hi, rest=(k == 0, k == len(u) - 2))
-            for k, (lo, hi) in enumerate(itertools.pairwise(u))
-        ]
+        steps = _step_times(knots, z, slope, curvature, u)
         return HermiteLaw(np.concatenate([[0.0], np.cumsum(steps)]), u, np.cbrt(zu) ** 2, 2.0 / 3.0 * yu * np.cbrt(zu))
+
+
+@functools.lru_cache(maxsize=16)
+def _segment_solver(n: int, dof: int, shares: tuple[float, ...]) -> ca.Function:
+    """The IPOPT solver of a segment on ``n`` steps of a ``dof``-joint path, built once per process.
+
+    Its parameters are the steps ``h`` (N,) and the rows' coefficients at every
+    site (each step's ``shares``; :meth:`SegmentNlp._scaled_geometry`),
+    so one solver serves every segment of that size. A site's rows depend only
+    on its ``(z, z', z'')``, linear in the variables, and its coefficients:
+    the derivatives are assembled from one site's (:class:`SiteRows`), which
+    keeps building and evaluating them cheap.
+    """
+    count, width = len(shares) * n, 6 * dof
+    x, p = ca.SX.sym("x", 2 * (n + 1)), ca.SX.sym("p", n + width * count)
+    h = p[:n]
+    z, y = x[: n + 1], x[n + 1 :]
+    e = (y[1:] - y[:-1]) / h
+    coordinates = []
+    for share in shares:
+        d = share * h
+        coordinates.append(ca.horzcat(z[:-1] + y[:-1] * d + e * d**2 / 2, y[:-1] + e * d, e).T)
+    sites = ca.vertcat(ca.horzcat(*coordinates), ca.reshape(p[n:], width, count))
+    zm = z[:-1] + y[:-1] * h / 2 + e * h**2 / 8
+    # Time by the midpoint rule: a surrogate; the law's duration is integrated exactly afterwards.
+    objective = ca.sum1(h * ca.fmax(zm, 1e-12) ** (-2.0 / 3.0))  # fmax: iterates may dip below 0
+    rows = SiteRows(_site(dof), _no_lookups(3 + width, count))
+    continuity = z[1:] - z[:-1] - (y[:-1] + y[1:]) * h / 2
+    problem, functions = rows.problem(x, p, objective, continuity, sites, np.ones((3 * dof, count), dtype=bool))
+    options: dict[str, Any] = {
+        "ipopt.print_level": 0,
+        "print_time": False,
+        "ipopt.sb": "yes",
+        "ipopt.max_iter": 1000,
+        # The ramp start is far from the optimum: the adaptive barrier update needs half the iterations.
+        "ipopt.mu_strategy": "adaptive",
+        **functions,
+    }
+    return ca.nlpsol("jerk_segment", "ipopt", problem, options)
+
+
+def _site(dof: int) -> Site:
+    """One site's rows: each joint's velocity (as ``|Q1|^(3/2) z``), acceleration (cubed) and jerk over its limit.
+
+    Coordinates ``(z, z', z'', c)``, ``c`` the site's coefficients (6, dof) as
+    :meth:`SegmentNlp._scaled_geometry`'s, column by column; the bounds are
+    set per solve (the share of the limits).
+    """
+    coordinates, reference, data = ca.SX.sym("z", 3 + 6 * dof), ca.SX.sym("z_ref", 3 + 6 * dof), ca.SX.sym("data")
+    z, y, e = coordinates[0], coordinates[1], coordinates[2]
+    c = ca.reshape(coordinates[3:], 6, dof)
+    speed, a1, a2, j1, j2, j3 = (c[k, :] for k in range(6))
+    accel = z * (a2 * z + (2.0 / 3.0) * a1 * y) ** 3
+    jerk = j3 * z**2 + 2.0 * j2 * z * y + j1 * ((2.0 / 3.0) * z * e + (2.0 / 9.0) * y**2)
+    rows = ca.Function("site_rows", [coordinates, reference, data], [ca.vertcat((speed * z).T, accel.T, jerk.T)])
+    return Site(rows, np.full(3 * dof, -1.0), np.full(3 * dof, 1.0), ())
+
+
+def _no_lookups(height: int, count: int) -> tuple[ca.Function, ...]:
+    """The sites look nothing up: their coefficients are coordinates of their own."""
+    sites = ca.MX.sym("Z", height, count)
+    nothing = ca.Function("lookups", [sites], [ca.MX.zeros(1, count)])
+    return nothing, nothing, nothing
+
+
+def _lowest_inside(knots: FloatArray, z: FloatArray, slope: FloatArray) -> float:
+    """Least value of the spline ``z`` strictly inside the segment (its ends are rests, ``z = 0``)."""
+    h, curvature = np.diff(knots), np.diff(slope) / np.diff(knots)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        turning = np.where(curvature != 0.0, -slope[:-1] / curvature, -1.0)
+    inside = (turning > 0.0) & (turning < h)
+    at_turning = z[:-1] + slope[:-1] * turning + curvature * turning**2 / 2
+    lowest = np.min(np.where(inside, at_turning, np.inf))
+    return float(min(lowest, np.min(z[1:-1], initial=np.inf)))
 
 
 def _spline(knots: FloatArray, z: FloatArray, slope: FloatArray, curvature: FloatArray, u: FloatArray):
@@ -233,24 +324,18 @@ def _spline(knots: FloatArray, z: FloatArray, slope: FloatArray, curvature: Floa
     return z[k] + slope[k] * d + curvature[k] * d**2 / 2, slope[k] + curvature[k] * d
 
 
-def _step_time(
-    knots: FloatArray,
-    z: FloatArray,
-    slope: FloatArray,
-    curvature: FloatArray,
-    lo: float,
-    hi: float,
-    rest: tuple[bool, bool],
-) -> float:
-    """``int z^(-2/3) du`` from ``lo`` to ``hi``, s; at a rest end (``z = 0``) ``u = end +- (hi - lo) r^3`` makes
-    the integrand regular."""
+def _step_times(
+    knots: FloatArray, z: FloatArray, slope: FloatArray, curvature: FloatArray, u: FloatArray
+) -> FloatArray:
+    """``int z^(-2/3) du`` over each interval of the nodes ``u`` (m + 1,), s, shape (m,).
+
+    Gauss-Legendre on each; on the first and last, which end at a rest
+    (``z = 0``), ``u = end +- width r^3`` makes the integrand regular.
+    """
     r, w = _GAUSS
-    width = hi - lo
-    if rest[0]:
-        u, jacobian = lo + width * r**3, 3.0 * width * r**2
-    elif rest[1]:
-        u, jacobian = hi - width * r**3, 3.0 * width * r**2
-    else:
-        u, jacobian = lo + width * r, np.full_like(r, width)
-    zu = np.maximum(_spline(knots, z, slope, curvature, u)[0], 1e-300)
-    return float(np.sum(w * jacobian / np.cbrt(zu) ** 2))
+    lo, width = u[:-1, None], np.diff(u)[:, None]
+    points, jacobian = lo + width * r, np.broadcast_to(width, (len(width), len(r))).copy()
+    points[0], jacobian[0] = u[0] + width[0] * r**3, 3.0 * width[0] * r**2
+    points[-1], jacobian[-1] = u[-1] - width[-1] * r**3, 3.0 * width[-1] * r**2
+    zu = np.maximum(_spline(knots, z, slope, curvature, points.ravel())[0].reshape(points.shape), 1e-300)
+    return np.sum(w * jacobian / np.cbrt(zu) ** 2, axis=1)

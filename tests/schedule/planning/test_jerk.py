@@ -13,8 +13,8 @@ from coordchart.schedule import solve
 from coordchart.schedule.checking.verify import POSITION_ROUNDING
 from coordchart.schedule.cli.main import main
 from coordchart.schedule.io.files import read_trajectory
-from coordchart.schedule.planning.jerk.plan import jerk_limited
-from coordchart.schedule.planning.jerk.segment import RAMP_TIME
+from coordchart.schedule.planning.jerk.plan import _smoothed
+from coordchart.schedule.planning.jerk.segment import RAMP_TIME, scenario_limits
 from support.cells import ROOT
 from support.independent_check import audit
 
@@ -57,11 +57,18 @@ def test_the_cost_of_the_jerk_limit_is_reported_against_the_plan_without_it(jerk
 @pytest.mark.slow
 def test_every_searched_route_is_smoothed_where_a_jerk_limit_applies():
     """Minimum delay is the fastest unsmoothed schedule, but here a slower searched route smooths into a faster
-    jerk-limited one than any other candidate does (measured 1.465 s, against 1.602 s without the routes)."""
+    jerk-limited one than any other candidate does (measured 1.423 s, against 1.602 s without the routes); the
+    jerk-limited minimum delay, each arm on its own jerk-limited law, is faster still (1.165 s)."""
     result = solve(load_scenario(EXAMPLE))
+    limits, reasons = scenario_limits(result.scenario), []
     others = tuple(c for c in result.candidates if c.method != "search")
     assert len(others) < len(result.candidates)
-    assert result.duration < jerk_limited(result.scenario, others, result.dt).candidate.duration
+    with_routes = _smoothed(result.scenario, result.candidates, limits, result.dt, reasons)
+    without = _smoothed(result.scenario, others, limits, result.dt, reasons)
+    assert with_routes is not None and without is not None
+    assert with_routes.candidate.duration < without.candidate.duration
+    assert with_routes.candidate.provenance.steps[0].method == "search"
+    assert result.duration <= with_routes.candidate.duration
 
 
 @pytest.mark.slow

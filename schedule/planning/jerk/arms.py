@@ -1,0 +1,314 @@
+"""Each arm alone on its own jerk-limited time-optimal law: the anchor of what a jerk limit costs.
+
+``T_k^J`` is arm ``k``'s least duration along its path from rest to rest
+within its velocity, acceleration and jerk limits, resting where its path
+turns a sharp corner or its curvature jumps (as every jerk-limited schedule
+does). Each rest-to-rest segment is solved by :class:`~.segment.SegmentNlp`
+in ``u = s`` with every limit imposed in full at its knots and step
+midpoints, checked densely, slowed uniformly by the measured excess, and
+solved again on twice the steps until the duration moves by less than
+:data:`ARM_CONVERGENCE`. The laws also make the jerk-limited baselines
+(minimum delay and sequential with each arm on its own law).
+"""
+
+from __future__ import annotations
+
+import itertools
+import multiprocessing
+from collections.abc import Callable
+from dataclasses import dataclass
+from functools import partial
+
+import numpy as np
+
+from ....chart.paths import JointPath
+from ....chart.scenario import Scenario
+from ....chart.types import FloatArray
+from ....errors import PlanningError
+from ...checking.verify import MOTION_CHECK_RATE
+from ...model.motion import IndependentMotion
+from ...timing.arms import arm_law
+from .curve import HERMITE, HermiteLaw, joint_path_derivatives
+from .segment import MAX_INTERVALS, MIN_INTERVALS, Geometry, Limits, SegmentNlp, scenario_limits
+
+#: Relative change of an arm's jerk-limited duration between two step counts that ends the refinement.
+ARM_CONVERGENCE = 1e-3
+#: A segment's first step count: one step per this much of its acceleration-limited time (s), within the
+#: segment NLP's bounds; then the count is doubled at most :data:`MOST_DOUBLINGS` times.
+ARM_STEP = 0.012
+MOST_DOUBLINGS = 2
+#: A segment's steps at its rests over its mean step: the law is slowest, and most sensitive to its steps, there.
+ARM_GRADING = 0.1
+#: Least excess over a limit between sites (share) for which a segment is solved again; a smaller one is taken out
+#: by the uniform slowdown, which costs at most about a third of it in time.
+RESOLVE_EXCESS = 1e-3
+#: Solves of a segment at most, each with the steps that exceeded a limit between sites tightened.
+TIGHTENING_ROUNDS = 2
+#: Share of each limit an arm's law keeps clear of at the dense samples.
+LIMIT_MARGIN = 1e-6
+#: Bisection steps of :meth:`ArmJerkLaw.time_at`.
+TIME_BISECTIONS = 52
+
+
+@dataclass(frozen=True)
+class ArmJerkLaw:
+    """One arm's ``s(t)``: a :class:`~.curve.HermiteLaw` in ``s`` from rest at 0 to rest at 1, started ``delay`` s late.
+
+    It has a :class:`~coordchart.schedule.model.timelaw.TimeLaw`'s interface, so the baselines and
+    :class:`~coordchart.schedule.model.motion.IndependentMotion` take it as they take a law of constant
+    accelerations.
+    """
+
+    law: HermiteLaw
+    delay: float = 0.0
+
+    @property
+    def t(self) -> FloatArray:
+        """Node times, s."""
+        return self.law.t + self.delay
+
+    @property
+    def start(self) -> float:
+        """When the arm sets off, s."""
+        return self.delay
+
+    @property
+    def end(self) -> float:
+        """When the arm arrives at rest at ``s = 1``, s."""
+        return self.delay + self.law.end
+
+    @property
+    def duration(self) -> float:
+        """``end - start``, s."""
+        return self.law.end
+
+    def delayed(self, delay: float) -> ArmJerkLaw:
+        """The same motion ``delay`` s later."""
+        return ArmJerkLaw(self.law, self.delay + delay)
+
+    def scaled(self, factor: float) -> ArmJerkLaw:
+        """Slowed uniformly by ``factor`` about t = 0."""
+        return ArmJerkLaw(self.law.scaled(factor), self.delay * factor)
+
+    def derivatives(self, times: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """``s`` and its first three time derivatives at ``times`` (shape (n,)), each shape (n,)."""
+        times = np.asarray(times, dtype=float)
+        # At and after its own end (``delay + T``, which the shift back may miss by an ulp) the arm rests at 1.
+        local = np.where(times >= self.end, self.law.end, times - self.delay)
+        return self.law.evaluate(local)
+
+    def evaluate(self, times: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """``s``, ``ds/dt`` and ``d2s/dt2`` at ``times`` (shape (n,)), each shape (n,)."""
+        return self.derivatives(times)[:3]
+
+    def time_at(self, x: float) -> float:
+        """First time ``s`` reaches ``x``, s: bisection within the node step that holds it (``s`` is monotone)."""
+        law = self.law
+        if x <= law.u[0]:
+            return self.start
+        if x >= law.u[-1]:
+            return self.end
+        k = int(np.searchsorted(law.u, x, side="left")) - 1
+        h = float(law.t[k + 1] - law.t[k])
+        data = np.array([law.u[k], h * law.v[k], h**2 * law.a[k], law.u[k + 1], h * law.v[k + 1], h**2 * law.a[k + 1]])
+        coefficients = (data @ HERMITE).tolist()[::-1]  # highest power first, for Horner
+        lo, hi = 0.0, 1.0
+        for _ in range(TIME_BISECTIONS):
+            mid = 0.5 * (lo + hi)
+            value = 0.0
+            for c in coefficients:
+                value = value * mid + c
+            lo, hi = (lo, mid) if value >= x else (mid, hi)
+        return self.delay + float(law.t[k]) + h * hi
+
+
+def arm_jerk_law(scenario: Scenario, arm: int) -> ArmJerkLaw:
+    """Arm ``arm``'s own jerk-limited time-optimal law along its whole path, converged to :data:`ARM_CONVERGENCE`.
+
+    Raises
+    ------
+    PlanningError
+        IPOPT could not time a segment.
+    """
+    robot = scenario.robots[arm]
+    every = scenario_limits(scenario)
+    joints = slice(2 * arm, 2 * arm + 2)
+    limits = Limits(every.velocity[joints], every.acceleration[joints], every.jerk[joints])
+
+    geometry = _arm_geometry(robot)
+    stops = np.unique(np.concatenate([[0.0, 1.0], robot.path.joints]))
+    pieces = []
+    for lo, hi in itertools.pairwise(stops):
+        rough = arm_law(scenario, arm, (float(lo), float(hi)), convergence=1e-2).duration
+        first = int(np.clip(np.ceil(rough / ARM_STEP), MIN_INTERVALS, MAX_INTERVALS))
+        pieces.append(_converged(geometry, float(lo), float(hi), limits, first))
+    law = pieces[0]
+    for piece in pieces[1:]:
+        law = law.then(piece)
+    return ArmJerkLaw(law)
+
+
+def _arm_geometry(robot: JointPath) -> Geometry:
+    """An arm's joint path's derivatives in its own ``s``."""
+
+    def geometry(s: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        return joint_path_derivatives(robot, s)[1:]
+
+    return geometry
+
+
+def _converged(geometry: Geometry, start: float, stop: float, limits: Limits, steps: int) -> HermiteLaw:
+    """The segment's law, solved on doubling step counts from ``steps`` until its duration settles.
+
+    A finer solve that fails (IPOPT, or a law that does not move) leaves the last one that did not.
+    """
+    law = _feasible(geometry, start, stop, limits, steps)
+    for _ in range(MOST_DOUBLINGS):
+        steps *= 2
+        try:
+            finer = _feasible(geometry, start, stop, limits, steps)
+        except PlanningError:
+            return law
+        settled = abs(law.end - finer.end) <= ARM_CONVERGENCE * finer.end
+        law = min(law, finer, key=lambda candidate: candidate.end)
+        if settled:
+            break
+    return law
+
+
+def _feasible(geometry: Geometry, start: float, stop: float, limits: Limits, steps: int) -> HermiteLaw:
+    """The segment's law on ``steps`` within every limit at dense samples.
+
+    The limits are imposed in full at the sites; a step whose law exceeds one
+    between them has its limits tightened by that ratio and the segment is
+    solved again (:data:`TIGHTENING_ROUNDS` at most), and what excess is left
+    is taken out by a uniform slowdown.
+    """
+    shares = np.ones(steps)
+    for _ in range(TIGHTENING_ROUNDS):
+        nlp = SegmentNlp(geometry, start, stop, limits, steps, share=shares, grading=ARM_GRADING)
+        law = nlp.solve()[0]
+        excess = _step_excess(geometry, law, limits, nlp.knots())
+        over = excess > 1.0
+        if not np.any(excess > 1.0 + RESOLVE_EXCESS):
+            break
+        shares[over] /= excess[over]
+    return _within(geometry, law, limits)
+
+
+def _step_excess(geometry: Geometry, law: HermiteLaw, limits: Limits, knots: FloatArray) -> FloatArray:
+    """Largest ratio of a joint's velocity, acceleration or jerk to its limit within each step, shape (N,)."""
+    times = np.linspace(0.0, law.end, max(int(law.end * MOTION_CHECK_RATE), 2) + 1)
+    derivatives = law.evaluate(times)
+    rates = joint_rates(geometry, derivatives)
+    ratio = np.max(
+        np.hstack(
+            [
+                np.abs(rate) / limit
+                for rate, limit in zip(rates, (limits.velocity, limits.acceleration, limits.jerk), strict=True)
+            ]
+        ),
+        axis=1,
+    )
+    step = np.clip(np.searchsorted(knots, derivatives[0], side="right") - 1, 0, len(knots) - 2)
+    excess = np.zeros(len(knots) - 1)
+    np.maximum.at(excess, step, ratio)
+    return excess
+
+
+def _within(geometry: Geometry, law: HermiteLaw, limits: Limits) -> HermiteLaw:
+    """``law`` slowed uniformly by the least factor that keeps every limit, less :data:`LIMIT_MARGIN`, at dense
+    samples (the margin covers what lies between them)."""
+    times = np.linspace(0.0, law.end, max(int(law.end * MOTION_CHECK_RATE), 2) + 1)
+    ratios = np.array(limits.ratios(*joint_rates(geometry, law.evaluate(times)))) / (1.0 - LIMIT_MARGIN)
+    factor = max(1.0, ratios[0], np.sqrt(ratios[1]), np.cbrt(ratios[2]))
+    return law.scaled(factor) if factor > 1.0 else law
+
+
+def joint_rates(
+    geometry: Geometry, derivatives: tuple[FloatArray, FloatArray, FloatArray, FloatArray]
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Joint velocity, acceleration and jerk (each (n, dof)) from a parameter's ``(u, du/dt, d2u/dt2, d3u/dt3)``."""
+    u, v, a, j = derivatives
+    q1, q2, q3 = geometry(u)
+    v, a, j = v[:, None], a[:, None], j[:, None]
+    return q1 * v, q2 * v**2 + q1 * a, q3 * v**3 + 3.0 * q2 * v * a + q1 * j
+
+
+@dataclass(frozen=True)
+class JerkProfiles:
+    """Each arm alone on its own jerk-limited time-optimal law (:func:`arm_jerk_law`)."""
+
+    laws: tuple[ArmJerkLaw, ArmJerkLaw]
+
+    @property
+    def durations(self) -> tuple[float, float]:
+        """``(T1^J, T2^J)``, s."""
+        return self.laws[0].duration, self.laws[1].duration
+
+
+def jerk_profiles(scenario: Scenario) -> JerkProfiles:
+    """Both arms' own jerk-limited laws, robot 2's solved in a forked process meanwhile where one can be.
+
+    The two solves are independent and each takes seconds; on a machine with
+    a second core they then take the time of the slower one. Where no process
+    can be forked (no ``fork`` start method, or a daemonic process, as a pool's
+    worker is) both are solved here, one after the other.
+    """
+    second = _forked(partial(arm_jerk_law, scenario, 1))
+    first = arm_jerk_law(scenario, 0)
+    return JerkProfiles((first, second() if second is not None else arm_jerk_law(scenario, 1)))
+
+
+def _forked(task: Callable[[], ArmJerkLaw]) -> Callable[[], ArmJerkLaw] | None:
+    """``task`` started in a forked child; a call returns its result (raising what it raised), or ``None`` if no
+    child can be forked here."""
+    if "fork" not in multiprocessing.get_all_start_methods() or multiprocessing.current_process().daemon:
+        return None
+    context = multiprocessing.get_context("fork")
+    receiver, sender = context.Pipe(duplex=False)
+    child = context.Process(target=_send_result, args=(task, sender), daemon=True)
+    child.start()
+    sender.close()
+
+    def result() -> ArmJerkLaw:
+        try:
+            outcome = receiver.recv()
+        except EOFError:
+            raise PlanningError("the process solving robot 2's own jerk-limited law ended without a result") from None
+        finally:
+            receiver.close()
+            child.join()
+        if isinstance(outcome, BaseException):
+            raise outcome
+        return outcome
+
+    return result
+
+
+def _send_result(task: Callable[[], ArmJerkLaw], sender) -> None:
+    """Run ``task`` in the child and send back its result or its exception."""
+    try:
+        outcome: ArmJerkLaw | BaseException = task()
+    except BaseException as error:  # every failure goes back to the parent, which raises it
+        outcome = error
+    sender.send(outcome)
+    sender.close()
+
+
+@dataclass(frozen=True)
+class OwnJerkLawsMotion(IndependentMotion):
+    """Each arm on its own jerk-limited law (:class:`ArmJerkLaw`), each maybe delayed: a jerk-limited baseline."""
+
+    laws: tuple[ArmJerkLaw, ArmJerkLaw]
+
+    def scaled(self, factor: float) -> OwnJerkLawsMotion:
+        """Both arms slowed uniformly by ``factor`` about t = 0."""
+        return OwnJerkLawsMotion((self.laws[0].scaled(factor), self.laws[1].scaled(factor)))
+
+    def joint_rates(self, scenario: Scenario, times: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Exact joint velocity, acceleration and jerk at ``times``, each shape (n, 4) (rad/s, /s^2, /s^3)."""
+        parts = []
+        for robot, law in zip(scenario.robots, self.laws, strict=True):
+            parts.append(joint_rates(_arm_geometry(robot), law.derivatives(times)))
+        return tuple(np.hstack([part[k] for part in parts]) for k in range(3))  # type: ignore[return-value]

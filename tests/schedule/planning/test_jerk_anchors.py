@@ -1,0 +1,96 @@
+"""Each arm's own jerk-limited optimum (the anchor of what a jerk limit costs) and the jerk-limited baselines."""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+import pytest
+from coordchart.schedule import solve
+from coordchart.schedule.planning.jerk.arms import ArmJerkLaw, _feasible, arm_jerk_law
+from coordchart.schedule.planning.jerk.curve import joint_path_derivatives
+from coordchart.schedule.planning.jerk.plan import JERK_BASELINES
+from coordchart.schedule.planning.jerk.segment import Limits, scenario_limits
+from coordchart.schedule.timing.arms import arm_law
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from support.cells import scenario
+
+#: Sample step of the independent checks, s.
+STEP = 1e-4
+
+
+@functools.cache
+def own_law(name: str, arm: int) -> ArmJerkLaw:
+    return arm_jerk_law(scenario(name), arm)
+
+
+def arm_limits(name: str, arm: int) -> Limits:
+    every = scenario_limits(scenario(name))
+    joints = slice(2 * arm, 2 * arm + 2)
+    return Limits(every.velocity[joints], every.acceleration[joints], every.jerk[joints])
+
+
+@pytest.mark.parametrize("arm", [0, 1])
+def test_an_arm_alone_keeps_every_limit_by_differences_of_its_positions(arm):
+    """Independent of the law's own derivatives: divided differences of ``q(t)`` sampled every 0.1 ms.
+
+    The k-th divided difference is a mean of the k-th derivative over k steps, so each stays within its limit;
+    the jerk's allows the positions' rounding (8e-12 rad / STEP^3)."""
+    law, limits = own_law("transit_c", arm), arm_limits("transit_c", arm)
+    t = np.append(np.arange(0.0, law.end, STEP), law.end + np.arange(1, 4) * STEP)
+    q = scenario("transit_c").robots[arm].positions(law.evaluate(t)[0])
+    assert np.all(np.abs(np.diff(q, axis=0)) / STEP <= limits.velocity * (1 + 1e-9))
+    assert np.all(np.abs(np.diff(q, 2, axis=0)) / STEP**2 <= limits.acceleration * (1 + 1e-6))
+    assert np.all(np.abs(np.diff(q, 3, axis=0)) / STEP**3 <= limits.jerk + 8e-12 / STEP**3)
+
+
+@pytest.mark.parametrize("arm", [0, 1])
+def test_a_jerk_limit_costs_an_arm_alone_time(arm):
+    assert own_law("transit_c", arm).duration > arm_law(scenario("transit_c"), arm).duration
+
+
+def test_an_arms_jerk_limited_optimum_is_converged_to_a_tenth_of_a_per_cent():
+    """The whole path of transit_c's robot 1 is one segment (it has no path joints): solved again on 528 steps,
+    four to eight times its own, its duration moves by less than 0.1 %."""
+    robot, limits = scenario("transit_c").robots[0], arm_limits("transit_c", 0)
+
+    def geometry(s):
+        return joint_path_derivatives(robot, s)[1:]
+
+    assert robot.path.joints.size == 0
+    finer = _feasible(geometry, 0.0, 1.0, limits, 528)
+    assert abs(own_law("transit_c", 0).duration - finer.end) <= 1e-3 * finer.end
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.floats(min_value=0.0, max_value=1.0), st.floats(min_value=0.0, max_value=0.5))
+def test_the_time_an_arm_reaches_a_position_inverts_its_law(x, delay):
+    law = own_law("transit_c", 1).delayed(delay)
+    t = law.time_at(x)
+    assert law.start <= t <= law.end
+    assert law.evaluate(np.array([t]))[0][0] == pytest.approx(x, abs=1e-9)
+    earlier = max(t - 1e-7, law.start)
+    assert law.evaluate(np.array([earlier]))[0][0] <= x + 1e-12
+
+
+@pytest.fixture(scope="module")
+def smoothed():
+    return solve(scenario("transit_c"), smooth=True)
+
+
+def test_the_jerk_limited_schedule_is_never_slower_than_a_jerk_limited_baseline(smoothed):
+    jerk = smoothed.jerk
+    assert set(jerk.baselines) == set(JERK_BASELINES)
+    verified = [t for t in jerk.baselines.values() if t is not None]
+    assert verified, "no jerk-limited baseline verified on transit_c"
+    assert jerk.candidate.duration <= min(verified)
+
+
+def test_the_anchors_are_reported_and_bound_the_jerk_limited_schedule(smoothed):
+    block = smoothed.jerk.as_dict()
+    anchors = block["robot_optimal_durations"]
+    assert len(anchors) == 2
+    assert all(a > t for a, t in zip(anchors, smoothed.robot_durations, strict=True))
+    assert block["duration"] >= max(anchors)
+    assert set(block["baselines"]) == set(JERK_BASELINES)
