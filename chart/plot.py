@@ -151,8 +151,13 @@ def _draw_workspace(arm: Any, ax: Axes) -> None:
         ax.plot(arm.base[0] + r * np.cos(angle), arm.base[1] + r * np.sin(angle), color="0.6", lw=0.8)
 
 
-def draw_chart(chart: CoordinationChart, ax: Axes | None = None, colour: str = "0.35") -> Axes:
-    """The coordination chart (seed Fig. 9): ``s1`` across, ``s2`` up, collisions shaded."""
+def draw_chart(
+    chart: CoordinationChart, ax: Axes | None = None, colour: str = "0.35", robots: tuple[int, int] = (1, 2)
+) -> Axes:
+    """The coordination chart (seed Fig. 9): ``s1`` across, ``s2`` up, collisions shaded.
+
+    ``robots``: the numbers of the robots on the s1 and s2 axes (a pair of a cell).
+    """
     ax = _axes(ax)
     from matplotlib.collections import PolyCollection
     from matplotlib.patches import Patch
@@ -169,8 +174,9 @@ def draw_chart(chart: CoordinationChart, ax: Axes | None = None, colour: str = "
     )
     ax.set_xlim(0, 1)
     ax.set_ylim(0, 1)
-    ax.set_xlabel("s1 (robot 1, normalized travelled distance)")
-    ax.set_ylabel("s2 (robot 2)")
+    first, second = robots
+    ax.set_xlabel(f"s{first} (robot {first}, normalized travelled distance)")
+    ax.set_ylabel(f"s{second} (robot {second})")
     ax.set_title(f"coordination chart: {chart.name}")
     return ax
 

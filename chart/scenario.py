@@ -244,17 +244,32 @@ def _read_text(path: Path, what: str) -> str:
 
 def parse_scenario(data: Mapping[str, Any], name: str = "scenario") -> Scenario:
     """Validate a parsed scenario mapping and build the :class:`Scenario`."""
+    if "robot3" in data:
+        raise ScenarioError(
+            "the scenario has more than two robots ([robot3]): a two-arm scenario has [robot1] and [robot2]; "
+            "coordchart.chart.cell.load_cell reads a cell of more (coordchart check and chart take it)"
+        )
     _reject_unknown("the scenario", "section", data, {"schedule", "robot1", "robot2", "obstacle"})
+    clearance, obstacles = cell_settings(data)
+    robots = tuple(robot_of(data, robot, obstacles) for robot in ROBOTS)
+    scenario = Scenario((robots[0], robots[1]), clearance, obstacles, name)
+    check_ends(scenario)
+    return scenario
+
+
+def cell_settings(data: Mapping[str, Any]) -> tuple[float, tuple[Obstacle, ...]]:
+    """The ``[schedule]`` clearance and the static obstacles of a parsed scenario mapping, validated."""
     settings = _table(data, "schedule", "the scenario", required=False)
     _reject_unknown("[schedule]", "key", settings, {"clearance"})
     clearance = _number(settings, "clearance", "[schedule]", default=0.0, minimum=0.0, bound=MAX_LENGTH)
-    obstacles = tuple(_obstacle(entry, k + 1) for k, entry in enumerate(_obstacle_list(data)))
-    robots = tuple(_robot(_table(data, robot, "the scenario"), robot) for robot in ROBOTS)
-    scenario = Scenario((robots[0], robots[1]), clearance, obstacles, name)
-    for robot in scenario.robots:
-        _check_obstacles(robot, obstacles)
-    _check_ends(scenario)
-    return scenario
+    return clearance, tuple(_obstacle(entry, k + 1) for k, entry in enumerate(_obstacle_list(data)))
+
+
+def robot_of(data: Mapping[str, Any], robot: str, obstacles: tuple[Obstacle, ...]) -> JointPath:
+    """Table ``robot`` of a parsed scenario mapping as an arm on its path, validated against the obstacles."""
+    joint_path = _robot(_table(data, robot, "the scenario"), robot)
+    _check_obstacles(joint_path, obstacles)
+    return joint_path
 
 
 def _robot(table: Mapping[str, Any], robot: str) -> JointPath:
@@ -357,14 +372,22 @@ def _check_obstacles(robot: JointPath, obstacles: tuple[Obstacle, ...]) -> None:
             )
 
 
-def _check_ends(scenario: Scenario) -> None:
-    for label, s in (("start (s1, s2) = (0, 0)", 0.0), ("goal (s1, s2) = (1, 1)", 1.0)):
+def check_ends(scenario: Scenario, labels: tuple[str, str] = ("(s1, s2) = (0, 0)", "(s1, s2) = (1, 1)")) -> None:
+    """Refuse two arms that collide at their start or their goal (``labels`` say where, for the message).
+
+    Raises
+    ------
+    ScenarioError
+        Naming both robots.
+    """
+    first, second = (arm.name for arm in scenario.arms)
+    for label, s in (("start " + labels[0], 0.0), ("goal " + labels[1], 1.0)):
         slack = float(scenario.slack(s, s))
         if slack < -scenario.contact_tolerance:
             gap = slack + scenario.clearance
             apart = f"are {gap:.4g} apart" if gap >= 0.0 else f"overlap by {-gap:.4g}"
             raise ScenarioError(
-                f"robot1 and robot2 collide at the {label}: their link surfaces {apart}, "
+                f"{first} and {second} collide at the {label}: their link surfaces {apart}, "
                 f"key 'clearance' asks for {scenario.clearance:.4g}"
             )
 

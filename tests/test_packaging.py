@@ -46,6 +46,7 @@ def test_the_wheel_installs_nothing_but_coordchart(wheel: Path):
         "coordchart/py.typed",
         "coordchart/chart/scenario.py",
         "coordchart/chart/scenarios/swap_b.toml",
+        "coordchart/chart/scenarios/cells/table4.toml",
         "coordchart/errors.py",
         "coordchart/schedule/cli/main.py",
         "coordchart/schedule/planning/nlp/time_domain.py",

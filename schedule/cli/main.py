@@ -220,7 +220,9 @@ def _folder(flag: str):
 
 def _targets(args: argparse.Namespace) -> list[tuple[Path, bool]]:
     """Every file (``False``) and folder (``True``) this run writes, known before it plans."""
-    if args.command == "chart":
+    if args.command == "chart" and _arms_in(args.scenario) > 2:
+        names = ["charts.json", *([] if args.no_figures else ["charts.png"])]
+    elif args.command == "chart":
         names = ["chart.json", *([] if args.no_figures else ["chart.png"])]
     elif args.command == "replay":
         names = ["trajectory.csv", "summary.json"]
@@ -326,6 +328,15 @@ def _run(argv: list[str] | None) -> int:
     try:
         if args.command != "check":
             check_targets(_targets(args))
+        arms = _arms_in(args.scenario)
+        if arms > 2 and args.command in ("check", "chart"):
+            return _cell_command(args)
+        if arms > 2:
+            return _fail(
+                EXIT_INVALID,
+                f"{args.command} takes a cell of two arms; {args.scenario} has {arms}: coordchart check and chart "
+                "take it (its pairwise charts)",
+            )
         scenario = _load(args.scenario)
         if args.command == "check":
             print(f"ok: {scenario.name} is a valid scenario")
@@ -351,6 +362,57 @@ def _run(argv: list[str] | None) -> int:
         return _fail(EXIT_INTERRUPTED, "interrupted; no output of this run was written")
     except Exception as exc:
         return _fail(EXIT_PLANNING, f"internal error ({type(exc).__name__}): {exc}")
+
+
+def _arms_in(path: Path | None) -> int:
+    """How many ``[robotN]`` tables a scenario file has (2 for the built-in default; any error is left to the
+    command's own reading of the file)."""
+    from ...chart.cell import robot_tables
+    from ...chart.scenario import read_toml
+
+    if path is None:
+        return 2
+    try:
+        return len(robot_tables(read_toml(path)))
+    except ScenarioError:
+        return 2
+
+
+def _cell_command(args: argparse.Namespace) -> int:
+    """``check`` and ``chart`` of a cell of more than two arms: every pair's chart."""
+    from ...chart.cell import load_cell
+
+    cell = load_cell(args.scenario)
+    if args.command == "check":
+        print(f"ok: {cell.name} is a valid scenario ({cell.size} arms)")
+        return 0
+    import numpy as np
+
+    from ...chart.cell import charts_json, pair_charts
+    from ...chart.plot import draw_chart
+    from ..io.files import commit_all, figure_writer, json_writer
+
+    charts = pair_charts(cell)
+    files = [(args.out / "charts.json", json_writer(charts_json(charts)))]
+    shown = [(robots, chart) for robots, chart in charts if not chart.is_free()]
+    if not args.no_figures and shown:
+        columns = min(len(shown), 3)
+        rows = -(-len(shown) // columns)
+
+        def draw(axes) -> None:
+            for ax, (robots, chart) in zip(np.ravel(axes), shown, strict=False):
+                draw_chart(chart, ax, robots=robots)
+                ax.set_title(f"robot {robots[0]} and robot {robots[1]}")
+            for ax in np.ravel(axes)[len(shown) :]:
+                ax.set_visible(False)
+
+        size = (4.2 * columns, 4.2 * rows)
+        files.append((args.out / "charts.png", figure_writer(draw, (rows, columns), size)))
+    written = commit_all(files, stale=[args.out / "charts.png"])
+    for robots, chart in charts:
+        print(f"robot {robots[0]} and robot {robots[1]}: {chart.connectivity().message}")
+    _report(written)
+    return 0
 
 
 def _fail(code: int, message: str) -> int:

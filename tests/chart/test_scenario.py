@@ -90,7 +90,11 @@ def test_missing_robot_and_unknown_section():
         parse_scenario(data)
     data = scenario_data("transit_a")
     data["robot3"] = {}
-    with pytest.raises(ScenarioError, match=r"unknown section 'robot3'"):
+    with pytest.raises(ScenarioError, match=r"more than two robots \(\[robot3\]\).*load_cell"):
+        parse_scenario(data)
+    data = scenario_data("transit_a")
+    data["robots"] = {}
+    with pytest.raises(ScenarioError, match=r"unknown section 'robots'"):
         parse_scenario(data)
 
 
