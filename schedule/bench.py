@@ -115,6 +115,7 @@ def main(argv: list[str] | None = None) -> None:
     _jerk_table()
     _start_up(args.runs)
     _command_table(args.runs)
+    _cell_table()
 
 
 def _process_wall(argv: list[str], runs: int) -> float:
@@ -181,6 +182,34 @@ def _jerk_table() -> None:
         "minimum delay or sequential with each arm on that law; by: the first step of how the jerk-limited "
         "schedule was made; arm extra: max_k T_k^J - T_k*"
     )
+
+
+def _cell_table() -> None:
+    """The bundled cells of more than two arms: duration, best baseline, bound, gap, wall and CPU time."""
+    from ..chart.cell import bundled_cell_path, bundled_cells, load_cell
+    from ..errors import NoCoordinationError
+    from .pipeline.cell import solve_cell
+
+    print()
+    print("cells of more than two arms (start times), durations in s at 1 ms, one run each")
+    print("| cell | arms | interacting pairs | duration | best baseline | chart bound | gap % | wall s | cpu s |")
+    print("|---" * 9 + "|")
+    for name in bundled_cells():
+        cell = load_cell(bundled_cell_path(name))
+        wall, cpu = time.perf_counter(), time.process_time()
+        try:
+            plan = solve_cell(cell)
+        except NoCoordinationError as error:
+            print(f"| {name} | {cell.size} | - | no schedule: {error} | | | | | |", flush=True)
+            continue
+        wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
+        found = [(value, key) for key, (value, _) in plan.baselines.items() if value is not None]
+        best = f"{min(found)[0]:.4f} ({min(found)[1]})" if found else "-"
+        print(
+            f"| {name} | {cell.size} | {len(plan.charts)} | {plan.duration:.4f} | {best} "
+            f"| {plan.chart_lower_bound:.4f} | {100 * plan.optimality_gap:.2f} | {wall:.2f} | {cpu:.2f} |",
+            flush=True,
+        )
 
 
 def _nlp_table() -> None:

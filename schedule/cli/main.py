@@ -226,6 +226,8 @@ def _targets(args: argparse.Namespace) -> list[tuple[Path, bool]]:
         names = ["chart.json", *([] if args.no_figures else ["chart.png"])]
     elif args.command == "replay":
         names = ["trajectory.csv", "summary.json"]
+    elif _arms_in(args.scenario) > 2:
+        names = ["trajectory.csv", "summary.json", *([] if args.no_figures else ["charts.png"])]
     else:
         names = ["trajectory.csv", "summary.json", *([] if args.no_figures else ["chart.png", "joints.png"])]
         names += ["animation.gif"] * args.animate + ["handshakes.json"] * (args.handshakes or args.handshake_plan)
@@ -331,11 +333,13 @@ def _run(argv: list[str] | None) -> int:
         arms = _arms_in(args.scenario)
         if arms > 2 and args.command in ("check", "chart"):
             return _cell_command(args)
+        if arms > 2 and args.command == "solve":
+            return _cell_solve(args)
         if arms > 2:
             return _fail(
                 EXIT_INVALID,
-                f"{args.command} takes a cell of two arms; {args.scenario} has {arms}: coordchart check and chart "
-                "take it (its pairwise charts)",
+                f"{args.command} takes a cell of two arms; {args.scenario} has {arms}: coordchart check, chart and "
+                "solve take it",
             )
         scenario = _load(args.scenario)
         if args.command == "check":
@@ -411,6 +415,33 @@ def _cell_command(args: argparse.Namespace) -> int:
     written = commit_all(files, stale=[args.out / "charts.png"])
     for robots, chart in charts:
         print(f"robot {robots[0]} and robot {robots[1]}: {chart.connectivity().message}")
+    _report(written)
+    return 0
+
+
+#: ``coordchart solve`` options a cell of more than two arms does not take yet.
+CELL_UNSUPPORTED = ("animate", "handshakes", "handshake_plan", "smooth", "ros")
+
+
+def _cell_solve(args: argparse.Namespace) -> int:
+    """``solve`` of a cell of more than two arms: start times that keep every pair clear, verified pair by pair."""
+    unsupported = [f"--{name.replace('_', '-')}" for name in CELL_UNSUPPORTED if getattr(args, name)]
+    if unsupported:
+        return _fail(EXIT_INVALID, f"{', '.join(unsupported)} cannot be used with a cell of more than two arms yet")
+    from ...chart.cell import load_cell
+    from ..io.files import commit_all
+    from ..pipeline.cell import solve_cell
+
+    cell = load_cell(args.scenario)
+    plan = solve_cell(cell, dt=args.dt)
+    written = commit_all(plan.outputs(args.out, figures=not args.no_figures), stale=[args.out / "charts.png"])
+    best = [(value, name) for name, (value, _) in plan.baselines.items() if value is not None]
+    baseline = f"{min(best)[0]:.4f} s by {min(best)[1]}" if best else "none collision-free"
+    print(
+        f"{cell.name}: {plan.duration:.4f} s by start times ({cell.size} arms; max T_k* {plan.arms_alone_bound:.4f} s, "
+        f"chart lower bound {plan.chart_lower_bound:.4f} s, gap {100 * plan.optimality_gap:.2f} %, best baseline "
+        f"{baseline}), min clearance {plan.min_clearance:.4g}, timing margin {1000 * plan.timing_margin:.4g} ms"
+    )
     _report(written)
     return 0
 

@@ -28,6 +28,17 @@ CSV_COLUMNS = (
     "t,s1,s2,robot1_q1,robot1_q2,robot2_q1,robot2_q2,robot1_qd1,robot1_qd2,robot2_qd1,robot2_qd2,"
     "robot1_qdd1,robot1_qdd2,robot2_qdd1,robot2_qdd2"
 )
+
+
+def csv_columns(arms: int) -> str:
+    """The ``trajectory.csv`` header of a cell of ``arms`` arms (:data:`CSV_COLUMNS` for two)."""
+    robots = [f"robot{k}" for k in range(1, arms + 1)]
+    names = ["t", *(f"s{k}" for k in range(1, arms + 1))]
+    for quantity in ("q", "qd", "qdd"):
+        names += [f"{robot}_{quantity}{joint}" for robot in robots for joint in (1, 2)]
+    return ",".join(names)
+
+
 #: A writer fills one output file through its (binary) handle.
 Writer = Callable[[IO[bytes]], None]
 
@@ -224,9 +235,10 @@ def trajectory_writer(trajectory: Trajectory) -> Writer:
     # Adding 0.0 turns -0.0 into 0.0, so a controller reading "at rest" sees plain zeros.
     table = np.column_stack([trajectory.s, trajectory.q, trajectory.qd, trajectory.qdd]) + 0.0
     row_format = ",".join(["%.17g"] * table.shape[1])
+    header = csv_columns(trajectory.s.shape[1])
 
     def write(handle: IO[str]) -> None:
-        handle.write(CSV_COLUMNS + "\n")
+        handle.write(header + "\n")
         handle.writelines(
             f"{t!r},{row_format % tuple(row)}\n" for t, row in zip(trajectory.t.tolist(), table.tolist(), strict=True)
         )

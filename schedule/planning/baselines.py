@@ -57,15 +57,32 @@ def _ordered(first: int, lead: ArmLaw, follow: ArmLaw) -> IndependentMotion:
 def screened_delay(chart: CoordinationChart, laws: tuple[ArmLaw, ArmLaw], first: int) -> float:
     """Least delay of the other arm that the chart, read conservatively between its columns, calls safe, s.
 
-    From the arrival-time tables: robot 1 is between columns ``k`` and
-    ``k + 1`` from ``A = t1(s1_k)`` to ``B = t1(s1_{k+1})``; robot 2 is inside
-    a collision interval ``[lo, hi]`` of either column from ``L = t2(lo)`` to
-    ``H = t2(hi)``. Delaying robot 2 by ``d`` collides for ``d`` in
-    ``(A - H, B - L)``; delaying robot 1, for ``d`` in ``(L - B, H - A)``.
-    An arm rests at ``s = 0`` before it starts and at ``s = 1`` after it ends:
-    robot 1's first span starts at minus infinity, its last column lasts to
-    plus infinity, and so do robot 2's intervals that reach 0 or 1. The least
-    ``d >= 0`` outside every such open interval is returned.
+    The least ``d >= 0`` outside every open interval of :func:`unsafe_delays`
+    (robot 2's delay when ``first`` is 0; robot 1's, the intervals mirrored, when it is 1).
+    """
+    unsafe = unsafe_delays(chart, laws)
+    if first == 1:
+        unsafe = [(-end, -start) for start, end in unsafe]
+    delay = 0.0
+    for start, end in sorted(unsafe):
+        if start >= delay:
+            break
+        delay = max(delay, end)
+    return delay
+
+
+def unsafe_delays(chart: CoordinationChart, laws: tuple[ArmLaw, ArmLaw]) -> list[tuple[float, float]]:
+    """Open intervals of robot 2's start delay after robot 1 (s, either sign) the chart calls unsafe.
+
+    From the arrival-time tables, read conservatively between the chart's
+    columns: robot 1 is between columns ``k`` and ``k + 1`` from ``A =
+    t1(s1_k)`` to ``B = t1(s1_{k+1})``; robot 2 is inside a collision interval
+    ``[lo, hi]`` of either column from ``L = t2(lo)`` to ``H = t2(hi)``.
+    Delaying robot 2 by ``d`` (robot 1 by ``-d`` if negative) collides for
+    ``d`` in ``(A - H, B - L)``. An arm rests at ``s = 0`` before it starts and
+    at ``s = 1`` after it ends: robot 1's first span starts at minus infinity,
+    its last column lasts to plus infinity, and so do robot 2's intervals that
+    reach 0 or 1.
     """
     arrive1 = np.array([laws[0].time_at(float(v)) for v in chart.s1])
     arrive1[0] = -np.inf
@@ -75,13 +92,8 @@ def screened_delay(chart: CoordinationChart, laws: tuple[ArmLaw, ArmLaw], first:
     for a, b, intervals in spans:
         for lo, hi in intervals.reshape(-1, 2):
             low, high = _arrivals(laws[1], np.array([lo, hi]))
-            unsafe.append((a - high, b - low) if first == 0 else (low - b, high - a))
-    delay = 0.0
-    for start, end in sorted(unsafe):
-        if start >= delay:
-            break
-        delay = max(delay, end)
-    return delay
+            unsafe.append((a - high, b - low))
+    return unsafe
 
 
 def _arrivals(law: ArmLaw, s: FloatArray) -> FloatArray:

@@ -10,6 +10,7 @@ or for the smoothed file the limit its ``summary.json`` reports.
 
 from __future__ import annotations
 
+import itertools
 import json
 import sys
 import tomllib
@@ -121,7 +122,7 @@ def jerk_limit(robot: dict, name: str, summary: dict, smooth: bool) -> np.ndarra
 
 def audit(scenario_file: Path, folder: Path, csv: str = "trajectory.csv") -> list[str]:
     spec = tomllib.loads(scenario_file.read_text())
-    robots = [spec["robot1"], spec["robot2"]]
+    robots = [spec[f"robot{k}"] for k in range(1, 1 + sum(1 for key in spec if key.startswith("robot")))]
     clearance = spec.get("schedule", {}).get("clearance", 0.0)
     header = (folder / csv).read_text().splitlines()[0].split(",")
     table = np.loadtxt(folder / csv, delimiter=",", skiprows=1)
@@ -184,14 +185,20 @@ def audit(scenario_file: Path, folder: Path, csv: str = "trajectory.csv") -> lis
             if jratio > 1.0:
                 problems.append(f"{name} exceeds its jerk limit ({jratio:.6f})")
         gaps.append(arm_points(robot, q))
-    distance = np.min(
-        [segment_distance(gaps[0][a], gaps[0][a + 1], gaps[1][b], gaps[1][b + 1]) for a in range(2) for b in range(2)],
-        axis=0,
-    )
-    surface = distance - robots[0].get("radius", 0.0) - robots[1].get("radius", 0.0)
-    print(f"duration {t[-1]:.4f} s, least link-surface gap {surface.min():.4f} (clearance {clearance})")
-    if surface.min() < clearance - 1e-6:
-        problems.append(f"the arms come {surface.min():.4g} apart, less than the clearance {clearance}")
+    for i, j in itertools.combinations(range(len(robots)), 2):
+        distance = np.min(
+            [
+                segment_distance(gaps[i][a], gaps[i][a + 1], gaps[j][b], gaps[j][b + 1])
+                for a in range(2)
+                for b in range(2)
+            ],
+            axis=0,
+        )
+        surface = distance - robots[i].get("radius", 0.0) - robots[j].get("radius", 0.0)
+        pair = "the arms" if len(robots) == 2 else f"robot{i + 1} and robot{j + 1}"
+        print(f"duration {t[-1]:.4f} s, {pair}: least link-surface gap {surface.min():.4f} (clearance {clearance})")
+        if surface.min() < clearance - 1e-6:
+            problems.append(f"{pair} come {surface.min():.4g} apart, less than the clearance {clearance}")
     return problems
 
 

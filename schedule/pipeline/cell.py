@@ -1,0 +1,288 @@
+"""Planning a cell of N arms: each arm on its own time-optimal law, started at the times that finish soonest.
+
+Each arm runs its own time-optimal law from its own start time ``d_k``.
+For every pair ``(i, j)`` whose chart has obstacles, robot ``j``'s start
+relative to robot ``i``'s, ``d_j - d_i``, must avoid the pair's unsafe open
+intervals (:func:`~coordchart.schedule.planning.baselines.unsafe_delays`, read
+from the pair's chart). Choosing a side of each interval is the combinatorial
+part, which arm passes first there: a mixed-integer program in the style of
+Akella and Hutchinson (2002) minimizes the makespan ``max_k (d_k + T_k)``
+over the start times and those sides (HiGHS, through
+:func:`scipy.optimize.milp`). The schedule is then verified pair by pair on
+the exact geometry, as every two-arm schedule is; a pair that keeps too
+little clearance has its unsafe intervals widened and the program is solved
+again.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+
+from ...chart.cell import Cell
+from ...chart.coordination import CoordinationChart, build_chart
+from ...chart.scenario import Scenario
+from ...chart.types import FloatArray
+from ...errors import NoCoordinationError, PlanningError
+from ..checking.acceptance import short_of_standoff
+from ..checking.verify import verify_motion, verify_trajectory
+from ..model.sampling import TIME_DECIMALS, check_dt
+from ..model.timelaw import TimeLaw
+from ..model.trajectory import Trajectory
+from ..model.verification import Verification
+from ..planning.baselines import unsafe_delays
+from ..planning.chart_bound import chart_lower_bound
+from ..report.cell import CellMotion, CellPlan
+from ..timing.arms import arm_bound, arm_law
+from .solve import PLANNING_COLUMNS
+
+#: Widening (s) of a pair's unsafe intervals, each side, after its schedule kept too little clearance.
+WIDENING = 1e-3
+#: Programs solved at most, each after widening the pairs that failed.
+ROUNDS = 6
+
+
+def solve_cell(cell: Cell, dt: float = 1e-3) -> CellPlan:
+    """Plan a cell of N arms (see the module notes).
+
+    Raises
+    ------
+    NoCoordinationError
+        A pair has no monotone collision-free coordination (named), or no start times keep every pair clear.
+    PlanningError
+        No schedule passed verification within :data:`ROUNDS`.
+    """
+    check_dt(dt)
+    charts = _charts(cell)
+    laws = tuple(arm_law(_alone(cell, k), 0) for k in range(cell.size))
+    bounds = {pair: _pair_bound(cell, pair, chart, laws) for pair, chart in charts.items()}
+    unsafe = {(i, j): _merged(unsafe_delays(chart, (laws[i], laws[j]))) for (i, j), chart in charts.items()}
+    durations = np.array([law.duration for law in laws])
+    for _ in range(ROUNDS):
+        starts = _start_times(durations, unsafe)
+        if starts is None:
+            pairs = ", ".join(f"robot {i + 1} and robot {j + 1}" for i, j in unsafe)
+            raise NoCoordinationError(
+                f"no start times keep every pair clear: the orders that {pairs} must pass in form a cycle"
+            )
+        motion = CellMotion(tuple(law.delayed(float(d)) for law, d in zip(laws, starts, strict=True)))
+        trajectory, sampled = _sampled(cell, motion, dt)
+        checks = {pair: _verified(cell, sampled, trajectory, pair) for pair in cell.pairs()}
+        failed = [pair for pair, check in checks.items() if isinstance(check, str)]
+        if not failed:
+            verified: dict[tuple[int, int], Verification] = {p: c for p, c in checks.items() if not isinstance(c, str)}
+            return CellPlan(
+                cell,
+                sampled,
+                trajectory,
+                tuple(float(t) for t in durations),
+                charts,
+                bounds,
+                verified,
+                _baselines(durations, unsafe, dt),
+                dt,
+            )
+        for pair in failed:
+            if pair not in unsafe:
+                raise PlanningError(f"robot {pair[0] + 1} and robot {pair[1] + 1}: {checks[pair]}")
+            unsafe[pair] = _merged([(a - WIDENING, b + WIDENING) for a, b in unsafe[pair]])
+    reasons = "; ".join(f"robot {i + 1} and robot {j + 1}: {checks[(i, j)]}" for i, j in failed)
+    raise PlanningError(f"no cell schedule passed verification: {reasons}")
+
+
+def _charts(cell: Cell) -> dict[tuple[int, int], CoordinationChart]:
+    """The charts of the pairs that can collide, by arm indices (from 0); a blocked pair is named."""
+    charts = {}
+    for i, j in cell.pairs():
+        chart = build_chart(cell.pair(i, j), columns=PLANNING_COLUMNS)
+        connectivity = chart.connectivity()
+        if connectivity.blocked:
+            raise NoCoordinationError(f"robot {i + 1} and robot {j + 1}: {connectivity.message}")
+        if not chart.is_free():
+            charts[(i, j)] = chart
+    return charts
+
+
+def _alone(cell: Cell, arm: int) -> Scenario:
+    """A two-arm scenario whose first robot is arm ``arm``, for the laws and bounds of that arm alone."""
+    return Scenario((cell.robots[arm], cell.robots[arm]), cell.clearance, cell.obstacles, cell.name)
+
+
+def _pair_bound(cell: Cell, pair: tuple[int, int], chart: CoordinationChart, laws: tuple[TimeLaw, ...]) -> float:
+    """The pair's chart lower bound (:func:`~coordchart.schedule.planning.chart_bound.chart_lower_bound`), s."""
+    i, j = pair
+    scenario = cell.pair(i, j)
+    bounds = (arm_bound(scenario, 0, laws[i]), arm_bound(scenario, 1, laws[j]))
+    return chart_lower_bound(scenario, chart, bounds)
+
+
+def _merged(intervals: list[tuple[float, float]]) -> list[tuple[float, float]]:
+    """Open intervals merged where they overlap or touch, sorted."""
+    merged: list[tuple[float, float]] = []
+    for start, end in sorted(intervals):
+        if merged and start <= merged[-1][1]:
+            merged[-1] = (merged[-1][0], max(merged[-1][1], end))
+        else:
+            merged.append((start, end))
+    return merged
+
+
+def _start_times(durations: FloatArray, unsafe: dict[tuple[int, int], list[tuple[float, float]]]) -> FloatArray | None:
+    """Start times that minimize the makespan with every pair's relative start outside its unsafe intervals.
+
+    Variables: the ``N`` start times, the makespan ``M`` and one binary per
+    interval with two finite ends (which side the relative start takes);
+    an interval open to one side forces the other. ``None`` if infeasible.
+    """
+    from scipy.optimize import Bounds, LinearConstraint, milp
+
+    n = len(durations)
+    finite = [(pair, a, b) for pair, intervals in unsafe.items() for a, b in intervals if np.isfinite(a + b)]
+    width = n + 1 + len(finite)
+    big = 4.0 * durations.sum() + max((abs(v) for _, a, b in finite for v in (a, b)), default=0.0)
+    rows, upper = [], []
+
+    def row(entries: dict[int, float], bound: float) -> None:
+        line = np.zeros(width)
+        for k, v in entries.items():
+            line[k] += v
+        rows.append(line)
+        upper.append(bound)
+
+    for k in range(n):
+        row({k: 1.0, n: -1.0}, -durations[k])  # d_k + T_k <= M
+    for (i, j), intervals in unsafe.items():
+        for a, b in intervals:
+            if not np.isfinite(a) and np.isfinite(b):
+                row({i: 1.0, j: -1.0}, -b)  # d_j - d_i >= b
+            elif np.isfinite(a) and not np.isfinite(b):
+                row({j: 1.0, i: -1.0}, a)  # d_j - d_i <= a
+            elif not np.isfinite(a) and not np.isfinite(b):
+                return None
+    for y, ((i, j), a, b) in enumerate(finite, start=n + 1):
+        row({j: 1.0, i: -1.0, y: -big}, a)  # side 0: d_j - d_i <= a
+        row({i: 1.0, j: -1.0, y: big}, big - b)  # side 1: d_j - d_i >= b
+    cost = np.zeros(width)
+    cost[n] = 1.0
+    integrality = np.concatenate([np.zeros(n + 1), np.ones(len(finite))])
+    lower = np.zeros(width)
+    high = np.concatenate([np.full(n + 1, np.inf), np.ones(len(finite))])
+    result = milp(
+        cost,
+        constraints=LinearConstraint(np.array(rows), -np.inf, np.array(upper)),
+        integrality=integrality,
+        bounds=Bounds(lower, high),
+    )
+    if result.status != 0 or result.x is None:
+        return None
+    starts = np.maximum(result.x[:n], 0.0)
+    return starts - starts.min()
+
+
+def _sampled(cell: Cell, motion: CellMotion, dt: float) -> tuple[Trajectory, CellMotion]:
+    """The cell motion stretched onto the ``dt`` grid (as :func:`~coordchart.schedule.model.trajectory.sample` does
+    for two arms) and sampled, with each robot's joints."""
+    steps = max(int(np.ceil(motion.duration / dt - 1e-9)), 1)
+    t: FloatArray = np.round(np.arange(steps + 1, dtype=float) * dt, TIME_DECIMALS)
+    scaled = motion.scaled(float(t[-1]) / motion.duration)
+    s, sd, sdd = scaled.progress(np.append(t[:-1], scaled.duration))
+    s[0], s[-1] = 0.0, 1.0
+    parts = [robot.evaluate(s[:, k]) for k, robot in enumerate(cell.robots)]
+    q = np.hstack([p[0] for p in parts])
+    qd = np.hstack([p[1] * sd[:, k : k + 1] for k, p in enumerate(parts)])
+    qdd = np.hstack([p[2] * sd[:, k : k + 1] ** 2 + p[1] * sdd[:, k : k + 1] for k, p in enumerate(parts)])
+    return Trajectory(t, s, q, qd, qdd), scaled
+
+
+def _verified(cell: Cell, motion: CellMotion, trajectory: Trajectory, pair: tuple[int, int]) -> Verification | str:
+    """A pair's planned motion and samples verified on the exact geometry, or why they fail."""
+    i, j = pair
+    scenario = cell.pair(i, j)
+    columns = [2 * i, 2 * i + 1, 2 * j, 2 * j + 1]
+    projected = Trajectory(
+        trajectory.t,
+        trajectory.s[:, [i, j]],
+        trajectory.q[:, columns],
+        trajectory.qd[:, columns],
+        trajectory.qdd[:, columns],
+    )
+    verification = verify_motion(scenario, motion.pair(i, j)).joined(verify_trajectory(scenario, projected))
+    if not verification.passed:
+        return "; ".join(verification.failures)
+    return short_of_standoff(scenario, verification) or verification
+
+
+def _baselines(
+    durations: FloatArray, unsafe: dict[tuple[int, int], list[tuple[float, float]]], dt: float
+) -> dict[str, tuple[float | None, tuple[int, ...]]]:
+    """Sequential and minimum delay in their best orders (each arm on its own law), by the same unsafe sets, as
+    exported at ``dt`` (their makespans stretched onto the grid, as the schedule's is).
+
+    Minimum delay starts each arm of an order at the least time at or after the
+    one before it that keeps it clear of every arm started before; every order is tried up to eight arms.
+    """
+    n = len(durations)
+    orders = list(itertools.permutations(range(n))) if n <= 8 else [tuple(np.argsort(-durations))]
+    best: dict[str, tuple[float | None, tuple[int, ...]]] = {"sequential": (None, ()), "min_delay": (None, ())}
+    for order in orders:
+        for name, finish in (("sequential", _sequential_finish), ("min_delay", _min_delay_finish)):
+            value, incumbent = finish(order, durations, unsafe), best[name][0]
+            if value is not None and (incumbent is None or value < incumbent):
+                best[name] = (value, tuple(k + 1 for k in order))
+    return {name: (None if value is None else _on_grid(value, dt), order) for name, (value, order) in best.items()}
+
+
+def _on_grid(duration: float, dt: float) -> float:
+    """A planned duration as exported: the least whole number of steps that holds it, s."""
+    return float(np.round(max(int(np.ceil(duration / dt - 1e-9)), 1) * dt, TIME_DECIMALS))
+
+
+def _relative_ok(unsafe, i: int, j: int, di: float, dj: float) -> bool:
+    """Whether arms ``i`` and ``j`` started at ``di`` and ``dj`` avoid the pair's unsafe intervals."""
+    if (i, j) in unsafe:
+        delta, intervals = dj - di, unsafe[(i, j)]
+    elif (j, i) in unsafe:
+        delta, intervals = di - dj, unsafe[(j, i)]
+    else:
+        return True
+    return all(not (a < delta < b) for a, b in intervals)
+
+
+def _sequential_finish(order, durations, unsafe) -> float | None:
+    """Each arm starts once the one before it has finished; its makespan, if every pair is clear."""
+    starts = np.concatenate([[0.0], np.cumsum(durations[list(order)])[:-1]])
+    start_of = dict(zip(order, starts, strict=True))
+    clear = all(_relative_ok(unsafe, i, j, start_of[i], start_of[j]) for i, j in itertools.combinations(order, 2))
+    return float((starts + durations[list(order)]).max()) if clear else None
+
+
+def _min_delay_finish(order, durations, unsafe) -> float | None:
+    """Each arm starts at the least time, at or after the one before it, clear of every arm already started."""
+    start_of: dict[int, float] = {}
+    earliest = 0.0
+    for arm in order:
+        candidates = sorted({earliest, *(_edges(unsafe, arm, start_of))})
+        chosen = next(
+            (
+                t
+                for t in candidates
+                if t >= earliest and all(_relative_ok(unsafe, other, arm, d, t) for other, d in start_of.items())
+            ),
+            None,
+        )
+        if chosen is None:
+            return None
+        start_of[arm] = earliest = chosen
+    return max(start_of[k] + durations[k] for k in order)
+
+
+def _edges(unsafe, arm: int, start_of: dict[int, float]) -> list[float]:
+    """The start times of ``arm`` at which an unsafe interval with an arm already started ends."""
+    edges = []
+    for other, d in start_of.items():
+        if (other, arm) in unsafe:
+            edges += [d + b for _, b in unsafe[(other, arm)] if np.isfinite(b)]
+        if (arm, other) in unsafe:
+            edges += [d - a for a, _ in unsafe[(arm, other)] if np.isfinite(a)]
+    return edges

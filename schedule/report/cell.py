@@ -1,0 +1,220 @@
+"""A verified schedule of a cell of N arms, and its outputs: ``trajectory.csv``, ``summary.json``, ``charts.png``.
+
+The outputs extend the two-arm ones to N arms (SCENARIO.md): the CSV has
+``t, s1 ... sN``, then every robot's joint positions, then velocities, then
+accelerations, robot by robot; the summary has the two-arm keys that mean
+the same for a cell, and the cell's own (``start_times``, ``pairs``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ...chart.cell import Cell
+from ...chart.coordination import CoordinationChart
+from ...chart.types import FloatArray
+from ...version import coordchart_version
+from ..execution.margin import timing_margin
+from ..io.files import Output, figure_writer, json_writer, trajectory_writer
+from ..model.motion import IndependentMotion
+from ..model.timelaw import TimeLaw
+from ..model.trajectory import Trajectory
+from ..model.verification import Verification
+
+#: ``summary.json``'s ``schema_version`` for a cell (the two-arm summary's, with the cell's keys).
+SCHEMA_VERSION = 3
+#: What the cell planner is called in ``method`` and ``provenance``.
+METHOD = "start times"
+
+
+@dataclass(frozen=True)
+class CellMotion:
+    """Every arm on its own law, each started at its own time.
+
+    Parameters
+    ----------
+    laws : tuple of TimeLaw
+        ``s_k(t)``, already delayed by the arm's start time.
+    """
+
+    laws: tuple[TimeLaw, ...]
+
+    @property
+    def duration(self) -> float:
+        """Time until every arm rests at ``s = 1``, s."""
+        return max(law.end for law in self.laws)
+
+    def progress(self, times: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """``s``, ``ds/dt``, ``d2s/dt2`` at ``times`` (shape (n,)), each shape (n, N)."""
+        parts = [law.evaluate(times) for law in self.laws]
+        return tuple(np.stack([p[k] for p in parts], axis=1) for k in range(3))  # type: ignore[return-value]
+
+    def scaled(self, factor: float) -> CellMotion:
+        """Every arm slowed uniformly by ``factor`` about t = 0."""
+        return CellMotion(tuple(law.scaled(factor) for law in self.laws))
+
+    def pair(self, i: int, j: int) -> IndependentMotion:
+        """Arms ``i`` and ``j`` (from 0) as a two-arm motion."""
+        return IndependentMotion((self.laws[i], self.laws[j]))
+
+
+@dataclass(frozen=True)
+class CellPlan:
+    """A verified schedule of a cell.
+
+    Parameters
+    ----------
+    cell : Cell
+    motion : CellMotion
+        As sampled (stretched onto the ``dt`` grid).
+    trajectory : Trajectory
+        ``s`` (n, N); ``q``, ``qd``, ``qdd`` (n, 2 N), robot by robot.
+    robot_durations : tuple of float
+        Each arm alone, ``T_k*``, s.
+    charts : dict
+        The charts of the pairs that can collide, by arm indices ``(i, j)`` from 0.
+    pair_bounds : dict
+        Their chart lower bounds, s, by the same keys.
+    verification : dict
+        Every pair's :class:`Verification` (planned motion and samples), by the same keys.
+    baselines : dict
+        ``sequential`` and ``min_delay`` in their best orders: ``(duration or None, order of robot numbers)``.
+    dt : float
+        Sample step, s.
+    """
+
+    cell: Cell
+    motion: CellMotion
+    trajectory: Trajectory
+    robot_durations: tuple[float, ...]
+    charts: dict[tuple[int, int], CoordinationChart]
+    pair_bounds: dict[tuple[int, int], float]
+    verification: dict[tuple[int, int], Verification]
+    baselines: dict[str, tuple[float | None, tuple[int, ...]]]
+    dt: float
+    stages: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def duration(self) -> float:
+        """The exported trajectory's duration, s."""
+        return self.trajectory.duration
+
+    @property
+    def start_times(self) -> tuple[float, ...]:
+        """When each arm sets off in the exported motion, s."""
+        return tuple(law.start for law in self.motion.laws)
+
+    @property
+    def arms_alone_bound(self) -> float:
+        """``max_k T_k*``, s: no arm can be faster than alone."""
+        return max(self.robot_durations)
+
+    @property
+    def chart_lower_bound(self) -> float:
+        """The largest pairwise chart lower bound, s: every pair of a cell schedule is a two-arm schedule."""
+        return max(self.pair_bounds.values(), default=self.arms_alone_bound)
+
+    @property
+    def optimality_gap(self) -> float:
+        """``duration / chart_lower_bound - 1``."""
+        return self.duration / self.chart_lower_bound - 1.0
+
+    @property
+    def min_clearance(self) -> float:
+        """Least link-surface gap over every pair, length unit."""
+        return min(v.min_clearance for v in self.verification.values())
+
+    @cached_property
+    def timing_margin(self) -> float:
+        """The least timing margin over the pairs that can collide, s (``inf`` if none can)."""
+        margins = [
+            timing_margin(self.cell.pair(i, j), chart, self.motion.pair(i, j)) for (i, j), chart in self.charts.items()
+        ]
+        return min(margins, default=float("inf"))
+
+    def summary(self) -> dict[str, Any]:
+        """The ``summary.json`` object of a cell."""
+        sequential = self.baselines["sequential"][0]
+        return {
+            "coordchart_version": coordchart_version(),
+            "schema_version": SCHEMA_VERSION,
+            "duration": self.duration,
+            "lower_bound": _rounded(self.arms_alone_bound),
+            "chart_lower_bound": _rounded(self.chart_lower_bound),
+            "optimality_gap": round(self.optimality_gap, 9),
+            "sequential": _rounded(sequential),
+            "baselines": {name: _rounded(value) for name, (value, _) in self.baselines.items()},
+            "baseline_orders": {name: list(order) for name, (_, order) in self.baselines.items()},
+            "min_clearance": self.min_clearance,
+            "method": METHOD,
+            "provenance": [{"step": METHOD, "solver": "HiGHS"}],
+            "dt": self.dt,
+            "scenario": self.cell.name,
+            "scenario_path": None if self.cell.source is None else str(self.cell.source),
+            "arms": self.cell.size,
+            "robot_optimal_durations": [_rounded(d) for d in self.robot_durations],
+            "start_times": [_rounded(d) for d in self.start_times],
+            "verification": _joined(list(self.verification.values())).as_dict(),
+            "pairs": [self._pair_summary(pair) for pair in self.verification],
+            "stage_seconds": self.stages,
+            "timing_margin": self.timing_margin,
+        }
+
+    def _pair_summary(self, pair: tuple[int, int]) -> dict[str, Any]:
+        i, j = pair
+        return {
+            "robots": [i + 1, j + 1],
+            "chart_lower_bound": _rounded(self.pair_bounds.get(pair)),
+            "min_clearance": self.verification[pair].min_clearance,
+        }
+
+    def outputs(self, folder: str | Path, figures: bool = True) -> list[Output]:
+        """``trajectory.csv``, ``summary.json`` and (with ``figures``) ``charts.png`` in ``folder``."""
+        folder = Path(folder)
+        files: list[Output] = [
+            (folder / "trajectory.csv", trajectory_writer(self.trajectory)),
+            (folder / "summary.json", json_writer(self.summary())),
+        ]
+        if figures and self.charts:
+            files.append((folder / "charts.png", charts_writer(sorted(self.charts.items()), self)))
+        return files
+
+
+def charts_writer(charts: list[tuple[tuple[int, int], CoordinationChart]], plan: CellPlan | None = None):
+    """A writer of ``charts.png``: one panel per pair (arm indices from 0), with the plan's projected curve."""
+    from ...chart.plot import draw_chart, draw_curve
+
+    columns = min(len(charts), 3)
+    rows = -(-len(charts) // columns)
+
+    def draw(axes) -> None:
+        panels = np.ravel(axes)
+        for ax, ((i, j), chart) in zip(panels, charts, strict=False):
+            draw_chart(chart, ax, robots=(i + 1, j + 1))
+            ax.set_title(f"robot {i + 1} and robot {j + 1}")
+            if plan is not None:
+                s = plan.trajectory.s
+                draw_curve(s[:, i], s[:, j], ax, color="tab:blue", lw=2)
+                ax.legend(
+                    handles=ax.lines[-1:], labels=[f"schedule, {plan.duration:.4f} s"], loc="lower right", fontsize=8
+                )
+        for ax in panels[len(charts) :]:
+            ax.set_visible(False)
+
+    return figure_writer(draw, (rows, columns), (4.2 * columns, 4.2 * rows))
+
+
+def _joined(verifications: list[Verification]) -> Verification:
+    joined = verifications[0]
+    for other in verifications[1:]:
+        joined = joined.joined(other)
+    return joined
+
+
+def _rounded(value: float | None) -> float | None:
+    return None if value is None or not np.isfinite(value) else round(float(value), 9)

@@ -1,0 +1,103 @@
+"""Planning cells of more than two arms: start times verified pair by pair, against brute force and the baselines."""
+
+from __future__ import annotations
+
+import functools
+import itertools
+import json
+
+import numpy as np
+import pytest
+from coordchart.chart.cell import bundled_cell_path, load_cell
+from coordchart.schedule.cli.main import main
+from coordchart.schedule.io.files import CSV_COLUMNS, csv_columns
+from coordchart.schedule.pipeline.cell import _merged, _min_delay_finish, _relative_ok, _start_times, solve_cell
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from support.independent_check import audit
+
+SOLVABLE = ("conveyor3", "table4", "ring6")
+
+
+@functools.cache
+def planned(name: str):
+    return solve_cell(load_cell(bundled_cell_path(name)))
+
+
+@pytest.mark.parametrize("name", SOLVABLE)
+def test_every_bundled_cell_gets_a_schedule_verified_for_every_pair(name):
+    plan = planned(name)
+    assert set(plan.verification) == set(plan.cell.pairs())
+    assert all(check.passed for check in plan.verification.values())
+    assert plan.min_clearance >= plan.cell.clearance
+    assert plan.chart_lower_bound <= plan.duration
+    for value, _ in plan.baselines.values():
+        assert value is None or plan.duration <= value
+
+
+@pytest.mark.parametrize("name", SOLVABLE)
+def test_the_exported_cell_passes_the_independent_audit(name, tmp_path):
+    path = bundled_cell_path(name)
+    assert main(["solve", str(path), "--out", str(tmp_path), "--no-figures"]) == 0
+    assert audit(path, tmp_path) == []
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    cell = load_cell(path)
+    assert summary["arms"] == cell.size
+    assert len(summary["robot_optimal_durations"]) == len(summary["start_times"]) == cell.size
+    assert [pair["robots"] for pair in summary["pairs"]] == [[i + 1, j + 1] for i, j in cell.pairs()]
+    assert (tmp_path / "trajectory.csv").read_text().splitlines()[0] == csv_columns(cell.size)
+
+
+def test_a_cell_waits_where_its_arms_cross():
+    """On conveyor3 robot 2 and robot 3 cross each other's paths: one starts later."""
+    assert max(planned("conveyor3").start_times) > 0.05
+
+
+def test_a_cell_with_a_deadlocked_pair_exits_3_naming_it(tmp_path, capsys):
+    assert main(["solve", str(bundled_cell_path("deadlock3")), "--out", str(tmp_path / "out")]) == 3
+    assert "robot 1 and robot 2: no monotone collision-free coordination exists" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
+
+
+def test_options_a_cell_does_not_take_yet_exit_2(tmp_path, capsys):
+    assert main(["solve", str(bundled_cell_path("table4")), "--out", str(tmp_path), "--smooth"]) == 2
+    assert "--smooth cannot be used with a cell" in capsys.readouterr().err
+
+
+def test_two_arm_csv_columns_are_unchanged():
+    assert csv_columns(2) == CSV_COLUMNS
+
+
+@st.composite
+def unsafe_sets(draw):
+    """Random durations of 3 or 4 arms and unsafe relative-start intervals for some pairs."""
+    n = draw(st.integers(3, 4))
+    durations = np.array([draw(st.floats(0.2, 1.0)) for _ in range(n)])
+    unsafe = {}
+    for i, j in itertools.combinations(range(n), 2):
+        if draw(st.booleans()):
+            a = draw(st.floats(-1.0, 0.8))
+            unsafe[(i, j)] = _merged([(a, a + draw(st.floats(0.05, 0.6)))])
+    return durations, unsafe
+
+
+@settings(max_examples=60, deadline=None)
+@given(unsafe_sets())
+def test_the_start_times_are_clear_and_no_order_of_minimum_delays_finishes_sooner(case):
+    """Brute force over every order of minimum delays (each arm at the least clear time after the one before):
+    the program's makespan is never above any of them, and its start times avoid every unsafe interval."""
+    durations, unsafe = case
+    starts = _start_times(durations, unsafe)
+    assert starts is not None  # starting the arms one after the other always works here
+    makespan = float((starts + durations).max())
+    for i, j in itertools.combinations(range(len(durations)), 2):
+        assert _relative_ok(unsafe, i, j, starts[i], starts[j]) or _near_edge(unsafe, i, j, starts)
+    for order in itertools.permutations(range(len(durations))):
+        finish = _min_delay_finish(order, durations, unsafe)
+        assert finish is None or makespan <= finish + 1e-7
+
+
+def _near_edge(unsafe, i, j, starts) -> bool:
+    """A relative start on an interval's end, to the solver's tolerance (the intervals are open)."""
+    delta = starts[j] - starts[i]
+    return any(min(abs(delta - a), abs(delta - b)) < 1e-7 for a, b in unsafe.get((i, j), []))
