@@ -16,8 +16,9 @@ from __future__ import annotations
 import itertools
 import multiprocessing
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import partial
+from typing import Any
 
 import numpy as np
 
@@ -33,8 +34,9 @@ from .segment import MAX_INTERVALS, MIN_INTERVALS, Geometry, Limits, SegmentNlp,
 
 #: Relative change of an arm's jerk-limited duration between two step counts that ends the refinement.
 ARM_CONVERGENCE = 1e-3
-#: A segment's first step count: one step per this much of its acceleration-limited time (s), within the
-#: segment NLP's bounds; then the count is doubled at most :data:`MOST_DOUBLINGS` times.
+#: A piece's first step count: one step per this much of its acceleration-limited time (s), within the
+#: segment NLP's bounds; then it is doubled, and the pieces are doubled in turn at most :data:`MOST_DOUBLINGS`
+#: times each on average.
 ARM_STEP = 0.012
 MOST_DOUBLINGS = 2
 #: A segment's steps at its rests over its mean step: the law is slowest, and most sensitive to its steps, there.
@@ -44,8 +46,11 @@ ARM_GRADING = 0.1
 RESOLVE_EXCESS = 1e-3
 #: Solves of a segment at most, each with the steps that exceeded a limit between sites tightened.
 TIGHTENING_ROUNDS = 2
-#: Share of each limit an arm's law keeps clear of at the dense samples.
-LIMIT_MARGIN = 1e-6
+#: Share of each limit an arm's law keeps clear of at the dense samples: between them its rates rise by at most
+#: about 3e-5 of a limit (measured at 3 million samples on the bundled cells).
+LIMIT_MARGIN = 1e-4
+#: How far inside a piece (units of s) its geometry is taken at its ends.
+PIECE_INSET = 1e-9
 #: Bisection steps of :meth:`ArmJerkLaw.time_at`.
 TIME_BISECTIONS = 52
 
@@ -61,6 +66,9 @@ class ArmJerkLaw:
 
     law: HermiteLaw
     delay: float = 0.0
+    #: Relative change of the duration between the last two step counts of every segment, summed (the share of
+    #: the duration it is converged to).
+    refinement: float = np.nan
 
     @property
     def t(self) -> FloatArray:
@@ -84,11 +92,11 @@ class ArmJerkLaw:
 
     def delayed(self, delay: float) -> ArmJerkLaw:
         """The same motion ``delay`` s later."""
-        return ArmJerkLaw(self.law, self.delay + delay)
+        return ArmJerkLaw(self.law, self.delay + delay, self.refinement)
 
     def scaled(self, factor: float) -> ArmJerkLaw:
         """Slowed uniformly by ``factor`` about t = 0."""
-        return ArmJerkLaw(self.law.scaled(factor), self.delay * factor)
+        return ArmJerkLaw(self.law.scaled(factor), self.delay * factor, self.refinement)
 
     def derivatives(self, times: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
         """``s`` and its first three time derivatives at ``times`` (shape (n,)), each shape (n,)."""
@@ -119,7 +127,7 @@ class ArmJerkLaw:
             for c in coefficients:
                 value = value * mid + c
             lo, hi = (lo, mid) if value >= x else (mid, hi)
-        return self.delay + float(law.t[k]) + h * hi
+        return min(self.delay + float(law.t[k]) + h * hi, self.end)
 
 
 def arm_jerk_law(scenario: Scenario, arm: int) -> ArmJerkLaw:
@@ -135,45 +143,71 @@ def arm_jerk_law(scenario: Scenario, arm: int) -> ArmJerkLaw:
     joints = slice(2 * arm, 2 * arm + 2)
     limits = Limits(every.velocity[joints], every.acceleration[joints], every.jerk[joints])
 
-    geometry = _arm_geometry(robot)
     stops = np.unique(np.concatenate([[0.0, 1.0], robot.path.joints]))
-    pieces = []
-    for lo, hi in itertools.pairwise(stops):
-        rough = arm_law(scenario, arm, (float(lo), float(hi)), convergence=1e-2).duration
-        first = int(np.clip(np.ceil(rough / ARM_STEP), MIN_INTERVALS, MAX_INTERVALS))
-        pieces.append(_converged(geometry, float(lo), float(hi), limits, first))
-    law = pieces[0]
+    pieces = [
+        _Piece.first(_arm_geometry(robot, (float(lo), float(hi))), (float(lo), float(hi)), limits, scenario, arm)
+        for lo, hi in itertools.pairwise(stops)
+    ]
+    # The piece whose last doubling moved it most is doubled again, until the whole law moved by less than the
+    # convergence share.
+    for _ in range(MOST_DOUBLINGS * len(pieces)):
+        total = sum(piece.law.end for piece in pieces)
+        if sum(piece.change for piece in pieces) <= ARM_CONVERGENCE * total:
+            break
+        worst = max(range(len(pieces)), key=lambda k: pieces[k].change)
+        if not pieces[worst].refinable:
+            break
+        pieces[worst] = pieces[worst].doubled(limits)
+    law = pieces[0].law
     for piece in pieces[1:]:
-        law = law.then(piece)
-    return ArmJerkLaw(law)
+        law = law.then(piece.law)
+    return ArmJerkLaw(law, refinement=sum(piece.change for piece in pieces) / law.end)
 
 
-def _arm_geometry(robot: JointPath) -> Geometry:
-    """An arm's joint path's derivatives in its own ``s``."""
+def _arm_geometry(robot: JointPath, piece: tuple[float, float]) -> Geometry:
+    """An arm's joint path's derivatives in its own ``s`` on one rest-to-rest piece, taken just inside it.
+
+    At a rest on a path joint the law's last samples round onto the joint
+    itself, where the path returns the next piece's derivatives; inside the
+    piece they are this piece's.
+    """
+    lo, hi = piece
 
     def geometry(s: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
-        return joint_path_derivatives(robot, s)[1:]
+        return joint_path_derivatives(robot, np.clip(s, lo + PIECE_INSET, hi - PIECE_INSET))[1:]
 
     return geometry
 
 
-def _converged(geometry: Geometry, start: float, stop: float, limits: Limits, steps: int) -> HermiteLaw:
-    """The segment's law, solved on doubling step counts from ``steps`` until its duration settles.
+@dataclass(frozen=True)
+class _Piece:
+    """One rest-to-rest piece of an arm's law, at its latest step count, and how much its last doubling moved it."""
 
-    A finer solve that fails (IPOPT, or a law that does not move) leaves the last one that did not.
-    """
-    law = _feasible(geometry, start, stop, limits, steps)
-    for _ in range(MOST_DOUBLINGS):
-        steps *= 2
+    geometry: Geometry
+    bounds: tuple[float, float]
+    steps: int
+    law: HermiteLaw
+    change: float
+    refinable: bool = True
+
+    @classmethod
+    def first(cls, geometry: Geometry, bounds: tuple[float, float], limits: Limits, scenario: Scenario, arm: int):
+        """The piece on one step per :data:`ARM_STEP` of its acceleration-limited time, then doubled once."""
+        rough = arm_law(scenario, arm, bounds, convergence=1e-2).duration
+        steps = int(np.clip(np.ceil(rough / ARM_STEP), MIN_INTERVALS, MAX_INTERVALS))
+        coarse = cls(geometry, bounds, steps, _feasible(geometry, *bounds, limits, steps), np.inf)
+        return coarse.doubled(limits)
+
+    def doubled(self, limits: Limits) -> _Piece:
+        """The piece solved on twice its steps; a solve that fails (IPOPT, or a law that does not move) leaves this
+        one, no longer refinable."""
+        steps = 2 * self.steps
         try:
-            finer = _feasible(geometry, start, stop, limits, steps)
+            finer = _feasible(self.geometry, *self.bounds, limits, steps)
         except PlanningError:
-            return law
-        settled = abs(law.end - finer.end) <= ARM_CONVERGENCE * finer.end
-        law = min(law, finer, key=lambda candidate: candidate.end)
-        if settled:
-            break
-    return law
+            return replace(self, refinable=False)
+        change = abs(self.law.end - finer.end)
+        return _Piece(self.geometry, self.bounds, steps, min(self.law, finer, key=lambda law: law.end), change)
 
 
 def _feasible(geometry: Geometry, start: float, stop: float, limits: Limits, steps: int) -> HermiteLaw:
@@ -185,13 +219,15 @@ def _feasible(geometry: Geometry, start: float, stop: float, limits: Limits, ste
     is taken out by a uniform slowdown.
     """
     shares = np.ones(steps)
-    for _ in range(TIGHTENING_ROUNDS):
+    for round_ in range(TIGHTENING_ROUNDS):
         nlp = SegmentNlp(geometry, start, stop, limits, steps, share=shares, grading=ARM_GRADING)
         law = nlp.solve()[0]
+        if round_ == TIGHTENING_ROUNDS - 1:
+            break
         excess = _step_excess(geometry, law, limits, nlp.knots())
-        over = excess > 1.0
         if not np.any(excess > 1.0 + RESOLVE_EXCESS):
             break
+        over = excess > 1.0
         shares[over] /= excess[over]
     return _within(geometry, law, limits)
 
@@ -246,6 +282,11 @@ class JerkProfiles:
         """``(T1^J, T2^J)``, s."""
         return self.laws[0].duration, self.laws[1].duration
 
+    @property
+    def refinements(self) -> tuple[float, float]:
+        """Each law's :attr:`ArmJerkLaw.refinement`."""
+        return self.laws[0].refinement, self.laws[1].refinement
+
 
 def jerk_profiles(scenario: Scenario) -> JerkProfiles:
     """Both arms' own jerk-limited laws, robot 2's solved in a forked process meanwhile where one can be.
@@ -255,35 +296,59 @@ def jerk_profiles(scenario: Scenario) -> JerkProfiles:
     can be forked (no ``fork`` start method, or a daemonic process, as a pool's
     worker is) both are solved here, one after the other.
     """
-    second = _forked(partial(arm_jerk_law, scenario, 1))
-    first = arm_jerk_law(scenario, 0)
-    return JerkProfiles((first, second() if second is not None else arm_jerk_law(scenario, 1)))
+    second = _Forked.start(partial(arm_jerk_law, scenario, 1))
+    try:
+        first = arm_jerk_law(scenario, 0)
+    except BaseException:
+        if second is not None:
+            second.cancel()
+        raise
+    return JerkProfiles((first, second.result() if second is not None else arm_jerk_law(scenario, 1)))
 
 
-def _forked(task: Callable[[], ArmJerkLaw]) -> Callable[[], ArmJerkLaw] | None:
-    """``task`` started in a forked child; a call returns its result (raising what it raised), or ``None`` if no
-    child can be forked here."""
-    if "fork" not in multiprocessing.get_all_start_methods() or multiprocessing.current_process().daemon:
-        return None
-    context = multiprocessing.get_context("fork")
-    receiver, sender = context.Pipe(duplex=False)
-    child = context.Process(target=_send_result, args=(task, sender), daemon=True)
-    child.start()
-    sender.close()
+@dataclass
+class _Forked:
+    """A task running in a forked child, its result sent back through a pipe."""
 
-    def result() -> ArmJerkLaw:
+    child: Any
+    receiver: Any
+
+    @classmethod
+    def start(cls, task: Callable[[], ArmJerkLaw]) -> _Forked | None:
+        """``task`` started in a forked child, or ``None`` if no child can be forked here."""
+        if "fork" not in multiprocessing.get_all_start_methods() or multiprocessing.current_process().daemon:
+            return None
+        context = multiprocessing.get_context("fork")
+        receiver, sender = context.Pipe(duplex=False)
+        child = context.Process(target=_send_result, args=(task, sender), daemon=True)
+        child.start()
+        sender.close()
+        return cls(child, receiver)
+
+    def result(self) -> ArmJerkLaw:
+        """The task's result, raising what it raised.
+
+        Raises
+        ------
+        PlanningError
+            The child ended without a result.
+        """
         try:
-            outcome = receiver.recv()
+            outcome = self.receiver.recv()
         except EOFError:
             raise PlanningError("the process solving robot 2's own jerk-limited law ended without a result") from None
         finally:
-            receiver.close()
-            child.join()
+            self.receiver.close()
+            self.child.join()
         if isinstance(outcome, BaseException):
             raise outcome
         return outcome
 
-    return result
+    def cancel(self) -> None:
+        """End the child without its result (it may be blocked sending one)."""
+        self.child.terminate()
+        self.child.join()
+        self.receiver.close()
 
 
 def _send_result(task: Callable[[], ArmJerkLaw], sender) -> None:
@@ -310,5 +375,18 @@ class OwnJerkLawsMotion(IndependentMotion):
         """Exact joint velocity, acceleration and jerk at ``times``, each shape (n, 4) (rad/s, /s^2, /s^3)."""
         parts = []
         for robot, law in zip(scenario.robots, self.laws, strict=True):
-            parts.append(joint_rates(_arm_geometry(robot), law.derivatives(times)))
+            derivatives = law.derivatives(times)
+            rates = [np.empty((len(times), 2)) for _ in range(3)]
+            # Each sample takes the geometry of the piece the arm is on at that time (a rest ends one and starts
+            # the next): from the times it reaches each path joint.
+            stops = np.unique(np.concatenate([[0.0, 1.0], robot.path.joints]))
+            reached = np.array([law.time_at(float(joint)) for joint in stops[1:-1]])
+            piece = np.searchsorted(reached, times, side="right")
+            for k, bounds in enumerate(itertools.pairwise(stops)):
+                on = piece == k
+                if on.any():
+                    part = joint_rates(_arm_geometry(robot, bounds), tuple(d[on] for d in derivatives))
+                    for whole, values in zip(rates, part, strict=True):
+                        whole[on] = values
+            parts.append(tuple(rates))
         return tuple(np.hstack([part[k] for part in parts]) for k in range(3))  # type: ignore[return-value]

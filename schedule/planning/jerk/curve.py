@@ -198,12 +198,14 @@ class HermiteLaw:
         k = np.clip(np.searchsorted(self.t, times, side="right") - 1, 0, len(self.t) - 2)
         h = self.t[k + 1] - self.t[k]
         tau = np.clip((times - self.t[k]) / h, 0.0, 1.0)
-        data = np.stack(
-            [self.u[k], h * self.v[k], h**2 * self.a[k], self.u[k + 1], h * self.v[k + 1], h**2 * self.a[k + 1]],
-            axis=1,
-        )
+        # Positions relative to the step's first: the derivatives then carry no cancellation of u itself, which
+        # would grow as 1/h^3 in the jerk on short steps.
+        rise = self.u[k + 1] - self.u[k]
+        zero = np.zeros_like(rise)
+        data = np.stack([zero, h * self.v[k], h**2 * self.a[k], rise, h * self.v[k + 1], h**2 * self.a[k + 1]], axis=1)
         powers = tau[:, None] ** np.arange(DEGREE + 1)
         out = [np.einsum("np,mp,nm->n", powers, HERMITE_ORDERS[order], data) / h**order for order in range(4)]
+        out[0] = out[0] + self.u[k]
         before, after = times <= self.t[0], times >= self.t[-1]
         u = np.where(before, self.u[0], np.where(after, self.u[-1], out[0]))
         rest = before | after

@@ -69,7 +69,7 @@ class JerkPlan:
     candidate : Candidate
         The jerk-limited schedule, verified and sampled.
     unlimited : Candidate
-        The chosen schedule it re-times (no jerk limit).
+        The fastest schedule without a jerk limit, against which the cost is reported.
     limits : ndarray, shape (4,)
         Jerk limits of the four joints, rad/s^3.
     source : str
@@ -89,6 +89,8 @@ class JerkPlan:
         IPOPT figures per segment.
     robot_durations : tuple of float
         ``(T1^J, T2^J)``: each arm alone on its own jerk-limited time-optimal law, s (:mod:`.arms`).
+    robot_refinements : tuple of float
+        The share of each of them its last refinement moved it by (:attr:`.arms.ArmJerkLaw.refinement`).
     baselines : dict
         Each jerk-limited baseline's verified duration (s), or ``None`` where it gives no verified schedule.
     """
@@ -104,6 +106,7 @@ class JerkPlan:
     motion_ratios: tuple[float, float, float]
     solver: list[dict]
     robot_durations: tuple[float, float] = (np.nan, np.nan)
+    robot_refinements: tuple[float, float] = (np.nan, np.nan)
     baselines: dict[str, float | None] = field(default_factory=dict)
 
     @property
@@ -120,6 +123,7 @@ class JerkPlan:
             "unlimited_duration": round(self.unlimited.duration, 9),
             "extra_time": round(self.extra_time, 9),
             "robot_optimal_durations": [round(t, 9) for t in self.robot_durations],
+            "robot_optimal_refinement": list(self.robot_refinements),
             "baselines": {name: None if t is None else round(t, 9) for name, t in self.baselines.items()},
             "method": self.candidate.method,
             "provenance": self.candidate.provenance.as_list(),
@@ -167,7 +171,13 @@ def jerk_limited(
         raise PlanningError("no jerk-limited schedule passed verification: " + "; ".join(reasons))
     fastest = min(plans, key=lambda plan: (plan.candidate.duration, plan.candidate.planned_duration))
     durations = {name: None if plan is None else plan.candidate.duration for name, plan in baselines.items()}
-    return replace(fastest, unlimited=candidates[0], robot_durations=own.durations, baselines=durations)
+    return replace(
+        fastest,
+        unlimited=candidates[0],
+        robot_durations=own.durations,
+        robot_refinements=own.refinements,
+        baselines=durations,
+    )
 
 
 def _smoothed(
