@@ -59,10 +59,10 @@ class IndependentMotion:
     Parameters
     ----------
     laws : tuple of ArmLaw
-        ``s1(t)`` and ``s2(t)``; each starts at rest at 0 and ends at rest at 1.
+        ``s1(t)``, ``s2(t)`` (and on, in a cell of more arms); each starts at rest at 0 and ends at rest at 1.
     """
 
-    laws: tuple[ArmLaw, ArmLaw]
+    laws: tuple[ArmLaw, ...]
 
     @property
     def duration(self) -> float:
@@ -70,7 +70,7 @@ class IndependentMotion:
         return max(law.end for law in self.laws)
 
     def progress(self, times: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """``s``, ``ds/dt``, ``d2s/dt2`` at ``times`` (shape (n,)), each shape (n, 2)."""
+        """``s``, ``ds/dt``, ``d2s/dt2`` at ``times`` (shape (n,)), each shape (n, arms)."""
         parts = [law.evaluate(times) for law in self.laws]
         return tuple(np.stack([p[i] for p in parts], axis=1) for i in range(3))  # type: ignore[return-value]
 
@@ -79,8 +79,12 @@ class IndependentMotion:
         return np.concatenate([law.t for law in self.laws])
 
     def scaled(self, factor: float) -> IndependentMotion:
-        """Both arms slowed uniformly by ``factor`` about t = 0."""
-        return IndependentMotion((self.laws[0].scaled(factor), self.laws[1].scaled(factor)))
+        """Every arm slowed uniformly by ``factor`` about t = 0."""
+        return IndependentMotion(tuple(law.scaled(factor) for law in self.laws))
+
+    def pair(self, i: int, j: int) -> IndependentMotion:
+        """Arms ``i`` and ``j`` (from 0) as a two-arm motion."""
+        return IndependentMotion((self.laws[i], self.laws[j]))
 
 
 @dataclass(frozen=True)

@@ -47,6 +47,16 @@ class Trajectory:
         return float(self.t[1] - self.t[0])
 
 
+def sample_times(duration: float, dt: float) -> FloatArray:
+    """The sample times of a motion of ``duration`` (s) at ``dt``: the least whole number of steps that holds it.
+
+    Times are the floats nearest to the decimals ``k * dt`` (to 1e-12 s), so the last one reads as the duration
+    ``summary.json`` reports, not as the product's round-off next to it.
+    """
+    steps = max(int(np.ceil(duration / dt - 1e-9)), 1)
+    return np.round(np.arange(steps + 1, dtype=float) * dt, TIME_DECIMALS)
+
+
 def sample(scenario: Scenario, motion: Motion, dt: float) -> tuple[Trajectory, Motion]:
     """Sample a coordination every ``dt`` seconds, ending exactly at its duration.
 
@@ -59,10 +69,7 @@ def sample(scenario: Scenario, motion: Motion, dt: float) -> tuple[Trajectory, M
     Trajectory, Motion
         The samples and the (slightly slowed) motion they were taken from.
     """
-    steps = max(int(np.ceil(motion.duration / dt - 1e-9)), 1)
-    # Times are the floats nearest to the decimals k * dt (to 1e-12 s), so the last one reads as the
-    # duration summary.json reports, not as the product's round-off next to it.
-    t: FloatArray = np.round(np.arange(steps + 1, dtype=float) * dt, TIME_DECIMALS)
+    t = sample_times(motion.duration, dt)
     motion = motion.scaled(float(t[-1]) / motion.duration)
     # The scaled duration may be an ulp off t[-1]: the last row is taken at the motion's own end, at rest.
     s, sd, sdd = motion.progress(np.append(t[:-1], motion.duration))

@@ -27,13 +27,14 @@ from ...chart.types import FloatArray
 from ...errors import NoCoordinationError, PlanningError
 from ..checking.acceptance import short_of_standoff
 from ..checking.verify import verify_motion, verify_trajectory
-from ..model.sampling import TIME_DECIMALS, check_dt
+from ..model.motion import IndependentMotion
+from ..model.sampling import check_dt
 from ..model.timelaw import TimeLaw
-from ..model.trajectory import Trajectory
+from ..model.trajectory import Trajectory, sample_times
 from ..model.verification import Verification
 from ..planning.baselines import unsafe_delays
 from ..planning.chart_bound import chart_lower_bound
-from ..report.cell import CellMotion, CellPlan
+from ..report.cell import CellPlan
 from ..timing.arms import arm_bound, arm_law
 from .solve import PLANNING_COLUMNS
 
@@ -66,7 +67,7 @@ def solve_cell(cell: Cell, dt: float = 1e-3) -> CellPlan:
             raise NoCoordinationError(
                 f"no start times keep every pair clear: the orders that {pairs} must pass in form a cycle"
             )
-        motion = CellMotion(tuple(law.delayed(float(d)) for law, d in zip(laws, starts, strict=True)))
+        motion = IndependentMotion(tuple(law.delayed(float(d)) for law, d in zip(laws, starts, strict=True)))
         trajectory, sampled = _sampled(cell, motion, dt)
         checks = {pair: _verified(cell, sampled, trajectory, pair) for pair in cell.pairs()}
         failed = [pair for pair, check in checks.items() if isinstance(check, str)]
@@ -180,11 +181,10 @@ def _start_times(durations: FloatArray, unsafe: dict[tuple[int, int], list[tuple
     return starts - starts.min()
 
 
-def _sampled(cell: Cell, motion: CellMotion, dt: float) -> tuple[Trajectory, CellMotion]:
+def _sampled(cell: Cell, motion: IndependentMotion, dt: float) -> tuple[Trajectory, IndependentMotion]:
     """The cell motion stretched onto the ``dt`` grid (as :func:`~coordchart.schedule.model.trajectory.sample` does
     for two arms) and sampled, with each robot's joints."""
-    steps = max(int(np.ceil(motion.duration / dt - 1e-9)), 1)
-    t: FloatArray = np.round(np.arange(steps + 1, dtype=float) * dt, TIME_DECIMALS)
+    t = sample_times(motion.duration, dt)
     scaled = motion.scaled(float(t[-1]) / motion.duration)
     s, sd, sdd = scaled.progress(np.append(t[:-1], scaled.duration))
     s[0], s[-1] = 0.0, 1.0
@@ -195,7 +195,9 @@ def _sampled(cell: Cell, motion: CellMotion, dt: float) -> tuple[Trajectory, Cel
     return Trajectory(t, s, q, qd, qdd), scaled
 
 
-def _verified(cell: Cell, motion: CellMotion, trajectory: Trajectory, pair: tuple[int, int]) -> Verification | str:
+def _verified(
+    cell: Cell, motion: IndependentMotion, trajectory: Trajectory, pair: tuple[int, int]
+) -> Verification | str:
     """A pair's planned motion and samples verified on the exact geometry, or why they fail."""
     i, j = pair
     scenario = cell.pair(i, j)
@@ -234,8 +236,8 @@ def _baselines(
 
 
 def _on_grid(duration: float, dt: float) -> float:
-    """A planned duration as exported: the least whole number of steps that holds it, s."""
-    return float(np.round(max(int(np.ceil(duration / dt - 1e-9)), 1) * dt, TIME_DECIMALS))
+    """A planned duration as exported (:func:`~coordchart.schedule.model.trajectory.sample_times`), s."""
+    return float(sample_times(duration, dt)[-1])
 
 
 def _relative_ok(unsafe, i: int, j: int, di: float, dj: float) -> bool:

@@ -17,12 +17,10 @@ import numpy as np
 
 from ...chart.cell import Cell
 from ...chart.coordination import CoordinationChart
-from ...chart.types import FloatArray
 from ...version import coordchart_version
 from ..execution.margin import timing_margin
 from ..io.files import Output, figure_writer, json_writer, trajectory_writer
 from ..model.motion import IndependentMotion
-from ..model.timelaw import TimeLaw
 from ..model.trajectory import Trajectory
 from ..model.verification import Verification
 
@@ -33,45 +31,14 @@ METHOD = "start times"
 
 
 @dataclass(frozen=True)
-class CellMotion:
-    """Every arm on its own law, each started at its own time.
-
-    Parameters
-    ----------
-    laws : tuple of TimeLaw
-        ``s_k(t)``, already delayed by the arm's start time.
-    """
-
-    laws: tuple[TimeLaw, ...]
-
-    @property
-    def duration(self) -> float:
-        """Time until every arm rests at ``s = 1``, s."""
-        return max(law.end for law in self.laws)
-
-    def progress(self, times: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """``s``, ``ds/dt``, ``d2s/dt2`` at ``times`` (shape (n,)), each shape (n, N)."""
-        parts = [law.evaluate(times) for law in self.laws]
-        return tuple(np.stack([p[k] for p in parts], axis=1) for k in range(3))  # type: ignore[return-value]
-
-    def scaled(self, factor: float) -> CellMotion:
-        """Every arm slowed uniformly by ``factor`` about t = 0."""
-        return CellMotion(tuple(law.scaled(factor) for law in self.laws))
-
-    def pair(self, i: int, j: int) -> IndependentMotion:
-        """Arms ``i`` and ``j`` (from 0) as a two-arm motion."""
-        return IndependentMotion((self.laws[i], self.laws[j]))
-
-
-@dataclass(frozen=True)
 class CellPlan:
     """A verified schedule of a cell.
 
     Parameters
     ----------
     cell : Cell
-    motion : CellMotion
-        As sampled (stretched onto the ``dt`` grid).
+    motion : IndependentMotion
+        Every arm on its own law, each started at its own time, as sampled (stretched onto the ``dt`` grid).
     trajectory : Trajectory
         ``s`` (n, N); ``q``, ``qd``, ``qdd`` (n, 2 N), robot by robot.
     robot_durations : tuple of float
@@ -89,7 +56,7 @@ class CellPlan:
     """
 
     cell: Cell
-    motion: CellMotion
+    motion: IndependentMotion
     trajectory: Trajectory
     robot_durations: tuple[float, ...]
     charts: dict[tuple[int, int], CoordinationChart]
