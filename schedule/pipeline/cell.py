@@ -40,6 +40,9 @@ from .solve import PLANNING_COLUMNS
 
 #: Widening (s) of a pair's unsafe intervals, each side, after its schedule kept too little clearance.
 WIDENING = 1e-3
+#: Least distance (s) the program keeps a relative start from an unsafe interval, well above HiGHS's
+#: feasibility tolerance (1e-7).
+EDGE = 1e-6
 #: Programs solved at most, each after widening the pairs that failed.
 ROUNDS = 6
 
@@ -153,28 +156,33 @@ def _start_times(durations: FloatArray, unsafe: dict[tuple[int, int], list[tuple
 
     for k in range(n):
         row({k: 1.0, n: -1.0}, -durations[k])  # d_k + T_k <= M
+    # Each side is kept EDGE clear of its interval: the solver's feasibility tolerance then cannot put a relative
+    # start inside one.
     for (i, j), intervals in unsafe.items():
         for a, b in intervals:
             if not np.isfinite(a) and np.isfinite(b):
-                row({i: 1.0, j: -1.0}, -b)  # d_j - d_i >= b
+                row({i: 1.0, j: -1.0}, -b - EDGE)  # d_j - d_i >= b
             elif np.isfinite(a) and not np.isfinite(b):
-                row({j: 1.0, i: -1.0}, a)  # d_j - d_i <= a
+                row({j: 1.0, i: -1.0}, a - EDGE)  # d_j - d_i <= a
             elif not np.isfinite(a) and not np.isfinite(b):
                 return None
     for y, ((i, j), a, b) in enumerate(finite, start=n + 1):
-        row({j: 1.0, i: -1.0, y: -big}, a)  # side 0: d_j - d_i <= a
-        row({i: 1.0, j: -1.0, y: big}, big - b)  # side 1: d_j - d_i >= b
+        row({j: 1.0, i: -1.0, y: -big}, a - EDGE)  # side 0: d_j - d_i <= a
+        row({i: 1.0, j: -1.0, y: big}, big - b - EDGE)  # side 1: d_j - d_i >= b
     cost = np.zeros(width)
     cost[n] = 1.0
     integrality = np.concatenate([np.zeros(n + 1), np.ones(len(finite))])
     lower = np.zeros(width)
     high = np.concatenate([np.full(n + 1, np.inf), np.ones(len(finite))])
-    result = milp(
-        cost,
-        constraints=LinearConstraint(np.array(rows), -np.inf, np.array(upper)),
-        integrality=integrality,
-        bounds=Bounds(lower, high),
-    )
+    constraints = LinearConstraint(np.array(rows), -np.inf, np.array(upper))
+    result = milp(cost, constraints=constraints, integrality=integrality, bounds=Bounds(lower, high))
+    if result.status != 0 or result.x is None:
+        return None
+    # The sides, rounded, fixed for a last solve: a binary within the solver's integrality tolerance of 0 or 1,
+    # times the big constant, would let a relative start into its interval.
+    sides = np.round(result.x[n + 1 :])
+    fixed_low, fixed_high = np.concatenate([lower[: n + 1], sides]), np.concatenate([high[: n + 1], sides])
+    result = milp(cost, constraints=constraints, integrality=np.zeros(width), bounds=Bounds(fixed_low, fixed_high))
     if result.status != 0 or result.x is None:
         return None
     starts = np.maximum(result.x[:n], 0.0)

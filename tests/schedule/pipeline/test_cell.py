@@ -11,7 +11,14 @@ import pytest
 from coordchart.chart.cell import bundled_cell_path, load_cell
 from coordchart.schedule.cli.main import main
 from coordchart.schedule.io.files import CSV_COLUMNS, csv_columns
-from coordchart.schedule.pipeline.cell import _merged, _min_delay_finish, _relative_ok, _start_times, solve_cell
+from coordchart.schedule.pipeline.cell import (
+    EDGE,
+    _merged,
+    _min_delay_finish,
+    _relative_ok,
+    _start_times,
+    solve_cell,
+)
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from support.independent_check import audit
@@ -91,13 +98,8 @@ def test_the_start_times_are_clear_and_no_order_of_minimum_delays_finishes_soone
     assert starts is not None  # starting the arms one after the other always works here
     makespan = float((starts + durations).max())
     for i, j in itertools.combinations(range(len(durations)), 2):
-        assert _relative_ok(unsafe, i, j, starts[i], starts[j]) or _near_edge(unsafe, i, j, starts)
+        assert _relative_ok(unsafe, i, j, starts[i], starts[j])
     for order in itertools.permutations(range(len(durations))):
         finish = _min_delay_finish(order, durations, unsafe)
-        assert finish is None or makespan <= finish + 1e-7
-
-
-def _near_edge(unsafe, i, j, starts) -> bool:
-    """A relative start on an interval's end, to the solver's tolerance (the intervals are open)."""
-    delta = starts[j] - starts[i]
-    return any(min(abs(delta - a), abs(delta - b)) < 1e-7 for a, b in unsafe.get((i, j), []))
+        # The program keeps EDGE clear of every interval end; minimum delays start on the ends themselves.
+        assert finish is None or makespan <= finish + len(durations) * EDGE
