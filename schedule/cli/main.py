@@ -218,15 +218,16 @@ def _folder(flag: str):
     return parse
 
 
-def _targets(args: argparse.Namespace) -> list[tuple[Path, bool]]:
-    """Every file (``False``) and folder (``True``) this run writes, known before it plans."""
-    if args.command == "chart" and _arms_in(args.scenario) > 2:
+def _targets(args: argparse.Namespace, arms: int) -> list[tuple[Path, bool]]:
+    """Every file (``False``) and folder (``True``) this run writes, known before it plans (``arms``: the
+    scenario's)."""
+    if args.command == "chart" and arms > 2:
         names = ["charts.json", *([] if args.no_figures else ["charts.png"])]
     elif args.command == "chart":
         names = ["chart.json", *([] if args.no_figures else ["chart.png"])]
     elif args.command == "replay":
         names = ["trajectory.csv", "summary.json"]
-    elif _arms_in(args.scenario) > 2:
+    elif arms > 2:
         names = ["trajectory.csv", "summary.json", *([] if args.no_figures else ["charts.png"])]
     else:
         names = ["trajectory.csv", "summary.json", *([] if args.no_figures else ["chart.png", "joints.png"])]
@@ -328,9 +329,9 @@ def _run(argv: list[str] | None) -> int:
             except ImportError as exc:
                 return _fail(EXIT_INVALID, str(exc))
     try:
-        if args.command != "check":
-            check_targets(_targets(args))
         arms = _arms_in(args.scenario)
+        if args.command != "check":
+            check_targets(_targets(args, arms))
         if arms > 2 and args.command in ("check", "chart"):
             return _cell_command(args)
         if arms > 2 and args.command == "solve":
@@ -390,28 +391,15 @@ def _cell_command(args: argparse.Namespace) -> int:
     if args.command == "check":
         print(f"ok: {cell.name} is a valid scenario ({cell.size} arms)")
         return 0
-    import numpy as np
-
     from ...chart.cell import charts_json, pair_charts
-    from ...chart.plot import draw_chart
-    from ..io.files import commit_all, figure_writer, json_writer
+    from ..io.files import commit_all, json_writer
+    from ..report.cell import charts_writer
 
     charts = pair_charts(cell)
     files = [(args.out / "charts.json", json_writer(charts_json(charts)))]
     shown = [(robots, chart) for robots, chart in charts if not chart.is_free()]
     if not args.no_figures and shown:
-        columns = min(len(shown), 3)
-        rows = -(-len(shown) // columns)
-
-        def draw(axes) -> None:
-            for ax, (robots, chart) in zip(np.ravel(axes), shown, strict=False):
-                draw_chart(chart, ax, robots=robots)
-                ax.set_title(f"robot {robots[0]} and robot {robots[1]}")
-            for ax in np.ravel(axes)[len(shown) :]:
-                ax.set_visible(False)
-
-        size = (4.2 * columns, 4.2 * rows)
-        files.append((args.out / "charts.png", figure_writer(draw, (rows, columns), size)))
+        files.append((args.out / "charts.png", charts_writer(shown)))
     written = commit_all(files, stale=[args.out / "charts.png"])
     for robots, chart in charts:
         print(f"robot {robots[0]} and robot {robots[1]}: {chart.connectivity().message}")

@@ -19,6 +19,7 @@ from typing import Protocol
 
 import numpy as np
 
+from ...chart.cell import Cell
 from ...chart.scenario import Scenario
 from ...chart.types import FloatArray
 from .curves import MonotoneCurve, QuadraticCurve
@@ -199,19 +200,21 @@ def joint_limits(scenario: Scenario) -> tuple[FloatArray, FloatArray]:
 
 
 def joint_motion(
-    scenario: Scenario, s: FloatArray, sd: FloatArray, sdd: FloatArray
+    scenario: Scenario | Cell, s: FloatArray, sd: FloatArray, sdd: FloatArray
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """Joint positions, velocities and accelerations of both arms from their path progress.
+    """Joint positions, velocities and accelerations of every arm from their path progress.
 
     Parameters
     ----------
-    s, sd, sdd : ndarray, shape (n, 2)
+    scenario : Scenario or Cell
+        Its robots, in order.
+    s, sd, sdd : ndarray, shape (n, N)
         ``s``, ``ds/dt`` and ``d2s/dt2`` of each arm.
 
     Returns
     -------
-    q, qd, qdd : ndarray, shape (n, 4)
-        rad, rad/s, rad/s^2 (chain rule through the exact joint paths).
+    q, qd, qdd : ndarray, shape (n, 2 N)
+        rad, rad/s, rad/s^2 (chain rule through the exact joint paths), robot by robot.
     """
     q, qd, qdd = [], [], []
     for i, robot in enumerate(scenario.robots):

@@ -10,6 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ...chart.cell import Cell
 from ...chart.scenario import Scenario
 from ...chart.types import FloatArray
 from .motion import Motion, joint_motion
@@ -57,8 +58,8 @@ def sample_times(duration: float, dt: float) -> FloatArray:
     return np.round(np.arange(steps + 1, dtype=float) * dt, TIME_DECIMALS)
 
 
-def sample(scenario: Scenario, motion: Motion, dt: float) -> tuple[Trajectory, Motion]:
-    """Sample a coordination every ``dt`` seconds, ending exactly at its duration.
+def sample(scenario: Scenario | Cell, motion: Motion, dt: float) -> tuple[Trajectory, Motion]:
+    """Sample a coordination (of a two-arm scenario or a cell) every ``dt`` seconds, ending exactly at its duration.
 
     The motion is first slowed by the least factor >= 1 that makes its
     duration a whole number of steps (so it lasts at most one step longer),

@@ -29,8 +29,7 @@ from ..checking.acceptance import short_of_standoff
 from ..checking.verify import verify_motion, verify_trajectory
 from ..model.motion import IndependentMotion
 from ..model.sampling import check_dt
-from ..model.timelaw import TimeLaw
-from ..model.trajectory import Trajectory, sample_times
+from ..model.trajectory import Trajectory, sample, sample_times
 from ..model.verification import Verification
 from ..planning.baselines import unsafe_delays
 from ..planning.chart_bound import chart_lower_bound
@@ -60,7 +59,11 @@ def solve_cell(cell: Cell, dt: float = 1e-3) -> CellPlan:
     check_dt(dt)
     charts = _charts(cell)
     laws = tuple(arm_law(_alone(cell, k), 0) for k in range(cell.size))
-    bounds = {pair: _pair_bound(cell, pair, chart, laws) for pair, chart in charts.items()}
+    arm_bounds = [arm_bound(_alone(cell, k), 0, law) for k, law in enumerate(laws)]
+    bounds = {
+        (i, j): chart_lower_bound(cell.pair(i, j), chart, (arm_bounds[i], arm_bounds[j]))
+        for (i, j), chart in charts.items()
+    }
     unsafe = {(i, j): _merged(unsafe_delays(chart, (laws[i], laws[j]))) for (i, j), chart in charts.items()}
     durations = np.array([law.duration for law in laws])
     for _ in range(ROUNDS):
@@ -71,7 +74,8 @@ def solve_cell(cell: Cell, dt: float = 1e-3) -> CellPlan:
                 f"no start times keep every pair clear: the orders that {pairs} must pass in form a cycle"
             )
         motion = IndependentMotion(tuple(law.delayed(float(d)) for law, d in zip(laws, starts, strict=True)))
-        trajectory, sampled = _sampled(cell, motion, dt)
+        trajectory, sampled = sample(cell, motion, dt)
+        assert isinstance(sampled, IndependentMotion)  # a motion slowed uniformly keeps its kind
         checks = {pair: _verified(cell, sampled, trajectory, pair) for pair in cell.pairs()}
         failed = [pair for pair, check in checks.items() if isinstance(check, str)]
         if not failed:
@@ -111,14 +115,6 @@ def _charts(cell: Cell) -> dict[tuple[int, int], CoordinationChart]:
 def _alone(cell: Cell, arm: int) -> Scenario:
     """A two-arm scenario whose first robot is arm ``arm``, for the laws and bounds of that arm alone."""
     return Scenario((cell.robots[arm], cell.robots[arm]), cell.clearance, cell.obstacles, cell.name)
-
-
-def _pair_bound(cell: Cell, pair: tuple[int, int], chart: CoordinationChart, laws: tuple[TimeLaw, ...]) -> float:
-    """The pair's chart lower bound (:func:`~coordchart.schedule.planning.chart_bound.chart_lower_bound`), s."""
-    i, j = pair
-    scenario = cell.pair(i, j)
-    bounds = (arm_bound(scenario, 0, laws[i]), arm_bound(scenario, 1, laws[j]))
-    return chart_lower_bound(scenario, chart, bounds)
 
 
 def _merged(intervals: list[tuple[float, float]]) -> list[tuple[float, float]]:
@@ -187,20 +183,6 @@ def _start_times(durations: FloatArray, unsafe: dict[tuple[int, int], list[tuple
         return None
     starts = np.maximum(result.x[:n], 0.0)
     return starts - starts.min()
-
-
-def _sampled(cell: Cell, motion: IndependentMotion, dt: float) -> tuple[Trajectory, IndependentMotion]:
-    """The cell motion stretched onto the ``dt`` grid (as :func:`~coordchart.schedule.model.trajectory.sample` does
-    for two arms) and sampled, with each robot's joints."""
-    t = sample_times(motion.duration, dt)
-    scaled = motion.scaled(float(t[-1]) / motion.duration)
-    s, sd, sdd = scaled.progress(np.append(t[:-1], scaled.duration))
-    s[0], s[-1] = 0.0, 1.0
-    parts = [robot.evaluate(s[:, k]) for k, robot in enumerate(cell.robots)]
-    q = np.hstack([p[0] for p in parts])
-    qd = np.hstack([p[1] * sd[:, k : k + 1] for k, p in enumerate(parts)])
-    qdd = np.hstack([p[2] * sd[:, k : k + 1] ** 2 + p[1] * sdd[:, k : k + 1] for k, p in enumerate(parts)])
-    return Trajectory(t, s, q, qd, qdd), scaled
 
 
 def _verified(

@@ -8,7 +8,8 @@ the same for a cell, and the cell's own (``start_times``, ``pairs``).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import functools
+from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
 from typing import Any
@@ -64,7 +65,6 @@ class CellPlan:
     verification: dict[tuple[int, int], Verification]
     baselines: dict[str, tuple[float | None, tuple[int, ...]]]
     dt: float
-    stages: dict[str, float] = field(default_factory=dict)
 
     @property
     def duration(self) -> float:
@@ -126,9 +126,8 @@ class CellPlan:
             "arms": self.cell.size,
             "robot_optimal_durations": [_rounded(d) for d in self.robot_durations],
             "start_times": [_rounded(d) for d in self.start_times],
-            "verification": _joined(list(self.verification.values())).as_dict(),
+            "verification": functools.reduce(Verification.joined, self.verification.values()).as_dict(),
             "pairs": [self._pair_summary(pair) for pair in self.verification],
-            "stage_seconds": self.stages,
             "timing_margin": self.timing_margin,
         }
 
@@ -148,12 +147,13 @@ class CellPlan:
             (folder / "summary.json", json_writer(self.summary())),
         ]
         if figures and self.charts:
-            files.append((folder / "charts.png", charts_writer(sorted(self.charts.items()), self)))
+            numbered = [((i + 1, j + 1), chart) for (i, j), chart in sorted(self.charts.items())]
+            files.append((folder / "charts.png", charts_writer(numbered, self)))
         return files
 
 
 def charts_writer(charts: list[tuple[tuple[int, int], CoordinationChart]], plan: CellPlan | None = None):
-    """A writer of ``charts.png``: one panel per pair (arm indices from 0), with the plan's projected curve."""
+    """A writer of ``charts.png``: one panel per pair (robot numbers from 1), with the plan's curve on it if given."""
     from ...chart.plot import draw_chart, draw_curve
 
     columns = min(len(charts), 3)
@@ -162,11 +162,11 @@ def charts_writer(charts: list[tuple[tuple[int, int], CoordinationChart]], plan:
     def draw(axes) -> None:
         panels = np.ravel(axes)
         for ax, ((i, j), chart) in zip(panels, charts, strict=False):
-            draw_chart(chart, ax, robots=(i + 1, j + 1))
-            ax.set_title(f"robot {i + 1} and robot {j + 1}")
+            draw_chart(chart, ax, robots=(i, j))
+            ax.set_title(f"robot {i} and robot {j}")
             if plan is not None:
                 s = plan.trajectory.s
-                draw_curve(s[:, i], s[:, j], ax, color="tab:blue", lw=2)
+                draw_curve(s[:, i - 1], s[:, j - 1], ax, color="tab:blue", lw=2)
                 ax.legend(
                     handles=ax.lines[-1:], labels=[f"schedule, {plan.duration:.4f} s"], loc="lower right", fontsize=8
                 )
@@ -174,13 +174,6 @@ def charts_writer(charts: list[tuple[tuple[int, int], CoordinationChart]], plan:
             ax.set_visible(False)
 
     return figure_writer(draw, (rows, columns), (4.2 * columns, 4.2 * rows))
-
-
-def _joined(verifications: list[Verification]) -> Verification:
-    joined = verifications[0]
-    for other in verifications[1:]:
-        joined = joined.joined(other)
-    return joined
 
 
 def _rounded(value: float | None) -> float | None:
