@@ -8,15 +8,21 @@ them stays out of the obstacles.
 
 from __future__ import annotations
 
+import itertools
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
+from ...chart.cell import Cell
 from ...chart.coordination import CoordinationChart
 from ...chart.scenario import Scenario
+from ...chart.types import FloatArray
+from ...errors import PlanningError
 from ..model.motion import Motion
-from ..planning.baselines import shared_zones
+from ..model.timelaw import ArmLaw
+from ..planning.baselines import shared_zones, unsafe_boxes
 from .margin import PlanTable
 
 #: Raster cells per axis of the chart obstacles the handshake staircases enclose.
@@ -34,7 +40,7 @@ class Handshake:
     Parameters
     ----------
     waiting, until : int
-        Robot numbers, 1 or 2 (as in the files).
+        Robot numbers from 1 (as in the files).
     wait_s, passed_s : float
         Path positions, normalized arc length.
     wait_t, passed_t : float
@@ -54,7 +60,7 @@ class Handshake:
     passed_t: float
     slack: float
 
-    def as_dict(self, scenario: Scenario) -> dict:
+    def as_dict(self, scenario: Scenario | Cell) -> dict:
         """The ``handshakes.json`` entry: ``s``, joint angles ``q`` (rad) and planned time ``t`` (s) of both."""
 
         def point(robot: int, s: float, t: float) -> dict:
@@ -195,7 +201,7 @@ def _handshake(table: PlanTable, waiting: int, wait_s: float, passed_s: float) -
     return Handshake(waiting + 1, until + 1, wait_s, passed_s, wait_t, passed_t, leaves - passed_t)
 
 
-def handshakes_json(scenario: Scenario, margin: float, found: list[Handshake]) -> dict:
+def handshakes_json(scenario: Scenario | Cell, margin: float, found: list[Handshake]) -> dict:
     """The ``handshakes.json`` document (SCENARIO.md): the timing margin, s, and every condition."""
     return {"timing_margin": margin, "handshakes": [h.as_dict(scenario) for h in found]}
 
@@ -211,3 +217,124 @@ def interlock_handshakes(chart: CoordinationChart, motion: Motion, first: int) -
     if zones is None:
         return []
     return [_handshake(PlanTable.of(motion), 1 - first, zones[1 - first][0], zones[first][1])]
+
+
+#: Planned slack (s) a merge of neighbouring handshakes may give up: the one merged waits at most this much
+#: longer before it knows it may pass (a waiting arm brakes toward a wait point whose condition is unmet).
+MERGE_LOSS = 2e-3
+#: Planned slack (s) beyond which a handshake never makes its arm brake on time (longer than any stop).
+AMPLE_SLACK = 0.1
+
+
+def delay_handshakes(charts: Mapping[tuple[int, int], CoordinationChart], laws: Sequence[ArmLaw]) -> list[Handshake]:
+    """Handshakes of a cell whose arms each run their own law from their own start (robot numbers from 1).
+
+    Every pair ``(i, j)`` with obstacles is read as :func:`unsafe_boxes`:
+    boxes of robot ``i`` between two chart columns while robot ``j`` is in a
+    collision interval of either. The plan passes each box on one side; if
+    robot ``i`` leaves the box's columns before robot ``j`` reaches its
+    interval, the condition is "robot ``j`` waits at the interval's low end
+    until robot ``i`` has reached the right column" (the quadrant above-left
+    of the box's lower-right corner), and the other way round with the arms
+    exchanged. Each box lies in its quadrant, so an execution that respects
+    every condition keeps every pair off its chart's obstacles, whatever its
+    timing. Of the quadrants of one pair and side, those inside another are
+    dropped, and neighbours on the staircase are merged while the merged
+    condition's planned slack is at most :data:`MERGE_LOSS` below the least
+    of theirs, and at least half of it (or above :data:`AMPLE_SLACK`): fewer
+    conditions, and on time hardly any more braking toward them.
+
+    Every returned :attr:`Handshake.slack` is positive (the waiting arm's first
+    planned time at its wait point after the other arm's first time at its
+    position), so the planned times order every wait after what it waits
+    for: :func:`wait_for_cycle` finds no cycle, and no timing deadlocks.
+
+    Parameters
+    ----------
+    charts : mapping
+        The charts of the pairs that can collide, by arm indices ``(i, j)`` from 0, robot ``i`` on s1.
+    laws : sequence of ArmLaw
+        Each arm's law as run, its start included.
+
+    Raises
+    ------
+    PlanningError
+        The plan enters a box of the chart screen (it was not planned against these charts).
+    """
+    found: list[Handshake] = []
+    for (i, j), chart in sorted(charts.items()):
+        boxes = unsafe_boxes(chart, (laws[i], laws[j]))
+        inside = (boxes.delay_low < 0.0) & (boxes.delay_high > 0.0)
+        if inside.any():
+            raise PlanningError(f"robot {i + 1} and robot {j + 1}: the plan enters its chart's obstacles")
+        # Robot i first: robot j waits below the box until robot i is right of it, and the other way round.
+        i_first = boxes.delay_high <= 0.0
+        found += _merged_staircase(laws, j, i, boxes.s2_low[i_first], boxes.s1_high[i_first])
+        found += _merged_staircase(laws, i, j, boxes.s1_low[~i_first], boxes.s2_high[~i_first])
+    return found
+
+
+def _merged_staircase(
+    laws: Sequence[ArmLaw], waiting: int, until: int, wait_s: FloatArray, passed_s: FloatArray
+) -> list[Handshake]:
+    """Conditions "``waiting`` waits at ``wait_s`` until ``until`` reaches ``passed_s``" covering the given ones
+    (arm indices from 0; positions shape (b,)), neighbours merged as :func:`delay_handshakes` says."""
+    order = np.lexsort((wait_s, -passed_s))
+    corners: list[tuple[float, float]] = []
+    lowest = np.inf
+    # Right to left, a corner is kept only if it waits lower than every corner right of it (else it is inside one).
+    for k in order:
+        if wait_s[k] < lowest:
+            corners.append((float(wait_s[k]), float(passed_s[k])))
+            lowest = wait_s[k]
+    corners.reverse()
+
+    def condition(wait: float, passed: float) -> Handshake:
+        wait_t, passed_t = laws[waiting].time_at(wait), laws[until].time_at(passed)
+        return Handshake(waiting + 1, until + 1, wait, passed, wait_t, passed_t, wait_t - passed_t)
+
+    merged: list[Handshake] = []
+    start = 0
+    while start < len(corners):
+        end, least = start, condition(*corners[start]).slack
+        while end + 1 < len(corners):
+            least = min(least, condition(*corners[end + 1]).slack)
+            floor = max(min(least - MERGE_LOSS, AMPLE_SLACK), 0.5 * least)
+            if condition(corners[start][0], corners[end + 1][1]).slack < floor:
+                break
+            end += 1
+        merged.append(condition(corners[start][0], corners[end][1]))
+        start = end + 1
+    return merged
+
+
+def wait_for_cycle(found: Sequence[Handshake]) -> list[int] | None:
+    """Robots (numbers from 1) whose handshakes can wait on each other in a cycle, or ``None`` if none can.
+
+    The events are "robot ``k`` reaches ``s``" and "robot ``k`` moves past ``s``",
+    ordered along each robot's path (reaching ``s`` before moving past it,
+    moving past ``s`` before reaching anything beyond), and each handshake
+    orders its ``until`` robot reaching ``passed_s`` before its ``waiting``
+    robot moving past ``wait_s``. A cell stuck with every unfinished robot
+    waiting at a handshake follows these orders back from wait to wait, and
+    with finitely many robots it returns to one: a cycle. So when this graph
+    has none, no timing of the arms deadlocks.
+    """
+    from graphlib import CycleError, TopologicalSorter
+
+    graph: dict[tuple[int, float, int], set[tuple[int, float, int]]] = {}
+    for h in found:
+        graph.setdefault((h.waiting, h.wait_s, 1), set()).add((h.until, h.passed_s, 0))
+        graph.setdefault((h.until, h.passed_s, 0), set())
+    by_robot: dict[int, list[tuple[int, float, int]]] = {}
+    for event in graph:
+        by_robot.setdefault(event[0], []).append(event)
+    for events in by_robot.values():
+        events.sort()
+        for before, after in itertools.pairwise(events):
+            graph[after].add(before)
+    try:
+        tuple(TopologicalSorter(graph).static_order())
+    except CycleError as cycle:
+        return sorted({event[0] for event in cycle.args[1]})
+    return None

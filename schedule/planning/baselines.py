@@ -9,6 +9,7 @@ results, the bench and the command line read the names from there.
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass
 from functools import partial
 from typing import Protocol
 
@@ -71,6 +72,50 @@ def screened_delay(chart: CoordinationChart, laws: tuple[ArmLaw, ArmLaw], first:
     return delay
 
 
+@dataclass(frozen=True)
+class UnsafeBoxes:
+    """The chart screen as boxes: robot 1 within a span of columns while robot 2 is in a collision interval.
+
+    Box ``b`` is ``[s1_low, s1_high] x [s2_low, s2_high]``: robot 1 between
+    columns ``k`` and ``k + 1``, robot 2 inside a collision interval of
+    either column (the chart read conservatively between its columns). The
+    arms meet in it exactly when robot 2's start delay after robot 1 lies in
+    ``(delay_low, delay_high)``.
+
+    Parameters
+    ----------
+    s1_low, s1_high, s2_low, s2_high : ndarray, shape (b,)
+        The box's sides, normalized arc length.
+    delay_low, delay_high : ndarray, shape (b,)
+        Its open interval of unsafe delays, s (either end may be infinite).
+    """
+
+    s1_low: FloatArray
+    s1_high: FloatArray
+    s2_low: FloatArray
+    s2_high: FloatArray
+    delay_low: FloatArray
+    delay_high: FloatArray
+
+
+def unsafe_boxes(chart: CoordinationChart, laws: tuple[ArmLaw, ArmLaw]) -> UnsafeBoxes:
+    """The chart's boxes and their unsafe delays of robot 2 after robot 1, for arms on ``laws`` (see
+    :func:`unsafe_delays`)."""
+    arrive1 = np.array([laws[0].time_at(float(v)) for v in chart.s1])
+    arrive1[0] = -np.inf
+    last = chart.columns - 1
+    spans = [(k, k + 1, np.concatenate(chart.intervals[k : k + 2])) for k in range(last)]
+    spans.append((last, last, chart.intervals[-1]))
+    rows = []
+    for k, k_next, intervals in spans:
+        after = np.inf if k == k_next else arrive1[k_next]
+        for lo, hi in intervals.reshape(-1, 2):
+            low, high = _arrivals(laws[1], np.array([lo, hi]))
+            rows.append((chart.s1[k], chart.s1[k_next], lo, hi, arrive1[k] - high, after - low))
+    table = np.array(rows, dtype=float).reshape(-1, 6)
+    return UnsafeBoxes(*(table[:, column] for column in range(6)))
+
+
 def unsafe_delays(chart: CoordinationChart, laws: tuple[ArmLaw, ArmLaw]) -> list[tuple[float, float]]:
     """Open intervals of robot 2's start delay after robot 1 (s, either sign) the chart calls unsafe.
 
@@ -84,16 +129,8 @@ def unsafe_delays(chart: CoordinationChart, laws: tuple[ArmLaw, ArmLaw]) -> list
     its last column lasts to plus infinity, and so do robot 2's intervals that
     reach 0 or 1.
     """
-    arrive1 = np.array([laws[0].time_at(float(v)) for v in chart.s1])
-    arrive1[0] = -np.inf
-    spans = [(arrive1[k], arrive1[k + 1], np.concatenate(chart.intervals[k : k + 2])) for k in range(chart.columns - 1)]
-    spans.append((arrive1[-1], np.inf, chart.intervals[-1]))
-    unsafe = []
-    for a, b, intervals in spans:
-        for lo, hi in intervals.reshape(-1, 2):
-            low, high = _arrivals(laws[1], np.array([lo, hi]))
-            unsafe.append((a - high, b - low))
-    return unsafe
+    boxes = unsafe_boxes(chart, laws)
+    return [(float(a), float(b)) for a, b in zip(boxes.delay_low, boxes.delay_high, strict=True)]
 
 
 def _arrivals(law: ArmLaw, s: FloatArray) -> FloatArray:
