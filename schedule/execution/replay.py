@@ -1,4 +1,4 @@
-"""Replay: both arms under injected timing faults, timed or with handshakes, within their joint limits.
+"""Replay: the arms of a cell under injected timing faults, timed or with handshakes, within their joint limits.
 
 Handshakes cannot be free on time for a minimum-time plan. A waiting arm
 knows only whether the other arm has passed its position, so it cannot tell
@@ -15,12 +15,14 @@ its own clock, whose rate changes only as fast as the limits allow
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import itertools
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
+from ...chart.cell import Cell
 from ...chart.scenario import Scenario
 from ...chart.types import FloatArray
 from ..model.motion import Motion, joint_motion
@@ -34,15 +36,15 @@ REPLAY_STEP = 1e-3
 
 @dataclass(frozen=True)
 class Faults:
-    """Timing faults of ``n`` runs, each arm independently.
+    """Timing faults of ``n`` runs, each of the ``N`` arms independently.
 
     Parameters
     ----------
-    delay : ndarray, shape (n, 2)
+    delay : ndarray, shape (n, N)
         Late start of each arm, s (>= 0).
-    share : ndarray, shape (n, 2)
+    share : ndarray, shape (n, N)
         Share of its planned speed each arm runs at, in (0, 1].
-    pauses : ndarray, shape (n, 2, m, 2)
+    pauses : ndarray, shape (n, N, m, 2)
         Start (time since the cycle began) and length of up to ``m`` pauses per arm, s;
         in a pause an arm brakes to rest within its limits and stays there (see :func:`replay`).
     """
@@ -52,15 +54,15 @@ class Faults:
     pauses: FloatArray
 
     @classmethod
-    def none(cls, n: int = 1) -> Faults:
-        """``n`` runs exactly on time."""
-        return cls(np.zeros((n, 2)), np.ones((n, 2)), np.zeros((n, 2, 0, 2)))
+    def none(cls, n: int = 1, arms: int = 2) -> Faults:
+        """``n`` runs of ``arms`` arms exactly on time."""
+        return cls(np.zeros((n, arms)), np.ones((n, arms)), np.zeros((n, arms, 0, 2)))
 
     @classmethod
-    def late(cls, arm: int, delays: FloatArray) -> Faults:
-        """One run per delay in ``delays`` (shape (n,), s), arm ``arm`` (0 or 1) starting that late."""
+    def late(cls, arm: int, delays: FloatArray, arms: int = 2) -> Faults:
+        """One run per delay in ``delays`` (shape (n,), s), arm ``arm`` (from 0) starting that late."""
         delays = np.atleast_1d(np.asarray(delays, dtype=float))
-        faults = cls.none(len(delays))
+        faults = cls.none(len(delays), arms)
         faults.delay[:, arm] = delays
         return faults
 
@@ -73,17 +75,18 @@ class Faults:
         delay: float = 0.3,
         pause: float = 0.2,
         slowest: float = 0.5,
+        arms: int = 2,
     ) -> Faults:
-        """``n`` random draws, each fault present with probability 1/2 per arm.
+        """``n`` random draws for ``arms`` arms, each fault present with probability 1/2 per arm.
 
         Faults: late by up to ``delay`` s; two pauses of up to ``pause`` s each
         at random times within ``horizon`` s; a share of speed down to ``slowest``.
         """
-        present = rng.random((n, 2, 3)) < 0.5
-        delays = np.where(present[..., 0], rng.uniform(0.0, delay, (n, 2)), 0.0)
-        shares = np.where(present[..., 1], rng.uniform(slowest, 1.0, (n, 2)), 1.0)
-        starts = rng.uniform(0.0, horizon, (n, 2, 2))
-        lengths = np.where(present[..., 2:3], rng.uniform(0.0, pause, (n, 2, 2)), 0.0)
+        present = rng.random((n, arms, 3)) < 0.5
+        delays = np.where(present[..., 0], rng.uniform(0.0, delay, (n, arms)), 0.0)
+        shares = np.where(present[..., 1], rng.uniform(slowest, 1.0, (n, arms)), 1.0)
+        starts = rng.uniform(0.0, horizon, (n, arms, 2))
+        lengths = np.where(present[..., 2:3], rng.uniform(0.0, pause, (n, arms, 2)), 0.0)
         return cls(delays, shares, np.stack([starts, lengths], axis=-1))
 
     @property
@@ -92,7 +95,7 @@ class Faults:
         return len(self.delay)
 
     def rate(self, t: float) -> FloatArray:
-        """Plan-clock rate of each arm at time ``t``: 0 before its start and in a pause, else its share, (n, 2)."""
+        """Plan-clock rate of each arm at time ``t``: 0 before its start and in a pause, else its share, (n, N)."""
         starts, lengths = self.pauses[..., 0], self.pauses[..., 1]
         paused = ((t >= starts) & (t < starts + lengths)).any(axis=-1)
         return np.where((t >= self.delay) & ~paused, self.share, 0.0)
@@ -110,9 +113,9 @@ class Replay:
     ----------
     t : ndarray, shape (m,)
         Simulation times, s, step :data:`REPLAY_STEP`.
-    s : ndarray, shape (m, n, 2)
+    s : ndarray, shape (m, n, N)
         Each arm's progress in each run.
-    theta, rate : ndarray, shape (m, n, 2)
+    theta, rate : ndarray, shape (m, n, N)
         Each arm's plan clock (the plan time it has reached, s) and its rate ``dtheta/dt``; over each step the
         rate changes linearly (:class:`Clocks`).
     clocks : Clocks
@@ -120,10 +123,10 @@ class Replay:
     min_clearance : ndarray, shape (n,)
         Least distance between link surfaces in each run, length unit (exact geometry at every other step).
     cycle_time : ndarray, shape (n,)
-        Time until both arms are at rest at s = 1, s (``inf``: not within the horizon).
-    waits : ndarray, shape (n, 2)
+        Time until every arm is at rest at s = 1, s (``inf``: not within the horizon).
+    waits : ndarray, shape (n, N)
         Time each arm stood still at a handshake, s.
-    stops : ndarray of int, shape (n, 2)
+    stops : ndarray of int, shape (n, N)
         How often each arm came to rest at a handshake.
     """
 
@@ -137,7 +140,7 @@ class Replay:
     waits: FloatArray
     stops: NDArray[np.int_]
 
-    def trajectory(self, scenario: Scenario, run: int = 0) -> Trajectory:
+    def trajectory(self, scenario: Scenario | Cell, run: int = 0) -> Trajectory:
         """Run ``run`` as a joint trajectory (the ``trajectory.csv`` columns), up to its cycle time.
 
         Joint rates are the plan's at each arm's clock, ``qd = c v(theta)`` and
@@ -155,7 +158,7 @@ class Replay:
         s = np.where(s >= 1.0 - DONE, 1.0, s)  # arrived: exactly at the goal, as trajectory.csv promises
         step = float(self.t[1] - self.t[0]) if len(self.t) > 1 else 1.0
         # Each sample carries the rate change of the step that reached it.
-        change = np.vstack([np.zeros((1, 2)), np.diff(c, axis=0) / step])
+        change = np.vstack([np.zeros((1, c.shape[1])), np.diff(c, axis=0) / step])
         v, a = self.clocks.joint_rates(theta)
         c, change = np.repeat(c, 2, axis=1), np.repeat(change, 2, axis=1)
         q = np.hstack([robot.positions(s[:, i]) for i, robot in enumerate(scenario.robots)])
@@ -186,16 +189,16 @@ class Clocks:
     Parameters
     ----------
     table : PlanTable
-    velocity, acceleration : ndarray, shape (K, 2, 2)
+    velocity, acceleration : ndarray, shape (K, N, 2)
         The plan's joint rates (rad/s) and accelerations (rad/s^2) at the table times (index, arm, joint).
-    speed : ndarray, shape (K, 2, 2)
+    speed : ndarray, shape (K, N, 2)
         Largest ``|v_j|`` over the plan times one replay step may cover from
         each table time (index, arm, joint), rad/s.
-    push, pull : ndarray, shape (K, 2, 2)
+    push, pull : ndarray, shape (K, N, 2)
         Largest and least ``a_j sgn v_j`` over the same window, rad/s^2.
-    limit : ndarray, shape (2, 2)
+    limit : ndarray, shape (N, 2)
         Acceleration limit of arm, joint, rad/s^2.
-    rest_end : ndarray of int, shape (K, 2)
+    rest_end : ndarray of int, shape (K, N)
         Table index at which the plan leaves the position it has at each index.
     """
 
@@ -209,31 +212,34 @@ class Clocks:
     rest_end: NDArray[np.int_]
 
     @classmethod
-    def of(cls, scenario: Scenario, motion: Motion, step: float = REPLAY_STEP) -> Clocks:
+    def of(cls, scenario: Scenario | Cell, motion: Motion, step: float = REPLAY_STEP) -> Clocks:
         table = PlanTable.of(motion)
+        arms = len(scenario.robots)
         _, v, a = joint_motion(scenario, table.s, table.sd, table.sdd)
-        v, a = v.reshape(-1, 2, 2), a.reshape(-1, 2, 2)
+        v, a = v.reshape(-1, arms, 2), a.reshape(-1, arms, 2)
         speed, push, pull = _interval_extremes(scenario, motion, table, np.abs(v), a * np.sign(v))
         # One replay step advances a clock by at most one step of plan time (c <= 1): the window ahead.
         width = int(np.ceil(step / (table.t[1] - table.t[0]))) + 2
         speed, push, pull = _ahead(speed, width, np.max), _ahead(push, width, np.max), _ahead(pull, width, np.min)
-        limit = np.array([np.asarray(arm.acceleration_limit, dtype=float) for arm in scenario.arms])
+        limit = np.array([np.asarray(robot.arm.acceleration_limit, dtype=float) for robot in scenario.robots])
         return cls(table, v, a, np.maximum(speed, 1e-12), push, pull, limit, _rest_ends(table.s))
 
     def joint_rates(self, theta: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """The plan's joint rates and accelerations at each arm's plan time ``theta`` (m, 2), each (m, 4)."""
+        """The plan's joint rates and accelerations at each arm's plan time ``theta`` (m, N), each (m, 2 N)."""
         read = [
-            np.column_stack([np.interp(theta[:, i], self.table.t, values[:, i, j]) for i in range(2) for j in range(2)])
+            np.column_stack(
+                [np.interp(theta[:, i], self.table.t, values[:, i, j]) for i in range(len(self.limit)) for j in (0, 1)]
+            )
             for values in (self.velocity, self.acceleration)
         ]
         return read[0], read[1]
 
     def rate_change(self, k: NDArray[np.int_], c: FloatArray, share: float) -> tuple[FloatArray, FloatArray]:
-        """Least and largest ``dc/dt`` (1/s^2) at table indices ``k`` and clock rates ``c`` (each (n, 2)).
+        """Least and largest ``dc/dt`` (1/s^2) at table indices ``k`` and clock rates ``c`` (each (n, N)).
 
         Within ``share`` of every joint's limit over the window ahead; the least is <= 0 <= the largest.
         """
-        arms = np.arange(2)
+        arms = np.arange(len(self.limit))
         limit = share * self.limit[None, :, :]
         speed, c2 = self.speed[k, arms], (c * c)[..., None]
         low = -((limit + c2 * self.pull[k, arms]) / speed).min(axis=-1)
@@ -241,14 +247,14 @@ class Clocks:
         return np.minimum(low, 0.0), np.maximum(high, 0.0)
 
     def fastest_next_rate(self, k: NDArray[np.int_], c: FloatArray, step: float, share: float) -> FloatArray:
-        """Largest rate (n, 2) one step of constant ``dc/dt`` can reach from ``c`` within ``share`` of the limits.
+        """Largest rate (n, N) one step of constant ``dc/dt`` can reach from ``c`` within ``share`` of the limits.
 
         The rise ``dc/dt = (x - c) / step`` must stay under the bound at the
         rate reached, ``(L_j - x^2 p_j) / |v_j|`` for every joint whose plan
         pushes (``p_j = a_j sgn v_j > 0``; the others allow more as ``c``
         grows): the positive root of ``(p_j / |v_j|) x^2 + x / step = c / step + L_j / |v_j|``.
         """
-        arms = np.arange(2)
+        arms = np.arange(len(self.limit))
         limit, speed, push = share * self.limit[None, :, :], self.speed[k, arms], self.push[k, arms]
         gain = np.maximum(push, 0.0) / speed
         total = c[..., None] / step + limit / speed
@@ -292,11 +298,11 @@ KNOT_SIDE = 1e-9
 
 
 def _interval_extremes(
-    scenario: Scenario, motion: Motion, table: PlanTable, speed: FloatArray, signed: FloatArray
+    scenario: Scenario | Cell, motion: Motion, table: PlanTable, speed: FloatArray, signed: FloatArray
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Largest ``|v_j|``, largest and least ``a_j sgn v_j`` over each table time and the interval after it.
 
-    ``speed`` and ``signed`` are the values at the table times (K, 2, 2). A
+    ``speed`` and ``signed`` are the values at the table times (K, N, 2). A
     stretch of the plan between two of its knots may be shorter than the
     table step (a short burst at the full acceleration limit on a finely
     timed curve: 66 us on the corridor), so the plan is also read just
@@ -307,7 +313,7 @@ def _interval_extremes(
     times = np.concatenate([knots - KNOT_SIDE, knots + KNOT_SIDE, 0.5 * (knots[1:] + knots[:-1])])
     times = np.clip(times, 0.0, motion.duration)
     _, v, a = joint_motion(scenario, *motion.progress(times))
-    v, a = v.reshape(-1, 2, 2), a.reshape(-1, 2, 2)
+    v, a = v.reshape(len(times), -1, 2), a.reshape(len(times), -1, 2)
     spacing = table.t[1] - table.t[0]
     k = np.clip(np.floor(times / spacing).astype(int), 0, len(table.t) - 1)
     speed, push, pull, read = speed.copy(), signed.copy(), signed.copy(), a * np.sign(v)
@@ -325,21 +331,22 @@ def _ahead(values: FloatArray, width: int, reduce: Callable[..., FloatArray]) ->
 
 def _rest_ends(s: FloatArray) -> NDArray[np.int_]:
     """Per table index and arm, the first index at or after it where the plan has moved on from its position."""
-    moves = np.vstack([s[1:] > s[:-1], np.ones((1, 2), dtype=bool)])
+    moves = np.vstack([s[1:] > s[:-1], np.ones((1, s.shape[1]), dtype=bool)])
     index = np.where(moves, np.arange(len(s))[:, None], len(s) - 1)
     return np.minimum.accumulate(index[::-1], axis=0)[::-1]
 
 
 def replay(
-    scenario: Scenario,
+    scenario: Scenario | Cell,
     motion: Motion,
     faults: Faults,
     conditions: list[Handshake] | None = None,
     step: float = REPLAY_STEP,
     curve_share: float = CURVE_SHARE,
     clock_share: float = CLOCK_SHARE,
+    pairs: Sequence[tuple[int, int]] | None = None,
 ) -> Replay:
-    """Run both arms under timing faults, timed (``conditions=None``) or with handshakes, all runs at once.
+    """Run the arms under timing faults, timed (``conditions=None``) or with handshakes, all runs at once.
 
     Each arm runs its planned law on its own clock (:class:`Clocks`), whose
     rate ``c`` follows the fault's target (0 before a late start and in a
@@ -351,6 +358,8 @@ def replay(
     ``clock_share`` of the limits. An arm with handshakes that has fallen
     behind the cell's clock skips what it needs of a planned rest (the
     conditions keep it safe whatever its timing); timed arms never do.
+    The clearance is measured between the arms of ``pairs`` (indices from 0;
+    default: every pair).
 
     Returns
     -------
@@ -359,13 +368,13 @@ def replay(
     clocks = Clocks.of(scenario, motion, step)
     rules = _rules(conditions or [], clocks, curve_share)
     table = clocks.table
-    n = faults.runs
+    n, arms = faults.runs, len(scenario.robots)
     horizon = motion.duration / faults.share.min() + 2.0 * faults.lost_time().max() + 2.0 * motion.duration + 1.0
     # The plan starts at rest, where the clock's rate moves no joint: it starts at the fault's rate.
-    theta, c = np.zeros((n, 2)), faults.rate(0.0)
+    theta, c = np.zeros((n, arms)), faults.rate(0.0)
     states = [_positions(table, theta)]
     clock_states = [(theta, c)]
-    waits, stops = np.zeros((n, 2)), np.zeros((n, 2), dtype=int)
+    waits, stops = np.zeros((n, arms)), np.zeros((n, arms), dtype=int)
     for k in range(1, int(np.ceil(horizon / step)) + 1):
         rate = faults.rate((k - 1) * step)
         s = states[-1]
@@ -386,7 +395,8 @@ def replay(
     # Arrived where the runs' own steering says so, so that the cycle ends on the step the loop did.
     steered = np.array(states)
     recorded = np.where(steered >= 1.0 - DONE, 1.0, _planned_positions(motion, theta_all))
-    return _finish(scenario, clocks, step, recorded, (theta_all, rate_all), waits, stops)
+    chosen = list(itertools.combinations(range(arms), 2)) if pairs is None else list(pairs)
+    return _finish(scenario, chosen, clocks, step, recorded, (theta_all, rate_all), waits, stops)
 
 
 #: An arm within this of s = 1 has arrived (the plan tables end there to rounding).
@@ -395,10 +405,12 @@ DONE = 1e-9
 
 @dataclass(frozen=True)
 class _Rule:
-    """One arm's handshakes: wait points (h,), the other arm's positions to reach (h,), the plan time it must
-    not pass at each (h,), s, its stopping curves (h, K) and the table's time step, s."""
+    """One arm's handshakes: wait points (h,), the arms waited for (h,, indices from 0) and their positions to
+    reach (h,), the plan time it must not pass at each (h,), s, its stopping curves (h, K) and the table's time
+    step, s."""
 
     wait: FloatArray
+    until: NDArray[np.int_]
     passed: FloatArray
     stop: FloatArray
     curves: FloatArray
@@ -406,9 +418,9 @@ class _Rule:
 
 
 def _rules(conditions: list[Handshake], clocks: Clocks, share: float) -> list[_Rule]:
-    """Per arm (0, 1), its handshakes with the stopping curves of their wait points."""
+    """Per arm (from 0), its handshakes with the stopping curves of their wait points."""
     rules = []
-    for arm in (1, 2):
+    for arm in range(1, clocks.limit.shape[0] + 1):
         mine = [c for c in conditions if c.waiting == arm]
         # The last plan time at the wait point: the clock may run through a planned rest there.
         wait = np.array([c.wait_s for c in mine])
@@ -418,19 +430,20 @@ def _rules(conditions: list[Handshake], clocks: Clocks, share: float) -> list[_R
         curves = np.zeros((len(mine), len(clocks.table.t)))
         for row, i in enumerate(index):
             curves[row] = clocks.stopping_curve(arm - 1, int(i), share)
-        rules.append(_Rule(wait, np.array([c.passed_s for c in mine]), index * spacing, curves, spacing))
+        until = np.array([c.until - 1 for c in mine], dtype=int)
+        rules.append(_Rule(wait, until, np.array([c.passed_s for c in mine]), index * spacing, curves, spacing))
     return rules
 
 
 def _guard(rules: list[_Rule], s: FloatArray) -> tuple[FloatArray, Callable[[FloatArray], FloatArray]]:
-    """The plan time each arm must not pass for the nearest unmet wait point ahead (``inf``: none), (n, 2),
-    and the clock-rate ceiling that sets at any plan times (n, 2)."""
+    """The plan time each arm must not pass for the nearest unmet wait point ahead (``inf``: none), (n, N),
+    and the clock-rate ceiling that sets at any plan times (n, N)."""
     stop = np.full(s.shape, np.inf)
     chosen = np.full(s.shape, -1)
     for arm, rule in enumerate(rules):
         if not len(rule.wait):
             continue
-        unmet = s[:, 1 - arm, None] < rule.passed[None, :]
+        unmet = s[:, rule.until] < rule.passed[None, :]
         ahead = rule.wait[None, :] >= s[:, arm, None] - DONE
         candidates = np.where(unmet & ahead, rule.wait[None, :], np.inf)
         chosen[:, arm] = np.where(np.isfinite(candidates.min(axis=1)), candidates.argmin(axis=1), -1)
@@ -486,7 +499,7 @@ def _advance(
 def _rate_change(
     clocks: Clocks, k: NDArray[np.int_], c: FloatArray, target: FloatArray, step: float, share: float
 ) -> FloatArray:
-    """The ``dc/dt`` (n, 2) of one step from rate ``c`` toward ``target`` within the limits at both ends of the step.
+    """The ``dc/dt`` (n, N) of one step from rate ``c`` toward ``target`` within the limits at both ends of the step.
 
     The bounds of :meth:`Clocks.rate_change` move with ``c^2``; they are read
     at the rate now and at the rate the first reading reaches, and the
@@ -505,7 +518,7 @@ def _rate_change(
 
 
 def _skip_rest(clocks: Clocks, theta: FloatArray, now: FloatArray) -> FloatArray:
-    """Each arm in a planned rest skips it up to plan time ``now`` ((n, 2), s): its position does not change,
+    """Each arm in a planned rest skips it up to plan time ``now`` ((n, N), s): its position does not change,
     and the plan is at rest at both ends, so its joints stay within their limits."""
     spacing = clocks.table.t[1] - clocks.table.t[0]
     k = np.clip((theta / spacing).astype(int), 0, len(clocks.table.t) - 1)
@@ -514,7 +527,7 @@ def _skip_rest(clocks: Clocks, theta: FloatArray, now: FloatArray) -> FloatArray
 
 
 def _planned_positions(motion: Motion, theta: FloatArray) -> FloatArray:
-    """``s`` (m, n, 2) of each arm where the plan itself has it at its clock ``theta`` (m, n, 2), s.
+    """``s`` (m, n, N) of each arm where the plan itself has it at its clock ``theta`` (m, n, N), s.
 
     The runs steer by the plan's table (:func:`_positions`), whose linear
     reading is off by up to ~1e-8 of ``s`` where the path acceleration is
@@ -522,18 +535,19 @@ def _planned_positions(motion: Motion, theta: FloatArray) -> FloatArray:
     the exported positions would show that as acceleration.
     """
     s = np.empty_like(theta)
-    for arm in range(2):
+    for arm in range(theta.shape[-1]):
         s[..., arm] = motion.progress(theta[..., arm].ravel())[0][:, arm].reshape(theta.shape[:-1])
     return s
 
 
 def _positions(table: PlanTable, theta: FloatArray) -> FloatArray:
-    """``s`` (n, 2) of arms at plan times ``theta``."""
-    return np.column_stack([np.interp(theta[:, i], table.t, table.s[:, i]) for i in range(2)])
+    """``s`` (n, N) of arms at plan times ``theta``."""
+    return np.column_stack([np.interp(theta[:, i], table.t, table.s[:, i]) for i in range(theta.shape[1])])
 
 
 def _finish(
-    scenario: Scenario,
+    scenario: Scenario | Cell,
+    pairs: list[tuple[int, int]],
     plan: Clocks,
     step: float,
     s: FloatArray,
@@ -546,9 +560,12 @@ def _finish(
     done = np.where(at_goal.any(axis=0), t[np.argmax(at_goal, axis=0)], np.inf)
     # Clearance on the exact geometry every other step (2 ms at the default step): the arms move little between.
     sampled = s[::2]
-    slack = scenario.slack(sampled[..., 0], sampled[..., 1]).min(axis=0)
+    slack = np.full(s.shape[1], np.inf)
+    for i, j in pairs:
+        pair = scenario.pair(i, j) if isinstance(scenario, Cell) else scenario
+        slack = np.minimum(slack, pair.slack(sampled[..., i], sampled[..., j]).min(axis=0))
     return Replay(t, s, *clocks, plan, slack + scenario.clearance, done, waits, stops)
 
 
-#: One parsed command-line fault: the arm (0 or 1) and its numbers (``schedule.cli.parse_fault``).
+#: One parsed command-line fault: the arm (from 0) and its numbers (``schedule.cli.parse_fault``).
 Fault = tuple[int, tuple[float, ...]]
