@@ -1,10 +1,10 @@
 """ROS 2 export: the motion as ``trajectory_msgs/msg/JointTrajectory`` messages, in YAML and in a rosbag2.
 
 The layout is a contract that tools outside the project read (docs/SCENARIO.md): in the folder
-given to ``--ros``, ``robot1.yaml`` and ``robot2.yaml`` (each arm's message in its own field
-names), ``cell.yaml`` (one message with every joint of the cell, for one
+given to ``--ros``, ``robot1.yaml``, ``robot2.yaml`` ... ``robotN.yaml`` (each arm's message in
+its own field names), ``cell.yaml`` (one message with every joint of the cell, for one
 ``joint_trajectory_controller`` that keeps the arms in step) and the bag folder ``bag``, whose
-topics ``/robot1/joint_trajectory``, ``/robot2/joint_trajectory`` and ``/cell/joint_trajectory``
+topics ``/robot1/joint_trajectory`` ... ``/robotN/joint_trajectory`` and ``/cell/joint_trajectory``
 hold one message each. Every point is a row of ``trajectory.csv``: the same positions, velocities
 and accelerations, and its time rounded to the nanosecond by :func:`nanoseconds`. Every message
 carries the same ``header.stamp``: 0 (start on receipt) or the start time asked for, so that
@@ -30,7 +30,8 @@ from typing import IO, Any, Final, Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from ...chart.scenario import ROBOTS, Scenario
+from ...chart.cell import Cell
+from ...chart.scenario import Scenario
 from ...chart.types import FloatArray
 from ..model.trajectory import Trajectory
 from .files import FolderWriter, Output, Writer, text_writer
@@ -57,7 +58,7 @@ class JointTrajectory:
     Parameters
     ----------
     name : str
-        ``"robot1"``, ``"robot2"`` or :data:`CELL`: the topic is ``/NAME/joint_trajectory``.
+        ``"robotK"`` or :data:`CELL`: the topic is ``/NAME/joint_trajectory``.
     joint_names : tuple of str
         The joint names, one per column.
     time_from_start : ndarray of int64, shape (n,)
@@ -101,7 +102,9 @@ def nanoseconds(t: FloatArray) -> NDArray[np.int64]:
     return np.rint(np.asarray(t, dtype=float) * NANOSECONDS).astype(np.int64)
 
 
-def joint_trajectories(scenario: Scenario, trajectory: Trajectory, start: float = 0.0) -> tuple[JointTrajectory, ...]:
+def joint_trajectories(
+    scenario: Scenario | Cell, trajectory: Trajectory, start: float = 0.0
+) -> tuple[JointTrajectory, ...]:
     """Each arm's message, then the cell's with every joint, from the exported samples.
 
     ``-0.0`` is written as ``0.0``, as in the CSV; ``start`` (s, e.g. a UNIX time; 0: on receipt)
@@ -121,8 +124,8 @@ def joint_trajectories(scenario: Scenario, trajectory: Trajectory, start: float 
         )
 
     arms = [
-        message(name, slice(2 * k, 2 * k + 2), robot.arm.joint_names)
-        for k, (name, robot) in enumerate(zip(ROBOTS, scenario.robots, strict=True))
+        message(f"robot{k + 1}", slice(2 * k, 2 * k + 2), robot.arm.joint_names)
+        for k, robot in enumerate(scenario.robots)
     ]
     every_joint = tuple(name for robot in scenario.robots for name in robot.arm.joint_names)
     return (*arms, message(CELL, slice(0, len(every_joint)), every_joint))
@@ -145,8 +148,10 @@ def require_rosbags() -> None:
         raise ImportError(MISSING_ROSBAGS) from None
 
 
-def ros_outputs(scenario: Scenario, trajectory: Trajectory, folder: str | Path, start: float = 0.0) -> list[Output]:
-    """``robot1.yaml``, ``robot2.yaml``, ``cell.yaml`` and the bag folder in ``folder``, for
+def ros_outputs(
+    scenario: Scenario | Cell, trajectory: Trajectory, folder: str | Path, start: float = 0.0
+) -> list[Output]:
+    """``robot1.yaml`` ... ``robotN.yaml``, ``cell.yaml`` and the bag folder in ``folder``, for
     :func:`~.files.commit_all`; ``start`` is every message's ``header.stamp``, s (0: on receipt).
 
     Raises
@@ -162,11 +167,12 @@ def ros_outputs(scenario: Scenario, trajectory: Trajectory, folder: str | Path, 
     return files
 
 
-def ros_targets(folder: str | Path) -> list[tuple[Path, bool]]:
-    """What :func:`ros_outputs` writes in ``folder``, known before there is a trajectory: each path and whether
-    it is a folder (for :func:`~.files.check_targets`)."""
+def ros_targets(folder: str | Path, arms: int = 2) -> list[tuple[Path, bool]]:
+    """What :func:`ros_outputs` writes in ``folder`` for ``arms`` arms, known before there is a trajectory: each
+    path and whether it is a folder (for :func:`~.files.check_targets`)."""
     folder = Path(folder)
-    return [(folder / f"{name}.yaml", False) for name in (*ROBOTS, CELL)] + [(folder / BAG_NAME, True)]
+    names = [f"robot{k + 1}" for k in range(arms)] + [CELL]
+    return [(folder / f"{name}.yaml", False) for name in names] + [(folder / BAG_NAME, True)]
 
 
 def yaml_writer(message: JointTrajectory) -> Writer:

@@ -25,13 +25,14 @@ from ...chart.coordination import CoordinationChart, build_chart
 from ...chart.scenario import Scenario
 from ...chart.types import FloatArray
 from ...errors import NoCoordinationError, PlanningError
-from ..checking.acceptance import short_of_standoff
+from ..checking.acceptance import planning_standoff, short_of_standoff
 from ..checking.verify import verify_motion, verify_trajectory
 from ..model.motion import IndependentMotion
 from ..model.sampling import check_dt
+from ..model.timelaw import ArmLaw, TimeLaw
 from ..model.trajectory import Trajectory, sample, sample_times
 from ..model.verification import Verification
-from ..planning.baselines import unsafe_delays
+from ..planning.baselines import INTERLOCK_CONVERGENCE, least_slack, shared_zones, unsafe_delays
 from ..planning.chart_bound import chart_lower_bound
 from ..report.cell import CellPlan
 from ..timing.arms import arm_bound, arm_law
@@ -69,7 +70,7 @@ def solve_cell(cell: Cell, dt: float = 1e-3) -> CellPlan:
     for _ in range(ROUNDS):
         starts = _start_times(durations, unsafe)
         if starts is None:
-            pairs = ", ".join(f"robot {i + 1} and robot {j + 1}" for i, j in unsafe)
+            pairs = ", ".join(f"robot {i + 1} and robot {j + 1}" for i, j in _blocking_pairs(durations, unsafe))
             raise NoCoordinationError(
                 f"no start times keep every pair clear: the orders that {pairs} must pass in form a cycle"
             )
@@ -88,7 +89,7 @@ def solve_cell(cell: Cell, dt: float = 1e-3) -> CellPlan:
                 charts,
                 bounds,
                 verified,
-                _baselines(durations, unsafe, dt),
+                _with_interlock(cell, charts, laws, _baselines(durations, unsafe, starts, dt), dt),
                 dt,
             )
         for pair in failed:
@@ -185,6 +186,19 @@ def _start_times(durations: FloatArray, unsafe: dict[tuple[int, int], list[tuple
     return starts - starts.min()
 
 
+def _blocking_pairs(
+    durations: FloatArray, unsafe: dict[tuple[int, int], list[tuple[float, float]]]
+) -> list[tuple[int, int]]:
+    """A least set of pairs whose unsafe intervals alone leave no start times (each one dropped in turn, kept
+    only if the rest then have start times): the cycle to name."""
+    kept = dict(unsafe)
+    for pair in list(unsafe):
+        rest = {p: v for p, v in kept.items() if p != pair}
+        if _start_times(durations, rest) is None:
+            kept = rest
+    return sorted(kept)
+
+
 def _verified(
     cell: Cell, motion: IndependentMotion, trajectory: Trajectory, pair: tuple[int, int]
 ) -> Verification | str:
@@ -205,17 +219,31 @@ def _verified(
     return short_of_standoff(scenario, verification) or verification
 
 
+#: Cells of up to this many arms try every order of their arms for the sequential and minimum-delay baselines.
+BASELINE_ORDERS = 7
+
+
 def _baselines(
-    durations: FloatArray, unsafe: dict[tuple[int, int], list[tuple[float, float]]], dt: float
+    durations: FloatArray, unsafe: dict[tuple[int, int], list[tuple[float, float]]], starts: FloatArray, dt: float
 ) -> dict[str, tuple[float | None, tuple[int, ...]]]:
     """Sequential and minimum delay in their best orders (each arm on its own law), by the same unsafe sets, as
     exported at ``dt`` (their makespans stretched onto the grid, as the schedule's is).
 
     Minimum delay starts each arm of an order at the least time at or after the
-    one before it that keeps it clear of every arm started before; every order is tried up to eight arms.
+    one before it that keeps it clear of every arm started before. Every order is tried up to
+    :data:`BASELINE_ORDERS` arms; in larger cells the robots' own order, the longest arm first, and the order of
+    the schedule's start times (``starts``, s).
     """
     n = len(durations)
-    orders = list(itertools.permutations(range(n))) if n <= 8 else [tuple(np.argsort(-durations))]
+    if n <= BASELINE_ORDERS:
+        orders = list(itertools.permutations(range(n)))
+    else:
+        candidates = [
+            tuple(range(n)),
+            tuple(np.argsort(-durations, kind="stable")),
+            tuple(np.argsort(starts, kind="stable")),
+        ]
+        orders = list(dict.fromkeys(tuple(int(k) for k in order) for order in candidates))
     best: dict[str, tuple[float | None, tuple[int, ...]]] = {"sequential": (None, ()), "min_delay": (None, ())}
     for order in orders:
         for name, finish in (("sequential", _sequential_finish), ("min_delay", _min_delay_finish)):
@@ -278,3 +306,94 @@ def _edges(unsafe, arm: int, start_of: dict[int, float]) -> list[float]:
         if (arm, other) in unsafe:
             edges += [d - a for a, _ in unsafe[(arm, other)] if np.isfinite(a)]
     return edges
+
+
+#: Cells of up to this many arms try every ranking of their arms for the interlock.
+INTERLOCK_RANKINGS = 4
+
+
+def _with_interlock(
+    cell: Cell,
+    charts: dict[tuple[int, int], CoordinationChart],
+    laws: tuple[ArmLaw, ...],
+    baselines: dict[str, tuple[float | None, tuple[int, ...]]],
+    dt: float,
+) -> dict[str, tuple[float | None, tuple[int, ...]]]:
+    """``baselines`` with the interlock of industrial practice in its best ranking of the arms: every ranking
+    up to :data:`INTERLOCK_RANKINGS` arms, else the best minimum-delay order and the robots' own order.
+
+    A ranking whose interlock leaves a pair short of clearance on the exact geometry does not count (a zone that
+    reaches an arm's goal keeps that arm in it for good: practice cannot rank it first).
+    """
+    if cell.size <= INTERLOCK_RANKINGS:
+        rankings = list(itertools.permutations(range(cell.size)))
+    else:
+        rankings = [tuple(k - 1 for k in baselines["min_delay"][1]), tuple(range(cell.size))]
+    pieces: dict[tuple[int, float], tuple[TimeLaw, TimeLaw]] = {}
+    best: tuple[float | None, tuple[int, ...]] = (None, ())
+    for ranks in dict.fromkeys(r for r in rankings if r):
+        motion = interlock_motion(cell, charts, laws, ranks, pieces)
+        if best[0] is not None and motion.duration >= best[0]:
+            continue
+        clear = all(
+            least_slack(cell.pair(i, j), motion.pair(i, j)) >= planning_standoff(cell.pair(i, j)) for i, j in charts
+        )
+        if clear:
+            best = (motion.duration, tuple(k + 1 for k in ranks))
+    value = None if best[0] is None else _on_grid(best[0], dt)
+    return {**baselines, "interlock": (value, best[1])}
+
+
+def interlock_motion(
+    cell: Cell,
+    charts: dict[tuple[int, int], CoordinationChart],
+    laws: tuple[ArmLaw, ...],
+    ranks: tuple[int, ...],
+    pieces: dict[tuple[int, float], tuple[TimeLaw, TimeLaw]] | None = None,
+) -> IndependentMotion:
+    """Each arm waits at the first edge of its interlock zones with the arms ranked before it (``ranks``,
+    indices from 0, first to last) until every one of them has left its own zone with it.
+
+    The zones of a pair are :func:`~coordchart.schedule.planning.baselines.shared_zones`, the projections of its
+    chart obstacles; an arm ranked first never waits. ``pieces`` keeps the laws to and from each wait point
+    (by arm and position) for the next ranking.
+    """
+    pieces = {} if pieces is None else pieces
+    motions: dict[int, ArmLaw] = {}
+    for place, arm in enumerate(ranks):
+        waits = []
+        for other in ranks[:place]:
+            pair = (min(arm, other), max(arm, other))
+            zones = shared_zones(charts[pair]) if pair in charts else None
+            if zones is not None:
+                mine, theirs = (zones[0], zones[1]) if arm < other else (zones[1], zones[0])
+                waits.append((mine[0], motions[other].time_at(theirs[1])))
+        motions[arm] = _waiting_law(cell, arm, laws[arm], waits, pieces)
+    return IndependentMotion(tuple(motions[k] for k in range(cell.size)))
+
+
+def _waiting_law(
+    cell: Cell,
+    arm: int,
+    own: ArmLaw,
+    waits: list[tuple[float, float]],
+    pieces: dict[tuple[int, float], tuple[TimeLaw, TimeLaw]],
+) -> ArmLaw:
+    """The arm's own law, or, if it would enter the first of its zones ``(entry, until)`` too early, its law to
+    that entry, a rest there until the last ``until`` (s), and its law on from there."""
+    if not waits:
+        return own
+    entry = min(edge for edge, _ in waits)
+    until = max(time for _, time in waits)
+    if own.time_at(entry) >= until:
+        return own
+    if entry <= 0.0:
+        return own.delayed(until)
+    if (arm, entry) not in pieces:
+        alone = _alone(cell, arm)
+        pieces[(arm, entry)] = (
+            arm_law(alone, 0, (0.0, entry), INTERLOCK_CONVERGENCE),
+            arm_law(alone, 0, (entry, 1.0), INTERLOCK_CONVERGENCE),
+        )
+    approach, leave = pieces[(arm, entry)]
+    return approach.then(TimeLaw.hold(entry, approach.end, max(until, approach.end))).then(leave)

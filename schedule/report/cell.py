@@ -1,4 +1,5 @@
-"""A verified schedule of a cell of N arms, and its outputs: ``trajectory.csv``, ``summary.json``, ``charts.png``.
+"""A verified schedule of a cell of N arms, and its outputs: ``trajectory.csv``, ``summary.json``, ``charts.png``,
+``handshakes.json`` and the ROS 2 messages.
 
 The outputs extend the two-arm ones to N arms (SCENARIO.md): the CSV has
 ``t, s1 ... sN``, then every robot's joint positions, then velocities, then
@@ -18,7 +19,9 @@ import numpy as np
 
 from ...chart.cell import Cell
 from ...chart.coordination import CoordinationChart
+from ...errors import PlanningError
 from ...version import coordchart_version
+from ..execution.handshakes import Handshake, delay_handshakes, handshakes_json, wait_for_cycle
 from ..execution.margin import timing_margin
 from ..io.files import Output, figure_writer, json_writer, trajectory_writer
 from ..model.motion import IndependentMotion
@@ -104,6 +107,23 @@ class CellPlan:
         ]
         return min(margins, default=float("inf"))
 
+    @cached_property
+    def handshakes(self) -> list[Handshake]:
+        """Wait conditions that keep every pair clear whatever the timing, and cannot deadlock
+        (:func:`~coordchart.schedule.execution.handshakes.delay_handshakes`).
+
+        Raises
+        ------
+        PlanningError
+            Their wait-for graph has a cycle (it cannot: the plan orders every wait after what it waits for).
+        """
+        found = delay_handshakes(self.charts, self.motion.laws)
+        cycle = wait_for_cycle(found)
+        if cycle is not None:
+            robots = ", ".join(f"robot {k}" for k in cycle)
+            raise PlanningError(f"the handshakes of {robots} could wait on each other in a cycle")
+        return found
+
     def summary(self) -> dict[str, Any]:
         """The ``summary.json`` object of a cell."""
         sequential = self.baselines["sequential"][0]
@@ -139,13 +159,28 @@ class CellPlan:
             "min_clearance": self.verification[pair].min_clearance,
         }
 
-    def outputs(self, folder: str | Path, figures: bool = True) -> list[Output]:
-        """``trajectory.csv``, ``summary.json`` and (with ``figures``) ``charts.png`` in ``folder``."""
+    def outputs(
+        self,
+        folder: str | Path,
+        figures: bool = True,
+        handshakes: bool = False,
+        ros: str | Path | None = None,
+        ros_start: float = 0.0,
+    ) -> list[Output]:
+        """``trajectory.csv``, ``summary.json``, with ``figures`` ``charts.png``, with ``handshakes``
+        ``handshakes.json`` in ``folder``, and the ROS 2 messages in ``ros`` (stamped ``ros_start``, s)."""
         folder = Path(folder)
         files: list[Output] = [
             (folder / "trajectory.csv", trajectory_writer(self.trajectory)),
             (folder / "summary.json", json_writer(self.summary())),
         ]
+        if handshakes:
+            document = handshakes_json(self.cell, self.timing_margin, self.handshakes)
+            files.append((folder / "handshakes.json", json_writer(document)))
+        if ros is not None:
+            from ..io.ros import ros_outputs
+
+            files += ros_outputs(self.cell, self.trajectory, ros, ros_start)
         if figures and self.charts:
             numbered = [((i + 1, j + 1), chart) for (i, j), chart in sorted(self.charts.items())]
             files.append((folder / "charts.png", charts_writer(numbered, self)))
