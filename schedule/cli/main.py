@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import re
 import sys
 import time
 import warnings
@@ -142,7 +143,7 @@ FAULT_FLAGS = {"delay": ("SECONDS", "late start"), "pause": ("AT:FOR", "pause"),
 def parse_fault(flag: str, text: str) -> tuple[int, tuple[float, ...]]:
     """One ``coordchart replay`` fault: ``--delay robot2:0.2``, ``--pause robot1:0.4:0.1``, ``--slow robot2:0.7``.
 
-    Returns the arm (0 or 1) and the numbers: the late start (s); the pause's
+    Returns the arm (from 0) and the numbers: the late start (s); the pause's
     start time since the cycle began and its length (s); the share of speed.
 
     Raises
@@ -156,13 +157,13 @@ def parse_fault(flag: str, text: str) -> tuple[int, tuple[float, ...]]:
         numbers = tuple(float(part) for part in parts)
     except ValueError:
         numbers = ()
-    valid = robot in ("robot1", "robot2") and len(numbers) == fields.count(":") + 1
+    valid = re.fullmatch(r"robot[1-9][0-9]*", robot) is not None and len(numbers) == fields.count(":") + 1
     valid = valid and all(math.isfinite(v) for v in numbers)
     valid = valid and (0.0 < numbers[0] <= 1.0 if flag == "slow" else min(numbers) >= 0.0)
     if not valid:
         rule = "in (0, 1]" if flag == "slow" else "seconds >= 0"
-        raise ValueError(f"--{flag} must be robot1:{fields} or robot2:{fields} ({meaning}, {rule}), got {text!r}")
-    return int(robot[-1]) - 1, numbers
+        raise ValueError(f"--{flag} must be robot1:{fields}, robot2:{fields}, ... ({meaning}, {rule}), got {text!r}")
+    return int(robot[5:]) - 1, numbers
 
 
 @contextmanager
@@ -229,6 +230,7 @@ def _targets(args: argparse.Namespace, arms: int) -> list[tuple[Path, bool]]:
         names = ["trajectory.csv", "summary.json"]
     elif arms > 2:
         names = ["trajectory.csv", "summary.json", *([] if args.no_figures else ["charts.png"])]
+        names += ["handshakes.json"] * args.handshakes
     else:
         names = ["trajectory.csv", "summary.json", *([] if args.no_figures else ["chart.png", "joints.png"])]
         names += ["animation.gif"] * args.animate + ["handshakes.json"] * (args.handshakes or args.handshake_plan)
@@ -237,7 +239,7 @@ def _targets(args: argparse.Namespace, arms: int) -> list[tuple[Path, bool]]:
     if getattr(args, "ros", None) is not None:
         from ..io.ros import ros_targets
 
-        targets += ros_targets(args.ros)
+        targets += ros_targets(args.ros, arms)
     return targets
 
 
@@ -334,14 +336,13 @@ def _run(argv: list[str] | None) -> int:
             check_targets(_targets(args, arms))
         if arms > 2 and args.command in ("check", "chart"):
             return _cell_command(args)
+        unknown = _unknown_fault_robot(args, arms) if args.command == "replay" else None
+        if unknown is not None:
+            return _fail(EXIT_INVALID, unknown)
         if arms > 2 and args.command == "solve":
             return _cell_solve(args)
-        if arms > 2:
-            return _fail(
-                EXIT_INVALID,
-                f"{args.command} takes a cell of two arms; {args.scenario} has {arms}: coordchart check, chart and "
-                "solve take it",
-            )
+        if arms > 2 and args.command == "replay":
+            return _cell_replay(args)
         scenario = _load(args.scenario)
         if args.command == "check":
             print(f"ok: {scenario.name} is a valid scenario")
@@ -407,22 +408,43 @@ def _cell_command(args: argparse.Namespace) -> int:
     return 0
 
 
-#: ``coordchart solve`` options a cell of more than two arms does not take yet.
-CELL_UNSUPPORTED = ("animate", "handshakes", "handshake_plan", "smooth", "ros")
+#: ``coordchart solve`` and ``replay`` options a cell of more than two arms does not take yet.
+CELL_UNSUPPORTED = ("animate", "handshake_plan", "smooth")
+
+
+def _unknown_fault_robot(args: argparse.Namespace, arms: int) -> str | None:
+    """One sentence naming the flag and the value of a ``replay`` fault on a robot the scenario does not have."""
+    for flag in FAULT_FLAGS:
+        for arm, numbers in getattr(args, flag):
+            if arm >= arms:
+                value = ":".join([f"robot{arm + 1}", *(f"{v:g}" for v in numbers)])
+                return f"--{flag} {value}: the scenario has robot1 to robot{arms}"
+    return None
+
+
+def _unsupported_in_cell(args: argparse.Namespace) -> int | None:
+    """Exit status 2 with one sentence if the command has an option a cell of more than two arms does not take."""
+    unsupported = [f"--{name.replace('_', '-')}" for name in CELL_UNSUPPORTED if getattr(args, name, False)]
+    if unsupported:
+        return _fail(EXIT_INVALID, f"{', '.join(unsupported)} cannot be used with a cell of more than two arms yet")
+    return None
 
 
 def _cell_solve(args: argparse.Namespace) -> int:
     """``solve`` of a cell of more than two arms: start times that keep every pair clear, verified pair by pair."""
-    unsupported = [f"--{name.replace('_', '-')}" for name in CELL_UNSUPPORTED if getattr(args, name)]
-    if unsupported:
-        return _fail(EXIT_INVALID, f"{', '.join(unsupported)} cannot be used with a cell of more than two arms yet")
+    refused = _unsupported_in_cell(args)
+    if refused is not None:
+        return refused
     from ...chart.cell import load_cell
     from ..io.files import commit_all
     from ..pipeline.cell import solve_cell
 
     cell = load_cell(args.scenario)
     plan = solve_cell(cell, dt=args.dt)
-    written = commit_all(plan.outputs(args.out, figures=not args.no_figures), stale=[args.out / "charts.png"])
+    files = plan.outputs(
+        args.out, figures=not args.no_figures, handshakes=args.handshakes, ros=args.ros, ros_start=args.ros_start
+    )
+    written = commit_all(files, stale=[args.out / "charts.png", args.out / "handshakes.json"])
     best = [(value, name) for name, (value, _) in plan.baselines.items() if value is not None]
     baseline = f"{min(best)[0]:.4f} s by {min(best)[1]}" if best else "none collision-free"
     print(
@@ -508,6 +530,21 @@ def _solve(scenario: Scenario, args: argparse.Namespace) -> int:
     return 0
 
 
+def _cell_replay(args: argparse.Namespace) -> int:
+    """``replay`` of a cell of more than two arms: its schedule under the faults, timed or with handshakes."""
+    refused = _unsupported_in_cell(args)
+    if refused is not None:
+        return refused
+    from ...chart.cell import load_cell
+    from .replay import cell_replay_command, command_faults, describe_faults
+
+    cell = load_cell(args.scenario)
+    faults = command_faults(args.delay, args.pause, args.slow, cell.size)
+    described = describe_faults(args.delay, args.pause, args.slow)
+    message, written, collided = cell_replay_command(cell, args.out, faults, described, args.handshakes)
+    return _replayed(message, written, collided)
+
+
 def _replay(scenario: Scenario, args: argparse.Namespace) -> int:
     from .replay import command_faults, describe_faults, replay_command
 
@@ -517,6 +554,11 @@ def _replay(scenario: Scenario, args: argparse.Namespace) -> int:
         message, written, collided = replay_command(
             scenario, args.out, faults, described, args.handshakes or args.handshake_plan, args.handshake_plan, progress
         )
+    return _replayed(message, written, collided)
+
+
+def _replayed(message: str, written: list[Path], collided: bool) -> int:
+    """Report a replay: its line, the files written, and exit status 4 if it collided."""
     print(message)
     _report(written)
     if collided:

@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from ...chart.cell import Cell
 from ...chart.scenario import Scenario, load_scenario
 from ...errors import ScenarioError
 from ..execution.handshakes import handshakes
@@ -16,16 +17,17 @@ from ..model.motion import Motion
 from ..model.sampling import MAX_ROWS
 
 
-def command_faults(delays: list[Fault], pauses: list[Fault], slows: list[Fault]) -> Faults:
-    """One run of the parsed ``--delay``, ``--pause`` and ``--slow`` faults (``schedule.cli.parse_fault``); repeats of
-    ``--delay`` or ``--slow`` for one arm add up and multiply, each ``--pause`` is one more pause."""
-    faults = Faults.none()
+def command_faults(delays: list[Fault], pauses: list[Fault], slows: list[Fault], arms: int = 2) -> Faults:
+    """One run of the parsed ``--delay``, ``--pause`` and ``--slow`` faults (``schedule.cli.parse_fault``) of
+    ``arms`` arms; repeats of ``--delay`` or ``--slow`` for one arm add up and multiply, each ``--pause`` is one
+    more pause."""
+    faults = Faults.none(arms=arms)
     for arm, (delay,) in delays:
         faults.delay[0, arm] += delay
     for arm, (share,) in slows:
         faults.share[0, arm] *= share
-    per_arm = [[numbers for a, numbers in pauses if a == arm] for arm in (0, 1)]
-    table = np.zeros((1, 2, max(len(p) for p in per_arm), 2))
+    per_arm = [[numbers for a, numbers in pauses if a == arm] for arm in range(arms)]
+    table = np.zeros((1, arms, max(len(p) for p in per_arm), 2))
     for arm, listed in enumerate(per_arm):
         if listed:
             table[0, arm, : len(listed)] = listed
@@ -104,23 +106,53 @@ def replay_command(
             (out / "summary.json", json_writer(summary)),
         ]
     )
-    mode = f"with {len(conditions)} handshakes" if conditions is not None else "timed"
-    arms = summary["robots"]
-    message = (
-        f"{scenario.name}: {result.method} replayed {mode}, {described}: cycle time {summary['cycle_time']:.4f} s "
+    return _message(scenario.name, described, summary), written, summary["collided"]
+
+
+def cell_replay_command(
+    cell: Cell, out: Path, faults: Faults, described: str, with_handshakes: bool
+) -> tuple[str, list[Path], bool]:
+    """``coordchart replay`` of a cell of more than two arms: solve it, replay its schedule under the faults
+    (with :attr:`~coordchart.schedule.report.cell.CellPlan.handshakes` if asked), write the replayed
+    ``trajectory.csv`` and summary; returns as :func:`replay_command` does."""
+    from ..io.files import commit_all, json_writer, trajectory_writer
+    from ..pipeline.cell import solve_cell
+    from ..report.cell import METHOD
+
+    check_fault_size(faults)
+    plan = solve_cell(cell)
+    check_fault_size(faults, plan.motion.duration)
+    conditions = plan.handshakes if with_handshakes else None
+    run = replay(cell, plan.motion, faults, conditions, pairs=sorted(plan.charts))
+    summary = replay_summary(cell, plan.motion, run, faults, described, conditions)
+    summary["method"] = METHOD
+    written = commit_all(
+        [
+            (out / "trajectory.csv", trajectory_writer(run.trajectory(cell))),
+            (out / "summary.json", json_writer(summary)),
+        ]
+    )
+    return _message(cell.name, described, summary), written, summary["collided"]
+
+
+def _message(name: str, described: str, summary: dict[str, Any]) -> str:
+    """The command's one line: the cycle time, the clearance, and where each arm's time went."""
+    count = summary["handshakes"]
+    mode = f"with {count} handshakes" if count is not None else "timed"
+    return (
+        f"{name}: {summary['method']} replayed {mode}, {described}: cycle time {summary['cycle_time']:.4f} s "
         f"(plan {summary['plan_duration']:.4f} s), min clearance {summary['min_clearance']:.4g} "
-        f"(required {scenario.clearance:g}, {'COLLIDES' if summary['collided'] else 'clear'}); "
+        f"(required {summary['clearance']:g}, {'COLLIDES' if summary['collided'] else 'clear'}); "
         + "; ".join(
             f"robot{k + 1} arrives {1000 * arm['late']:+.1f} ms late: waits {1000 * arm['waits']:.1f} ms, "
             f"slowed {1000 * arm['slowed']:.1f} ms"
-            for k, arm in enumerate(arms)
+            for k, arm in enumerate(summary["robots"])
         )
     )
-    return message, written, summary["collided"]
 
 
 def replay_summary(
-    scenario: Scenario, motion: Motion, run: Replay, faults: Faults, described: str, conditions: list | None
+    scenario: Scenario | Cell, motion: Motion, run: Replay, faults: Faults, described: str, conditions: list | None
 ) -> dict[str, Any]:
     """The replay's ``summary.json``: cycle time, clearance, whether it collided, and where each arm's time went.
 
@@ -129,10 +161,11 @@ def replay_summary(
     ``slowed`` (running below its planned speed: a ``--slow`` share, or braking
     toward a handshake's wait point).
     """
-    planned = [_arrival(motion.progress, arm, motion.duration) for arm in range(2)]
-    arrived = [_first_at_goal(run.t, run.s[:, 0, arm]) for arm in range(2)]
+    arms = range(len(scenario.robots))
+    planned = [_arrival(motion.progress, arm, motion.duration) for arm in arms]
+    arrived = [_first_at_goal(run.t, run.s[:, 0, arm]) for arm in arms]
     robots = []
-    for arm in range(2):
+    for arm in arms:
         late = arrived[arm] - planned[arm]
         delay, paused, waits = (
             float(faults.delay[0, arm]),
