@@ -23,7 +23,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from support.independent_check import audit
 
-SOLVABLE = ("conveyor3", "table4", "ring6")
+SOLVABLE = ("conveyor3", "table4", "ring6", "line8")
 
 
 @functools.cache
