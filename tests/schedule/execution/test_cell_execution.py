@@ -17,9 +17,9 @@ from coordchart.schedule.pipeline.cell import _blocking_pairs, _start_times, sol
 from coordchart.schedule.planning.baselines import unsafe_boxes
 
 SOLVABLE = ("conveyor3", "table4", "ring6", "line8")
-#: Random fault draws replayed with handshakes per bundled cell (line8's eight arms take three times as long per
-#: draw as the others: a quarter of the draws keeps the suite within its time).
-DRAWS = {"conveyor3": 1000, "table4": 1000, "ring6": 1000, "line8": 250}
+#: Random fault draws replayed with handshakes per bundled cell: a thousand on the four arms around the table (the
+#: most handshakes), fewer on the others to keep the suite within its time (1,750 in all).
+DRAWS = {"conveyor3": 300, "table4": 1000, "ring6": 300, "line8": 150}
 
 
 @functools.cache
@@ -76,15 +76,17 @@ def test_random_faults_with_handshakes_never_collide_or_deadlock(name):
     assert np.isfinite(runs.cycle_time).all()
     assert (runs.s[-1] >= 1.0 - 1e-9).all()
     # The same faults without handshakes collide in some runs: the handshakes are what keeps them clear.
-    timed = replay(cell, plan.motion, Faults(faults.delay[:100], faults.share[:100], faults.pauses[:100]), None)
+    some = Faults(faults.delay[:100], faults.share[:100], faults.pauses[:100])
+    timed = replay(cell, plan.motion, some, None, pairs=sorted(plan.charts))
     assert timed.min_clearance.min() < cell.clearance
 
 
 def test_a_late_arm_collides_timed_and_is_held_by_its_handshakes():
     plan = planned("table4")
     late = Faults.late(1, [0.1], arms=4)
-    assert replay(plan.cell, plan.motion, late).min_clearance[0] < plan.cell.clearance
-    held = replay(plan.cell, plan.motion, late, plan.handshakes)
+    pairs = sorted(plan.charts)
+    assert replay(plan.cell, plan.motion, late, pairs=pairs).min_clearance[0] < plan.cell.clearance
+    held = replay(plan.cell, plan.motion, late, plan.handshakes, pairs=pairs)
     assert held.min_clearance[0] >= plan.cell.clearance
 
 

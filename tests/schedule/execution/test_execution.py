@@ -279,9 +279,8 @@ def test_cli_replay_writes_the_replayed_trajectory(tmp_path, capsys):
     late, on_time = summary["robots"]
     assert late["late_start"] == 0.2 and late["late"] >= 0.2 and on_time["late"] == 0.0
     assert late["late"] == pytest.approx(late["late_start"] + late["paused"] + late["waits"] + late["slowed"])
-    with pytest.raises(SystemExit) as exit_info:
-        main(["replay", path, "--out", str(tmp_path), "--delay", "robot3:0.2"])
-    assert exit_info.value.code == 2
+    assert main(["replay", path, "--out", str(tmp_path), "--delay", "robot3:0.2"]) == 2
+    assert "--delay robot3:0.2: the scenario has robot1 to robot2" in capsys.readouterr().err
 
 
 def finite_difference_ratios(scenario, trajectory) -> np.ndarray:
