@@ -86,7 +86,6 @@ def replay_command(
     ScenarioError
         The faults would make the replay exceed the row cap (:func:`check_fault_size`).
     """
-    from ..io.files import commit_all, json_writer, trajectory_writer
     from ..pipeline.solve import solve
 
     if not isinstance(scenario, Scenario):
@@ -100,13 +99,7 @@ def replay_command(
     run = replay(scenario, result.best.motion, faults, conditions)
     summary = replay_summary(scenario, result.best.motion, run, faults, described, conditions)
     summary["method"] = result.method
-    written = commit_all(
-        [
-            (out / "trajectory.csv", trajectory_writer(run.trajectory(scenario))),
-            (out / "summary.json", json_writer(summary)),
-        ]
-    )
-    return _message(scenario.name, described, summary), written, summary["collided"]
+    return _committed(scenario, out, run, described, summary)
 
 
 def cell_replay_command(
@@ -115,7 +108,6 @@ def cell_replay_command(
     """``coordchart replay`` of a cell of more than two arms: solve it, replay its schedule under the faults
     (with :attr:`~coordchart.schedule.report.cell.CellPlan.handshakes` if asked), write the replayed
     ``trajectory.csv`` and summary; returns as :func:`replay_command` does."""
-    from ..io.files import commit_all, json_writer, trajectory_writer
     from ..pipeline.cell import solve_cell
     from ..report.cell import METHOD
 
@@ -126,13 +118,23 @@ def cell_replay_command(
     run = replay(cell, plan.motion, faults, conditions, pairs=sorted(plan.charts))
     summary = replay_summary(cell, plan.motion, run, faults, described, conditions)
     summary["method"] = METHOD
+    return _committed(cell, out, run, described, summary)
+
+
+def _committed(
+    scenario: Scenario | Cell, out: Path, run: Replay, described: str, summary: dict[str, Any]
+) -> tuple[str, list[Path], bool]:
+    """Write the replayed ``trajectory.csv`` and the summary in one commit; the command's line, the files written
+    and whether the run collided."""
+    from ..io.files import commit_all, json_writer, trajectory_writer
+
     written = commit_all(
         [
-            (out / "trajectory.csv", trajectory_writer(run.trajectory(cell))),
+            (out / "trajectory.csv", trajectory_writer(run.trajectory(scenario))),
             (out / "summary.json", json_writer(summary)),
         ]
     )
-    return _message(cell.name, described, summary), written, summary["collided"]
+    return _message(scenario.name, described, summary), written, summary["collided"]
 
 
 def _message(name: str, described: str, summary: dict[str, Any]) -> str:

@@ -32,7 +32,7 @@ from ..model.sampling import check_dt
 from ..model.timelaw import ArmLaw, TimeLaw
 from ..model.trajectory import Trajectory, sample, sample_times
 from ..model.verification import Verification
-from ..planning.baselines import INTERLOCK_CONVERGENCE, least_slack, shared_zones, unsafe_delays
+from ..planning.baselines import held_law, least_slack, shared_zones, unsafe_delays
 from ..planning.chart_bound import chart_lower_bound
 from ..report.cell import CellPlan
 from ..timing.arms import arm_bound, arm_law
@@ -329,7 +329,7 @@ def _with_interlock(
         rankings = list(itertools.permutations(range(cell.size)))
     else:
         rankings = [tuple(k - 1 for k in baselines["min_delay"][1]), tuple(range(cell.size))]
-    pieces: dict[tuple[int, float], tuple[TimeLaw, TimeLaw]] = {}
+    pieces: dict[int, dict[float, tuple[TimeLaw, TimeLaw]]] = {}
     best: tuple[float | None, tuple[int, ...]] = (None, ())
     for ranks in dict.fromkeys(r for r in rankings if r):
         motion = interlock_motion(cell, charts, laws, ranks, pieces)
@@ -349,14 +349,14 @@ def interlock_motion(
     charts: dict[tuple[int, int], CoordinationChart],
     laws: tuple[ArmLaw, ...],
     ranks: tuple[int, ...],
-    pieces: dict[tuple[int, float], tuple[TimeLaw, TimeLaw]] | None = None,
+    pieces: dict[int, dict[float, tuple[TimeLaw, TimeLaw]]] | None = None,
 ) -> IndependentMotion:
     """Each arm waits at the first edge of its interlock zones with the arms ranked before it (``ranks``,
     indices from 0, first to last) until every one of them has left its own zone with it.
 
     The zones of a pair are :func:`~coordchart.schedule.planning.baselines.shared_zones`, the projections of its
     chart obstacles; an arm ranked first never waits. ``pieces`` keeps the laws to and from each wait point
-    (by arm and position) for the next ranking.
+    (by arm, then position) for the next ranking.
     """
     pieces = {} if pieces is None else pieces
     motions: dict[int, ArmLaw] = {}
@@ -377,23 +377,12 @@ def _waiting_law(
     arm: int,
     own: ArmLaw,
     waits: list[tuple[float, float]],
-    pieces: dict[tuple[int, float], tuple[TimeLaw, TimeLaw]],
+    pieces: dict[int, dict[float, tuple[TimeLaw, TimeLaw]]],
 ) -> ArmLaw:
-    """The arm's own law, or, if it would enter the first of its zones ``(entry, until)`` too early, its law to
-    that entry, a rest there until the last ``until`` (s), and its law on from there."""
+    """The arm's own law, or, if it would enter the first of its zones ``(entry, until)`` too early, held there
+    until the last ``until`` (s) (:func:`~coordchart.schedule.planning.baselines.held_law`)."""
     if not waits:
         return own
     entry = min(edge for edge, _ in waits)
     until = max(time for _, time in waits)
-    if own.time_at(entry) >= until:
-        return own
-    if entry <= 0.0:
-        return own.delayed(until)
-    if (arm, entry) not in pieces:
-        alone = _alone(cell, arm)
-        pieces[(arm, entry)] = (
-            arm_law(alone, 0, (0.0, entry), INTERLOCK_CONVERGENCE),
-            arm_law(alone, 0, (entry, 1.0), INTERLOCK_CONVERGENCE),
-        )
-    approach, leave = pieces[(arm, entry)]
-    return approach.then(TimeLaw.hold(entry, approach.end, max(until, approach.end))).then(leave)
+    return held_law(_alone(cell, arm), 0, own, entry, until, pieces.setdefault(arm, {}))

@@ -221,18 +221,33 @@ def interlock(scenario: Scenario, chart: CoordinationChart, profiles: ArmProfile
         return None
     lead = profiles.laws[first]
     exit_time = lead.time_at(zones[first][1])
-    entry = zones[1 - first][0]
-    own = profiles.laws[1 - first]
-    if own.time_at(entry) >= exit_time:
-        motion = _ordered(first, lead, own)
-    elif entry <= 0.0:
-        motion = _ordered(first, lead, own.delayed(exit_time))
-    else:
-        approach = arm_law(scenario, 1 - first, (0.0, entry), INTERLOCK_CONVERGENCE)
-        wait = TimeLaw.hold(entry, approach.end, max(exit_time, approach.end))
-        leave = arm_law(scenario, 1 - first, (entry, 1.0), INTERLOCK_CONVERGENCE)
-        motion = _ordered(first, lead, approach.then(wait).then(leave))
-    return _if_clear(scenario, motion)
+    held = held_law(scenario, 1 - first, profiles.laws[1 - first], zones[1 - first][0], exit_time)
+    return _if_clear(scenario, _ordered(first, lead, held))
+
+
+def held_law(
+    scenario: Scenario,
+    arm: int,
+    own: ArmLaw,
+    entry: float,
+    until: float,
+    pieces: dict[float, tuple[TimeLaw, TimeLaw]] | None = None,
+) -> ArmLaw:
+    """Arm ``arm``'s own law ``own`` (from t = 0) if it reaches ``entry`` no sooner than ``until`` (s); else its
+    law to ``entry``, a rest there until ``until``, and its law on from there (its own law started at ``until``
+    if ``entry`` is its start). ``pieces`` keeps the laws to and from each ``entry`` for the next call."""
+    if own.time_at(entry) >= until:
+        return own
+    if entry <= 0.0:
+        return own.delayed(until)
+    pieces = {} if pieces is None else pieces
+    if entry not in pieces:
+        pieces[entry] = (
+            arm_law(scenario, arm, (0.0, entry), INTERLOCK_CONVERGENCE),
+            arm_law(scenario, arm, (entry, 1.0), INTERLOCK_CONVERGENCE),
+        )
+    approach, leave = pieces[entry]
+    return approach.then(TimeLaw.hold(entry, approach.end, max(until, approach.end))).then(leave)
 
 
 def synchronized(scenario: Scenario, chart: CoordinationChart, profiles: ArmProfiles) -> Motion | None:

@@ -27,6 +27,7 @@ from ..io.files import Output, figure_writer, json_writer, trajectory_writer
 from ..model.motion import IndependentMotion
 from ..model.trajectory import Trajectory
 from ..model.verification import Verification
+from .result import rounded_duration
 
 #: ``summary.json``'s ``schema_version`` for a cell (the two-arm summary's, with the cell's keys).
 SCHEMA_VERSION = 3
@@ -131,11 +132,11 @@ class CellPlan:
             "coordchart_version": coordchart_version(),
             "schema_version": SCHEMA_VERSION,
             "duration": self.duration,
-            "lower_bound": _rounded(self.arms_alone_bound),
-            "chart_lower_bound": _rounded(self.chart_lower_bound),
+            "lower_bound": rounded_duration(self.arms_alone_bound),
+            "chart_lower_bound": rounded_duration(self.chart_lower_bound),
             "optimality_gap": round(self.optimality_gap, 9),
-            "sequential": _rounded(sequential),
-            "baselines": {name: _rounded(value) for name, (value, _) in self.baselines.items()},
+            "sequential": rounded_duration(sequential),
+            "baselines": {name: rounded_duration(value) for name, (value, _) in self.baselines.items()},
             "baseline_orders": {name: list(order) for name, (_, order) in self.baselines.items()},
             "min_clearance": self.min_clearance,
             "method": METHOD,
@@ -144,8 +145,8 @@ class CellPlan:
             "scenario": self.cell.name,
             "scenario_path": None if self.cell.source is None else str(self.cell.source),
             "arms": self.cell.size,
-            "robot_optimal_durations": [_rounded(d) for d in self.robot_durations],
-            "start_times": [_rounded(d) for d in self.start_times],
+            "robot_optimal_durations": [rounded_duration(d) for d in self.robot_durations],
+            "start_times": [rounded_duration(d) for d in self.start_times],
             "verification": functools.reduce(Verification.joined, self.verification.values()).as_dict(),
             "pairs": [self._pair_summary(pair) for pair in self.verification],
             "timing_margin": self.timing_margin,
@@ -155,7 +156,7 @@ class CellPlan:
         i, j = pair
         return {
             "robots": [i + 1, j + 1],
-            "chart_lower_bound": _rounded(self.pair_bounds.get(pair)),
+            "chart_lower_bound": rounded_duration(self.pair_bounds.get(pair)),
             "min_clearance": self.verification[pair].min_clearance,
         }
 
@@ -209,7 +210,3 @@ def charts_writer(charts: list[tuple[tuple[int, int], CoordinationChart]], plan:
             ax.set_visible(False)
 
     return figure_writer(draw, (rows, columns), (4.2 * columns, 4.2 * rows))
-
-
-def _rounded(value: float | None) -> float | None:
-    return None if value is None or not np.isfinite(value) else round(float(value), 9)

@@ -52,8 +52,9 @@ JOINTS_FIGURE = (
 SCHEMA_VERSION = 3
 
 
-def _rounded(duration: float | None) -> float | None:
-    """A duration to 1e-9 s (its float noise is not information)."""
+def rounded_duration(duration: float | None) -> float | None:
+    """A duration to 1e-9 s (its float noise is not information); ``summary.json`` writes a non-finite one as
+    null."""
     return None if duration is None else round(duration, 9)
 
 
@@ -185,11 +186,11 @@ class Result:
             "coordchart_version": coordchart_version(),
             "schema_version": SCHEMA_VERSION,
             "duration": self.duration,
-            "lower_bound": _rounded(self.arms_alone_bound),
-            "chart_lower_bound": _rounded(self.chart_lower_bound),
+            "lower_bound": rounded_duration(self.arms_alone_bound),
+            "chart_lower_bound": rounded_duration(self.chart_lower_bound),
             "optimality_gap": round(self.optimality_gap, 9),
-            "sequential": _rounded(self.sequential),
-            "baselines": {name: _rounded(d) for name, d in self.baselines.items()},
+            "sequential": rounded_duration(self.sequential),
+            "baselines": {name: rounded_duration(d) for name, d in self.baselines.items()},
             "min_clearance": self.verification.min_clearance,
             "sampled_min_clearance": float(link_surface_distance(self.scenario, self.trajectory.q).min()),
             "method": self.method,
@@ -197,9 +198,9 @@ class Result:
             "dt": self.dt,
             "scenario": self.scenario.name,
             "scenario_path": None if self.scenario.source is None else str(self.scenario.source),
-            "robot_optimal_durations": [_rounded(d) for d in self.robot_durations],
+            "robot_optimal_durations": [rounded_duration(d) for d in self.robot_durations],
             "verification": self.verification.as_dict(),
-            "candidates": {c.name: _rounded(c.duration) for c in self.candidates},
+            "candidates": {c.name: rounded_duration(c.duration) for c in self.candidates},
             "rejected": self.rejected,
             "nlp": [
                 {
