@@ -43,6 +43,11 @@ WIDENING = 1e-3
 #: Least distance (s) the program keeps a relative start from an unsafe interval, well above HiGHS's
 #: feasibility tolerance (1e-7).
 EDGE = 1e-6
+#: Time unit of the start-time programs, s: in milliseconds :data:`EDGE` is 1e-3, far above HiGHS's MIP feasibility
+#: tolerance (1e-6), which it could otherwise use up on the edge and then reject its own solution.
+PROGRAM_UNIT = 1e-3
+#: HiGHS options tried in turn on a start-time program until one solves it (a solve error is HiGHS's, not the cell's).
+HIGHS_OPTIONS: tuple[dict[str, bool], ...] = ({}, {"presolve": False})
 #: Programs solved at most, each after widening the pairs that failed.
 ROUNDS = 6
 
@@ -134,11 +139,19 @@ def _start_times(durations: FloatArray, unsafe: dict[tuple[int, int], list[tuple
 
     Variables: the ``N`` start times, the makespan ``M`` and one binary per
     interval with two finite ends (which side the relative start takes);
-    an interval open to one side forces the other. ``None`` if infeasible.
+    an interval open to one side forces the other; times in :data:`PROGRAM_UNIT`. ``None`` if infeasible.
+
+    Raises
+    ------
+    PlanningError
+        HiGHS fails on the program with every one of :data:`HIGHS_OPTIONS`.
     """
-    from scipy.optimize import Bounds, LinearConstraint, milp
+    from scipy.optimize import Bounds, LinearConstraint
 
     n = len(durations)
+    durations = durations / PROGRAM_UNIT
+    unsafe = {pair: [(a / PROGRAM_UNIT, b / PROGRAM_UNIT) for a, b in intervals] for pair, intervals in unsafe.items()}
+    edge = EDGE / PROGRAM_UNIT
     finite = [(pair, a, b) for pair, intervals in unsafe.items() for a, b in intervals if np.isfinite(a + b)]
     width = n + 1 + len(finite)
     big = 4.0 * durations.sum() + max((abs(v) for _, a, b in finite for v in (a, b)), default=0.0)
@@ -158,32 +171,51 @@ def _start_times(durations: FloatArray, unsafe: dict[tuple[int, int], list[tuple
     for (i, j), intervals in unsafe.items():
         for a, b in intervals:
             if not np.isfinite(a) and np.isfinite(b):
-                row({i: 1.0, j: -1.0}, -b - EDGE)  # d_j - d_i >= b
+                row({i: 1.0, j: -1.0}, -b - edge)  # d_j - d_i >= b
             elif np.isfinite(a) and not np.isfinite(b):
-                row({j: 1.0, i: -1.0}, a - EDGE)  # d_j - d_i <= a
+                row({j: 1.0, i: -1.0}, a - edge)  # d_j - d_i <= a
             elif not np.isfinite(a) and not np.isfinite(b):
                 return None
     for y, ((i, j), a, b) in enumerate(finite, start=n + 1):
-        row({j: 1.0, i: -1.0, y: -big}, a - EDGE)  # side 0: d_j - d_i <= a
-        row({i: 1.0, j: -1.0, y: big}, big - b - EDGE)  # side 1: d_j - d_i >= b
+        row({j: 1.0, i: -1.0, y: -big}, a - edge)  # side 0: d_j - d_i <= a
+        row({i: 1.0, j: -1.0, y: big}, big - b - edge)  # side 1: d_j - d_i >= b
     cost = np.zeros(width)
     cost[n] = 1.0
     integrality = np.concatenate([np.zeros(n + 1), np.ones(len(finite))])
     lower = np.zeros(width)
     high = np.concatenate([np.full(n + 1, np.inf), np.ones(len(finite))])
     constraints = LinearConstraint(np.array(rows), -np.inf, np.array(upper))
-    result = milp(cost, constraints=constraints, integrality=integrality, bounds=Bounds(lower, high))
-    if result.status != 0 or result.x is None:
+    found = _highs(cost, constraints, integrality, Bounds(lower, high))
+    if found is None:
         return None
     # The sides, rounded, fixed for a last solve: a binary within the solver's integrality tolerance of 0 or 1,
     # times the big constant, would let a relative start into its interval.
-    sides = np.round(result.x[n + 1 :])
+    sides = np.round(found[n + 1 :])
     fixed_low, fixed_high = np.concatenate([lower[: n + 1], sides]), np.concatenate([high[: n + 1], sides])
-    result = milp(cost, constraints=constraints, integrality=np.zeros(width), bounds=Bounds(fixed_low, fixed_high))
-    if result.status != 0 or result.x is None:
+    found = _highs(cost, constraints, np.zeros(width), Bounds(fixed_low, fixed_high))
+    if found is None:
         return None
-    starts = np.maximum(result.x[:n], 0.0)
+    starts = np.maximum(found[:n], 0.0) * PROGRAM_UNIT
     return starts - starts.min()
+
+
+def _highs(cost: FloatArray, constraints, integrality: FloatArray, bounds) -> FloatArray | None:
+    """The solution of a (mixed-integer) linear program by HiGHS, or ``None`` if it is infeasible.
+
+    Raises
+    ------
+    PlanningError
+        HiGHS fails on it with every one of :data:`HIGHS_OPTIONS`.
+    """
+    from scipy.optimize import milp
+
+    for options in HIGHS_OPTIONS:
+        result = milp(cost, constraints=constraints, integrality=integrality, bounds=bounds, options=options)
+        if result.status == 0 and result.x is not None:
+            return result.x
+        if result.status == 2:
+            return None
+    raise PlanningError(f"HiGHS could not solve the start-time program: {result.message}")
 
 
 def _blocking_pairs(

@@ -19,7 +19,7 @@ from coordchart.schedule.pipeline.cell import (
     _start_times,
     solve_cell,
 )
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from support.independent_check import audit
 
@@ -90,6 +90,30 @@ def unsafe_sets(draw):
 
 @settings(max_examples=60, deadline=None)
 @given(unsafe_sets())
+# Programs on which HiGHS, in seconds, stopped 1e-6 (its MIP tolerance) off a row and then called it a solve error.
+@example(
+    (
+        np.array([0.75, 0.25, 0.8125, 0.5]),
+        {
+            (0, 1): [(0.0, 0.5)],
+            (0, 2): [(-1.0, -0.5)],
+            (0, 3): [(0.0, 0.5)],
+            (1, 3): [(-0.4375, 0.0625)],
+            (2, 3): [(0.0, 0.0546875)],
+        },
+    )
+)
+@example((np.array([0.5, 0.5, 0.5, 0.25]), {(1, 2): [(-1 / 3, 0.0)]}))
+@example(
+    (
+        np.array([0.83818475, 0.52343076, 0.45902482]),
+        {
+            (0, 1): [(-5.778033455207452e-18, 0.34185756992283967)],
+            (0, 2): [(-0.6801176920539576, -0.4278308029250064)],
+            (1, 2): [(0.035199316514557655, 0.399751164018332)],
+        },
+    )
+)
 def test_the_start_times_are_clear_and_no_order_of_minimum_delays_finishes_sooner(case):
     """Brute force over every order of minimum delays (each arm at the least clear time after the one before):
     the program's makespan is never above any of them, and its start times avoid every unsafe interval."""
