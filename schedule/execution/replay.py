@@ -482,8 +482,7 @@ def _advance(
     """
     spacing = clocks.table.t[1] - clocks.table.t[0]
     k = np.clip((theta / spacing).astype(int), 0, len(clocks.table.t) - 1)
-    change = _rate_change(clocks, k, c, rate, step, share)
-    low = _rate_change(clocks, k, c, np.zeros_like(c), step, share)
+    change, low = _rate_changes(clocks, k, c, (rate, np.zeros_like(c)), step, share)
     c_next = np.maximum(c + change * step, 0.0)
     theta_next = theta + 0.5 * (c + c_next) * step
     # The ceiling is read a step further on: the next check comes only after the next step, by which time a
@@ -496,25 +495,36 @@ def _advance(
     return theta_next, c_next
 
 
-def _rate_change(
-    clocks: Clocks, k: NDArray[np.int_], c: FloatArray, target: FloatArray, step: float, share: float
-) -> FloatArray:
-    """The ``dc/dt`` (n, N) of one step from rate ``c`` toward ``target`` within the limits at both ends of the step.
+def _rate_changes(
+    clocks: Clocks,
+    k: NDArray[np.int_],
+    c: FloatArray,
+    targets: tuple[FloatArray, ...],
+    step: float,
+    share: float,
+) -> list[FloatArray]:
+    """The ``dc/dt`` (n, N) of one step from rate ``c`` toward each of ``targets`` within the limits at both ends
+    of the step.
 
     The bounds of :meth:`Clocks.rate_change` move with ``c^2``; they are read
-    at the rate now and at the rate the first reading reaches, and the
-    tighter is kept: over a step between the two the limits then hold. Where
-    the second reading allows no rise at all (an arm restarting, at rest,
-    where its plan sets off at the full limit: any full step up would
-    exceed it), the rise goes to the rate at which the bound still allows it
-    (:meth:`Clocks.fastest_next_rate`), or the arm would never restart.
+    at the rate now (once, for every target) and at the rate the first reading
+    reaches, and the tighter is kept: over a step between the two the limits
+    then hold. Where the second reading allows no rise at all (an arm
+    restarting, at rest, where its plan sets off at the full limit: any full
+    step up would exceed it), the rise goes to the rate at which the bound
+    still allows it (:meth:`Clocks.fastest_next_rate`), or the arm would never restart.
     """
     low, high = clocks.rate_change(k, c, share)
-    first = np.clip((target - c) / step, low, high)
-    low2, high2 = clocks.rate_change(k, np.maximum(c + first * step, 0.0), share)
-    read = np.minimum(high, high2)
     rise = np.maximum((clocks.fastest_next_rate(k, c, step, share) - c) / step, 0.0)
-    return np.clip((target - c) / step, np.maximum(low, low2), np.where(read > 0.0, read, np.minimum(high, rise)))
+    changes = []
+    for target in targets:
+        first = np.clip((target - c) / step, low, high)
+        low2, high2 = clocks.rate_change(k, np.maximum(c + first * step, 0.0), share)
+        read = np.minimum(high, high2)
+        changes.append(
+            np.clip((target - c) / step, np.maximum(low, low2), np.where(read > 0.0, read, np.minimum(high, rise)))
+        )
+    return changes
 
 
 def _skip_rest(clocks: Clocks, theta: FloatArray, now: FloatArray) -> FloatArray:
