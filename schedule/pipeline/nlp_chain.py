@@ -191,7 +191,7 @@ def run_time_domain_nlp(
 
     best = pool.best
     assert best is not None
-    nlp = stages.timed("nlp", lambda: TimeDomainNlp(scenario, chart, intervals or INTERVALS, distance=distance))
+    nlp = stages.timed("nlp", lambda: TimeDomainNlp.of_scenario(scenario, chart, intervals or INTERVALS, distance))
     solutions: list[ArmTimeLaws] = []
     for offsets in (TIME_DOMAIN_OFFSETS, *((m,) for m in TIME_DOMAIN_WIDER_OFFSETS)):
         chain = stages.timed("nlp", lambda m=offsets: nlp.solve(best.motion, m))

@@ -147,7 +147,7 @@ def test_time_domain_derivatives_are_casadis_ad_of_its_rows(name):
     from coordchart.schedule.planning.nlp.time_domain import TimeDomainNlp
 
     result = solved(name)
-    nlp = TimeDomainNlp(result.scenario, result.chart)
+    nlp = TimeDomainNlp.of_scenario(result.scenario, result.chart)
     core, _, _, shares = nlp._start(result.best.motion)
     rng = np.random.default_rng(7)
     x = np.concatenate([core, np.zeros(3 * nlp.intervals)])
@@ -179,16 +179,16 @@ def test_time_domain_limit_rows_are_the_joint_kinematics(name):
     and each row plus ``T`` (or ``T^2``) is a joint's speed (or acceleration) over its limit, to the error of
     the NLP's derivative tables (linear between exact samples: under 0.5 % of the largest value where the path
     bends fastest)."""
-    from coordchart.schedule.planning.nlp.time_domain import _TD_ARM_ROWS, _TD_ROWS, CHECK_SHARES, TimeDomainNlp
+    from coordchart.schedule.planning.nlp.time_domain import _TD_ARM_ROWS, CHECK_SHARES, TimeDomainNlp
 
     result = solved(name)
-    nlp = TimeDomainNlp(result.scenario, result.chart)
+    nlp = TimeDomainNlp.of_scenario(result.scenario, result.chart)
     n, total = nlp.intervals, 1.3
     shares = np.random.default_rng(3).uniform(0.5, 1.5, n)
     shares /= shares.sum()
     knots = np.concatenate([[0.0], np.cumsum(shares)])
     core = np.concatenate([[total], knots**2, knots**2, 2 * knots, 2 * knots, np.full(4 * n, 2.0)])
-    rows = np.asarray(nlp._violations(core, shares)).reshape(_TD_ROWS, len(CHECK_SHARES), n)
+    rows = np.asarray(nlp._violations(core, shares)).reshape(nlp.site_rows, len(CHECK_SHARES), n)
     for i, robot in enumerate(result.scenario.robots):
         arm = robot.arm
         for k, share in enumerate(CHECK_SHARES):
