@@ -234,19 +234,85 @@ class Clocks:
         ]
         return read[0], read[1]
 
-    def rate_change(self, k: NDArray[np.int_], c: FloatArray, share: float) -> tuple[FloatArray, FloatArray]:
-        """Least and largest ``dc/dt`` (1/s^2) at table indices ``k`` and clock rates ``c`` (each (n, N)).
+    def window(self, k: NDArray[np.int_]) -> ClockWindow:
+        """The budget of the steps from table indices ``k`` (n, N), read once for every rate tried at them."""
+        arms = len(self.limit)
+        # One index into the (index, arm) rows, rather than an index array per axis: the same rows, gathered faster.
+        rows = (k * arms + np.arange(arms)).ravel()
+        shape = (*k.shape, 2)
+        return ClockWindow(
+            *(values.reshape(-1, 2)[rows].reshape(shape) for values in (self.speed, self.push, self.pull)), self.limit
+        )
+
+    def stopping_curves(self, arm: int, stops: NDArray[np.int_], share: float = CURVE_SHARE) -> FloatArray:
+        """Fastest clock rate at each table index from which arm ``arm`` stops by each index of ``stops`` (h,),
+        shape (h, K).
+
+        Integrated backward from rest: ``d(c^2)/dtheta = -2 D`` with ``D`` the
+        braking :meth:`ClockWindow.rate_change` allows at ``share`` of the
+        limits, the least at a step's two rates and two ends, so the curve
+        errs on the slow side. ``inf`` where it exceeds 1 (the clock never runs
+        faster), 0 beyond the stop. The curves of one arm are integrated side by
+        side, each from its own stop.
+        """
+        dt = float(self.table.t[1] - self.table.t[0])
+        stops = np.asarray(stops, dtype=int)
+        indices = np.arange(len(self.table.t))
+        curves = np.where(indices[None, :] < stops[:, None], np.inf, 0.0)
+        last = len(indices) - 1
+        limit, speed, pull = share * self.limit[arm], self.speed[:, arm], self.pull[:, arm]
+
+        def brake(k: int, rate: FloatArray) -> FloatArray:
+            squared = (rate * rate)[:, None]
+            now, then = ((limit + squared * pull[e]) / speed[e] for e in (k, min(k + 1, last)))
+            return np.minimum(_least_joint(now), _least_joint(then))
+
+        rate = np.zeros(len(stops))
+        running = np.ones(len(stops), dtype=bool)
+        for k in range(int(stops.max(initial=0)) - 1, -1, -1):
+            moving = running & (k < stops)
+            if not moving.any():
+                continue
+            now = rate[moving]
+            guess = (now * now + 2.0 * np.maximum(brake(k, now), 0.0) * dt) ** 0.5
+            # D moves with c^2 either way (the sign of a_j sgn v_j): the lesser at the step's two rates.
+            now = (now * now + 2.0 * np.maximum(np.minimum(brake(k, now), brake(k, guess)), 0.0) * dt) ** 0.5
+            rate[moving] = now
+            over = np.flatnonzero(moving)[now > 1.0]
+            running[over] = False
+            kept = np.flatnonzero(moving)[now <= 1.0]
+            curves[kept, k] = now[now <= 1.0]
+        return curves
+
+
+@dataclass(frozen=True)
+class ClockWindow:
+    """How fast each run's clock rate may change over the step ahead, read at its table indices.
+
+    Parameters
+    ----------
+    speed, push, pull : ndarray, shape (n, N, 2)
+        :class:`Clocks`' extremes at each run's index (run, arm, joint).
+    limit : ndarray, shape (N, 2)
+        Acceleration limit of arm, joint, rad/s^2.
+    """
+
+    speed: FloatArray
+    push: FloatArray
+    pull: FloatArray
+    limit: FloatArray
+
+    def rate_change(self, c: FloatArray, share: float) -> tuple[FloatArray, FloatArray]:
+        """Least and largest ``dc/dt`` (1/s^2) at clock rates ``c`` (n, N), each (n, N).
 
         Within ``share`` of every joint's limit over the window ahead; the least is <= 0 <= the largest.
         """
-        arms = np.arange(len(self.limit))
-        limit = share * self.limit[None, :, :]
-        speed, c2 = self.speed[k, arms], (c * c)[..., None]
-        low = -((limit + c2 * self.pull[k, arms]) / speed).min(axis=-1)
-        high = ((limit - c2 * self.push[k, arms]) / speed).min(axis=-1)
+        limit, c2 = share * self.limit[None, :, :], (c * c)[..., None]
+        low = -_least_joint((limit + c2 * self.pull) / self.speed)
+        high = _least_joint((limit - c2 * self.push) / self.speed)
         return np.minimum(low, 0.0), np.maximum(high, 0.0)
 
-    def fastest_next_rate(self, k: NDArray[np.int_], c: FloatArray, step: float, share: float) -> FloatArray:
+    def fastest_next_rate(self, c: FloatArray, step: float, share: float) -> FloatArray:
         """Largest rate (n, N) one step of constant ``dc/dt`` can reach from ``c`` within ``share`` of the limits.
 
         The rise ``dc/dt = (x - c) / step`` must stay under the bound at the
@@ -254,43 +320,16 @@ class Clocks:
         pushes (``p_j = a_j sgn v_j > 0``; the others allow more as ``c``
         grows): the positive root of ``(p_j / |v_j|) x^2 + x / step = c / step + L_j / |v_j|``.
         """
-        arms = np.arange(len(self.limit))
-        limit, speed, push = share * self.limit[None, :, :], self.speed[k, arms], self.push[k, arms]
-        gain = np.maximum(push, 0.0) / speed
-        total = c[..., None] / step + limit / speed
+        limit = share * self.limit[None, :, :]
+        gain = np.maximum(self.push, 0.0) / self.speed
+        total = c[..., None] / step + limit / self.speed
         root = 2.0 * total / (1.0 / step + np.sqrt(1.0 / step**2 + 4.0 * gain * total))
-        return root.min(axis=-1)
+        return _least_joint(root)
 
-    def stopping_curve(self, arm: int, stop: int, share: float = CURVE_SHARE) -> FloatArray:
-        """Fastest clock rate at each table index from which arm ``arm`` stops by index ``stop``, shape (K,).
 
-        Integrated backward from rest: ``d(c^2)/dtheta = -2 D`` with ``D`` the
-        braking :meth:`rate_change` allows at ``share`` of the
-        limits, the least at a step's two rates and two ends, so the curve
-        errs on the slow side. ``inf``
-        where it exceeds 1 (the clock never runs faster), 0 beyond ``stop``.
-        """
-        dt = float(self.table.t[1] - self.table.t[0])
-        curve = np.zeros(len(self.table.t))
-        curve[:stop] = np.inf
-        # A plain loop over Python floats: the integration is sequential, and numpy per step would dominate.
-        speed, pull = self.speed[:, arm].tolist(), self.pull[:, arm].tolist()
-        limit = (share * self.limit[arm]).tolist()
-        last = len(speed) - 1
-
-        def brake(k: int, rate: float) -> float:
-            ends = (k, min(k + 1, last))
-            return min((limit[j] + rate * rate * pull[e][j]) / speed[e][j] for e in ends for j in (0, 1))
-
-        rate = 0.0
-        for k in range(stop - 1, -1, -1):
-            guess = (rate * rate + 2.0 * max(brake(k, rate), 0.0) * dt) ** 0.5
-            # D moves with c^2 either way (the sign of a_j sgn v_j): the lesser at the step's two rates.
-            rate = (rate * rate + 2.0 * max(min(brake(k, rate), brake(k, guess)), 0.0) * dt) ** 0.5
-            if rate > 1.0:
-                break
-            curve[k] = rate
-        return curve
+def _least_joint(values: FloatArray) -> FloatArray:
+    """The lesser of an arm's two joints' values (..., 2): a reduction over two elements, written out."""
+    return np.minimum(values[..., 0], values[..., 1])
 
 
 #: Plan time either side of a knot at which :func:`_interval_extremes` reads the plan, s.
@@ -427,9 +466,7 @@ def _rules(conditions: list[Handshake], clocks: Clocks, share: float) -> list[_R
         stop = np.minimum(clocks.table.last(arm - 1, wait), clocks.table.t[-1])
         spacing = float(clocks.table.t[1] - clocks.table.t[0])
         index = np.floor(stop / spacing + 1e-9).astype(int)
-        curves = np.zeros((len(mine), len(clocks.table.t)))
-        for row, i in enumerate(index):
-            curves[row] = clocks.stopping_curve(arm - 1, int(i), share)
+        curves = clocks.stopping_curves(arm - 1, index, share)
         until = np.array([c.until - 1 for c in mine], dtype=int)
         rules.append(_Rule(wait, until, np.array([c.passed_s for c in mine]), index * spacing, curves, spacing))
     return rules
@@ -476,7 +513,7 @@ def _advance(
     """One step of every arm's clock: toward the fault's rate, braking where a wait point needs it.
 
     The clock rate changes at a constant ``dc/dt`` over the step within
-    :meth:`Clocks.rate_change`; where the step would leave the rate above the
+    :meth:`ClockWindow.rate_change`; where the step would leave the rate above the
     stopping curve one more step on (or pass the wait point), the arm brakes
     as hard as the limits allow instead. Returns the new clock and its rate.
     """
@@ -506,20 +543,21 @@ def _rate_changes(
     """The ``dc/dt`` (n, N) of one step from rate ``c`` toward each of ``targets`` within the limits at both ends
     of the step.
 
-    The bounds of :meth:`Clocks.rate_change` move with ``c^2``; they are read
+    The bounds of :meth:`ClockWindow.rate_change` move with ``c^2``; they are read
     at the rate now (once, for every target) and at the rate the first reading
     reaches, and the tighter is kept: over a step between the two the limits
     then hold. Where the second reading allows no rise at all (an arm
     restarting, at rest, where its plan sets off at the full limit: any full
     step up would exceed it), the rise goes to the rate at which the bound
-    still allows it (:meth:`Clocks.fastest_next_rate`), or the arm would never restart.
+    still allows it (:meth:`ClockWindow.fastest_next_rate`), or the arm would never restart.
     """
-    low, high = clocks.rate_change(k, c, share)
-    rise = np.maximum((clocks.fastest_next_rate(k, c, step, share) - c) / step, 0.0)
+    window = clocks.window(k)
+    low, high = window.rate_change(c, share)
+    rise = np.maximum((window.fastest_next_rate(c, step, share) - c) / step, 0.0)
     changes = []
     for target in targets:
         first = np.clip((target - c) / step, low, high)
-        low2, high2 = clocks.rate_change(k, np.maximum(c + first * step, 0.0), share)
+        low2, high2 = window.rate_change(np.maximum(c + first * step, 0.0), share)
         read = np.minimum(high, high2)
         changes.append(
             np.clip((target - c) / step, np.maximum(low, low2), np.where(read > 0.0, read, np.minimum(high, rise)))
@@ -545,8 +583,12 @@ def _planned_positions(motion: Motion, theta: FloatArray) -> FloatArray:
     the exported positions would show that as acceleration.
     """
     s = np.empty_like(theta)
+    # A motion of one law per arm reads each arm alone; any other reads every arm at each arm's clock.
+    laws = getattr(motion, "laws", None)
     for arm in range(theta.shape[-1]):
-        s[..., arm] = motion.progress(theta[..., arm].ravel())[0][:, arm].reshape(theta.shape[:-1])
+        times = theta[..., arm].ravel()
+        read = laws[arm].evaluate(times)[0] if laws is not None else motion.progress(times)[0][:, arm]
+        s[..., arm] = read.reshape(theta.shape[:-1])
     return s
 
 

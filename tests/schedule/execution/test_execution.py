@@ -334,7 +334,7 @@ def test_clock_budgets_hold_the_plan_between_its_table_times(name):
     index = np.column_stack([k, k])
     for rate in (0.2, 0.6, 1.0):
         c = np.full((len(times), 2), rate)
-        for change in clocks.rate_change(index, c, CLOCK_SHARE):
+        for change in clocks.window(index).rate_change(c, CLOCK_SHARE):
             joint_accel = rate**2 * a + v * change[..., None]
             assert np.all(np.abs(joint_accel) <= clocks.limit[None]), (rate, np.abs(joint_accel / clocks.limit).max())
 
