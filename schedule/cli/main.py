@@ -431,7 +431,8 @@ def _unsupported_in_cell(args: argparse.Namespace) -> int | None:
 
 
 def _cell_solve(args: argparse.Namespace) -> int:
-    """``solve`` of a cell of more than two arms: start times that keep every pair clear, verified pair by pair."""
+    """``solve`` of a cell of more than two arms: start times that keep every pair clear, refined by the
+    time-domain NLP where it gains, verified pair by pair."""
     refused = _unsupported_in_cell(args)
     if refused is not None:
         return refused
@@ -447,10 +448,11 @@ def _cell_solve(args: argparse.Namespace) -> int:
     written = commit_all(files, stale=[args.out / "charts.png", args.out / "handshakes.json"])
     best = [(value, name) for name, (value, _) in plan.baselines.items() if value is not None]
     baseline = f"{min(best)[0]:.4f} s by {min(best)[1]}" if best else "none collision-free"
+    bounds = f"max T_k* {plan.arms_alone_bound:.4f} s, chart lower bound {plan.chart_lower_bound:.4f} s"
+    quality = f"gap {100 * plan.optimality_gap:.2f} %, best baseline {baseline}"
     print(
-        f"{cell.name}: {plan.duration:.4f} s by start times ({cell.size} arms; max T_k* {plan.arms_alone_bound:.4f} s, "
-        f"chart lower bound {plan.chart_lower_bound:.4f} s, gap {100 * plan.optimality_gap:.2f} %, best baseline "
-        f"{baseline}), min clearance {plan.min_clearance:.4g}, timing margin {1000 * plan.timing_margin:.4g} ms"
+        f"{cell.name}: {plan.duration:.4f} s by {plan.provenance.method} ({cell.size} arms; {bounds}, {quality}), "
+        f"min clearance {plan.min_clearance:.4g}, timing margin {1000 * plan.timing_margin:.4g} ms"
     )
     _report(written)
     return 0

@@ -109,7 +109,6 @@ def cell_replay_command(
     (with :attr:`~coordchart.schedule.report.cell.CellPlan.handshakes` if asked), write the replayed
     ``trajectory.csv`` and summary; returns as :func:`replay_command` does."""
     from ..pipeline.cell import solve_cell
-    from ..report.cell import METHOD
 
     check_fault_size(faults)
     plan = solve_cell(cell)
@@ -117,7 +116,7 @@ def cell_replay_command(
     conditions = plan.handshakes if with_handshakes else None
     run = replay(cell, plan.motion, faults, conditions, pairs=sorted(plan.charts))
     summary = replay_summary(cell, plan.motion, run, faults, described, conditions)
-    summary["method"] = METHOD
+    summary["method"] = plan.provenance.method
     return _committed(cell, out, run, described, summary)
 
 

@@ -19,7 +19,6 @@ from ...chart.cell import Cell
 from ...chart.coordination import CoordinationChart
 from ...chart.scenario import Scenario
 from ...chart.types import FloatArray
-from ...errors import PlanningError
 from ..model.motion import Motion
 from ..model.timelaw import ArmLaw
 from ..planning.baselines import shared_zones, unsafe_boxes
@@ -244,10 +243,16 @@ def delay_handshakes(charts: Mapping[tuple[int, int], CoordinationChart], laws: 
     of theirs, and at least half of it (or above :data:`AMPLE_SLACK`): fewer
     conditions, and on time hardly any more braking toward them.
 
-    Every returned :attr:`Handshake.slack` is positive (the waiting arm's first
-    planned time at its wait point after the other arm's first time at its
+    A plan that passes every box (arms on their own laws from start times
+    chosen against these boxes) meets every condition before it is needed:
+    each :attr:`Handshake.slack` is positive (the waiting arm's first planned
+    time at its wait point after the other arm's first time at its
     position), so the planned times order every wait after what it waits
-    for: :func:`wait_for_cycle` finds no cycle, and no timing deadlocks.
+    for. A plan that grazes the true obstacles (the time-domain NLP's) may
+    cut the corner of a box, which is read between chart columns: that box's
+    condition is the side the plan comes closer to meeting, with a negative
+    slack, and on time its arm slows there. Either way
+    :func:`wait_for_cycle` tells whether any timing can deadlock.
 
     Parameters
     ----------
@@ -255,20 +260,13 @@ def delay_handshakes(charts: Mapping[tuple[int, int], CoordinationChart], laws: 
         The charts of the pairs that can collide, by arm indices ``(i, j)`` from 0, robot ``i`` on s1.
     laws : sequence of ArmLaw
         Each arm's law as run, its start included.
-
-    Raises
-    ------
-    PlanningError
-        The plan enters a box of the chart screen (it was not planned against these charts).
     """
     found: list[Handshake] = []
     for (i, j), chart in sorted(charts.items()):
         boxes = unsafe_boxes(chart, (laws[i], laws[j]))
-        inside = (boxes.delay_low < 0.0) & (boxes.delay_high > 0.0)
-        if inside.any():
-            raise PlanningError(f"robot {i + 1} and robot {j + 1}: the plan enters its chart's obstacles")
-        # Robot i first: robot j waits below the box until robot i is right of it, and the other way round.
-        i_first = boxes.delay_high <= 0.0
+        # Robot i first: robot j waits below the box until robot i is right of it (slack -delay_high), and the other
+        # way round (slack delay_low); the side with the larger slack, which is the one the plan passes on if any.
+        i_first = -boxes.delay_high >= boxes.delay_low
         found += _merged_staircase(laws, j, i, boxes.s2_low[i_first], boxes.s1_high[i_first])
         found += _merged_staircase(laws, i, j, boxes.s1_low[~i_first], boxes.s2_high[~i_first])
     return found

@@ -239,10 +239,10 @@ class Clocks:
         arms = len(self.limit)
         # One index into the (index, arm) rows, rather than an index array per axis: the same rows, gathered faster.
         rows = (k * arms + np.arange(arms)).ravel()
-        shape = (*k.shape, 2)
-        return ClockWindow(
-            *(values.reshape(-1, 2)[rows].reshape(shape) for values in (self.speed, self.push, self.pull)), self.limit
+        speed, push, pull = (
+            values.reshape(-1, 2)[rows].reshape(*k.shape, 2) for values in (self.speed, self.push, self.pull)
         )
+        return ClockWindow(speed, push, pull, self.limit)
 
     def stopping_curves(self, arm: int, stops: NDArray[np.int_], share: float = CURVE_SHARE) -> FloatArray:
         """Fastest clock rate at each table index from which arm ``arm`` stops by each index of ``stops`` (h,),

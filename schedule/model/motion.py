@@ -90,11 +90,12 @@ class IndependentMotion:
 
 @dataclass(frozen=True)
 class CurveMotion:
-    """Both arms along one monotone curve, timed by one law ``sigma(t)``.
+    """Every arm along one monotone curve, timed by one law ``sigma(t)``.
 
     Parameters
     ----------
-    curve : MonotoneCurve
+    curve : MonotoneCurve or QuadraticCurve
+        Two columns (the chart's), or one per arm of a cell.
     law : TimeLaw
         ``sigma(t)`` from 0 to 1, at rest at both ends.
     """
@@ -108,7 +109,7 @@ class CurveMotion:
         return self.law.end
 
     def progress(self, times: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """``s``, ``ds/dt``, ``d2s/dt2`` at ``times`` (shape (n,)), each shape (n, 2)."""
+        """``s``, ``ds/dt``, ``d2s/dt2`` at ``times`` (shape (n,)), each shape (n, arms)."""
         sigma, rate, accel = self.law.evaluate(times)
         s, ds, dds = self.curve.evaluate(sigma)
         return s, ds * rate[:, None], dds * rate[:, None] ** 2 + ds * accel[:, None]
@@ -120,6 +121,91 @@ class CurveMotion:
     def scaled(self, factor: float) -> CurveMotion:
         """Slowed uniformly by ``factor`` about t = 0."""
         return CurveMotion(self.curve, self.law.scaled(factor))
+
+    def pair(self, i: int, j: int) -> CurveMotion:
+        """Arms ``i`` and ``j`` (from 0) as a two-arm motion on the curve's two columns."""
+        curve = self.curve
+        assert isinstance(curve, QuadraticCurve), "only a cell's curves have more than two columns"
+        return CurveMotion(QuadraticCurve(curve.sigma, curve.points[:, [i, j]], curve.slopes[:, [i, j]]), self.law)
+
+    @property
+    def laws(self) -> tuple[CurveArmLaw, ...]:
+        """Each arm's own ``s_k(t)`` on the curve, as the arm-by-arm readers (handshakes, start times) take it."""
+        return tuple(CurveArmLaw(self, k) for k in range(self.curve.points.shape[1]))
+
+
+@dataclass(frozen=True)
+class CurveArmLaw:
+    """One arm's progress along a :class:`CurveMotion`, read as an :class:`~coordchart.schedule.model.timelaw.ArmLaw`.
+
+    Parameters
+    ----------
+    motion : CurveMotion
+    arm : int
+        Its column, from 0.
+    """
+
+    motion: CurveMotion
+    arm: int
+
+    @property
+    def t(self) -> FloatArray:
+        """Knot times, s: where the law's or the curve's pieces join."""
+        return np.unique(self.motion.knot_times())
+
+    @property
+    def start(self) -> float:
+        """Last time the arm is still at s = 0, s."""
+        return self.motion.law.time_at(self._sigma_leaving(0.0))
+
+    @property
+    def end(self) -> float:
+        """When it reaches s = 1, s."""
+        return self.time_at(1.0)
+
+    @property
+    def duration(self) -> float:
+        """``end - start``, s."""
+        return self.end - self.start
+
+    def evaluate(self, times: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """``s``, ``ds/dt``, ``d2s/dt2`` at ``times`` (shape (m,)), each shape (m,)."""
+        s, rate, accel = self.motion.progress(times)
+        return s[:, self.arm], rate[:, self.arm], accel[:, self.arm]
+
+    def time_at(self, x: float) -> float:
+        """First time ``s`` reaches ``x`` (clipped to [0, 1]), s."""
+        if x <= 0.0:
+            return self.start
+        if x >= 1.0:
+            return self.motion.law.time_at(self._sigma_leaving(1.0))
+        curve = self.motion.curve
+        assert isinstance(curve, QuadraticCurve), "arrival times are read on the NLP's curves"
+        s, ds = curve.points[:, self.arm], curve.slopes[:, self.arm]
+        k = int(np.searchsorted(s, x, side="left")) - 1
+        h = curve.sigma[k + 1] - curve.sigma[k]
+        # tau solves s_k + ds_k tau + a tau^2 = x (a = half the constant curvature); this root is the first one
+        # and has no cancellation as a -> 0.
+        a, rise = 0.5 * (ds[k + 1] - ds[k]) / h, x - s[k]
+        denominator = ds[k] + np.sqrt(max(ds[k] ** 2 + 4.0 * a * rise, 0.0))
+        tau = 2.0 * rise / denominator if denominator > 0.0 else h
+        return self.motion.law.time_at(float(curve.sigma[k] + np.clip(tau, 0.0, h)))
+
+    def _sigma_leaving(self, level: float) -> float:
+        """The last knot ``sigma`` at which the arm's column is still at most ``level`` before rising above it
+        (for ``level = 1``: the first knot at 1)."""
+        points, sigma = self.motion.curve.points[:, self.arm], self.motion.curve.sigma
+        if level >= 1.0:
+            return float(sigma[int(np.argmax(points >= 1.0))])
+        return float(sigma[max(int(np.argmax(points > level)) - 1, 0)])
+
+    def delayed(self, delay: float) -> CurveArmLaw:
+        """The same arm ``delay`` s later (its whole motion delayed)."""
+        return CurveArmLaw(CurveMotion(self.motion.curve, self.motion.law.delayed(delay)), self.arm)
+
+    def scaled(self, factor: float) -> CurveArmLaw:
+        """Slowed uniformly by ``factor`` about t = 0."""
+        return CurveArmLaw(self.motion.scaled(factor), self.arm)
 
 
 @dataclass(frozen=True)
@@ -191,10 +277,10 @@ class ClockedMotion:
         return ClockedMotion(self.base, self.step * factor, self.theta, self.rate / factor, self.duration * factor)
 
 
-def joint_limits(scenario: Scenario) -> tuple[FloatArray, FloatArray]:
-    """Velocity and acceleration limits of the four joints (robot 1's two, then robot 2's), each shape (4,)."""
+def joint_limits(scenario: Scenario | Cell) -> tuple[FloatArray, FloatArray]:
+    """Velocity and acceleration limits of every joint (robot 1's two, then robot 2's, ...), each shape (2 N,)."""
     return tuple(  # type: ignore[return-value]
-        np.concatenate([np.asarray(getattr(arm, key), dtype=float) for arm in scenario.arms])
+        np.concatenate([np.asarray(getattr(robot.arm, key), dtype=float) for robot in scenario.robots])
         for key in ("velocity_limit", "acceleration_limit")
     )
 

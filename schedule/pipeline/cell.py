@@ -1,4 +1,5 @@
-"""Planning a cell of N arms: each arm on its own time-optimal law, started at the times that finish soonest.
+"""Planning a cell of N arms: each arm on its own time-optimal law, started at the times that finish soonest,
+then one time law per arm.
 
 Each arm runs its own time-optimal law from its own start time ``d_k``.
 For every pair ``(i, j)`` whose chart has obstacles, robot ``j``'s start
@@ -11,12 +12,14 @@ over the start times and those sides (HiGHS, through
 :func:`scipy.optimize.milp`). The schedule is then verified pair by pair on
 the exact geometry, as every two-arm schedule is; a pair that keeps too
 little clearance has its unsafe intervals widened and the program is solved
-again.
+again. The time-domain NLP then starts from that schedule, with a time law
+of its own for each arm (:func:`~coordchart.schedule.pipeline.cell_nlp.refined_plan`).
 """
 
 from __future__ import annotations
 
 import itertools
+import warnings
 
 import numpy as np
 
@@ -25,17 +28,17 @@ from ...chart.coordination import CoordinationChart, build_chart
 from ...chart.scenario import Scenario
 from ...chart.types import FloatArray
 from ...errors import NoCoordinationError, PlanningError
-from ..checking.acceptance import planning_standoff, short_of_standoff
-from ..checking.verify import verify_motion, verify_trajectory
+from ..checking.acceptance import planning_standoff
 from ..model.motion import IndependentMotion
 from ..model.sampling import check_dt
 from ..model.timelaw import ArmLaw, TimeLaw
-from ..model.trajectory import Trajectory, sample, sample_times
+from ..model.trajectory import sample, sample_times
 from ..model.verification import Verification
 from ..planning.baselines import held_law, least_slack, shared_zones, unsafe_delays
 from ..planning.chart_bound import chart_lower_bound
 from ..report.cell import CellPlan
 from ..timing.arms import arm_bound, arm_law
+from .cell_nlp import refined_plan, verified_pair
 from .solve import PLANNING_COLUMNS
 
 #: Widening (s) of a pair's unsafe intervals, each side, after its schedule kept too little clearance.
@@ -47,13 +50,27 @@ EDGE = 1e-6
 #: tolerance (1e-6), which it could otherwise use up on the edge and then reject its own solution.
 PROGRAM_UNIT = 1e-3
 #: HiGHS options tried in turn on a start-time program until one solves it (a solve error is HiGHS's, not the cell's).
-HIGHS_OPTIONS: tuple[dict[str, bool], ...] = ({}, {"presolve": False})
+#: The program is solved to optimality: HiGHS's default relative gap (1e-4) could stop 1e-4 of the makespan above
+#: the least one, and a binary within its default integrality tolerance (1e-6) of a side, times the big constant,
+#: could pretend to take a side it does not (the sides are rounded and fixed afterwards, at a cost).
+_EXACT: dict[str, bool | float] = {"mip_rel_gap": 0.0, "mip_feasibility_tolerance": 1e-9}
+HIGHS_OPTIONS: tuple[dict[str, bool | float], ...] = (_EXACT, {**_EXACT, "presolve": False})
 #: Programs solved at most, each after widening the pairs that failed.
 ROUNDS = 6
 
 
-def solve_cell(cell: Cell, dt: float = 1e-3) -> CellPlan:
+def solve_cell(cell: Cell, dt: float = 1e-3, nlp: str = "auto") -> CellPlan:
     """Plan a cell of N arms (see the module notes).
+
+    Parameters
+    ----------
+    cell : Cell
+    dt : float
+        Sample step of the exported trajectory, s.
+    nlp : {"auto", "always", "never"}
+        Whether to refine the start-time schedule by the time-domain NLP
+        (:func:`~coordchart.schedule.pipeline.cell_nlp.refined_plan`). ``"auto"`` skips it where the chart
+        lower bound, on the ``dt`` grid, leaves nothing to gain.
 
     Raises
     ------
@@ -63,6 +80,8 @@ def solve_cell(cell: Cell, dt: float = 1e-3) -> CellPlan:
         No schedule passed verification within :data:`ROUNDS`.
     """
     check_dt(dt)
+    if nlp not in ("auto", "always", "never"):
+        raise ValueError(f"nlp must be 'auto', 'always' or 'never', got {nlp!r}")
     charts = _charts(cell)
     laws = tuple(arm_law(_alone(cell, k), 0) for k in range(cell.size))
     arm_bounds = [arm_bound(_alone(cell, k), 0, law) for k, law in enumerate(laws)]
@@ -82,21 +101,23 @@ def solve_cell(cell: Cell, dt: float = 1e-3) -> CellPlan:
         motion = IndependentMotion(tuple(law.delayed(float(d)) for law, d in zip(laws, starts, strict=True)))
         trajectory, sampled = sample(cell, motion, dt)
         assert isinstance(sampled, IndependentMotion)  # a motion slowed uniformly keeps its kind
-        checks = {pair: _verified(cell, sampled, trajectory, pair) for pair in cell.pairs()}
+        checks = {pair: verified_pair(cell, sampled, trajectory, pair) for pair in cell.pairs()}
         failed = [pair for pair, check in checks.items() if isinstance(check, str)]
         if not failed:
             verified: dict[tuple[int, int], Verification] = {p: c for p, c in checks.items() if not isinstance(c, str)}
-            return CellPlan(
+            plan = CellPlan(
                 cell,
                 sampled,
                 trajectory,
                 tuple(float(t) for t in durations),
+                tuple(bound.duration for bound in arm_bounds),
                 charts,
                 bounds,
                 verified,
                 _with_interlock(cell, charts, laws, _baselines(durations, unsafe, starts, dt), dt),
                 dt,
             )
+            return plan if nlp == "never" else refined_plan(plan, always=nlp == "always")
         for pair in failed:
             if pair not in unsafe:
                 raise PlanningError(f"robot {pair[0] + 1} and robot {pair[1] + 1}: {checks[pair]}")
@@ -210,7 +231,10 @@ def _highs(cost: FloatArray, constraints, integrality: FloatArray, bounds) -> Fl
     from scipy.optimize import milp
 
     for options in HIGHS_OPTIONS:
-        result = milp(cost, constraints=constraints, integrality=integrality, bounds=bounds, options=options)
+        with warnings.catch_warnings():
+            # scipy names the HiGHS options it does not wrap itself, and passes them on.
+            warnings.filterwarnings("ignore", "Unrecognized options", RuntimeWarning)
+            result = milp(cost, constraints=constraints, integrality=integrality, bounds=bounds, options=options)
         if result.status == 0 and result.x is not None:
             return result.x
         if result.status == 2:
@@ -229,26 +253,6 @@ def _blocking_pairs(
         if _start_times(durations, rest) is None:
             kept = rest
     return sorted(kept)
-
-
-def _verified(
-    cell: Cell, motion: IndependentMotion, trajectory: Trajectory, pair: tuple[int, int]
-) -> Verification | str:
-    """A pair's planned motion and samples verified on the exact geometry, or why they fail."""
-    i, j = pair
-    scenario = cell.pair(i, j)
-    columns = [2 * i, 2 * i + 1, 2 * j, 2 * j + 1]
-    projected = Trajectory(
-        trajectory.t,
-        trajectory.s[:, [i, j]],
-        trajectory.q[:, columns],
-        trajectory.qd[:, columns],
-        trajectory.qdd[:, columns],
-    )
-    verification = verify_motion(scenario, motion.pair(i, j)).joined(verify_trajectory(scenario, projected))
-    if not verification.passed:
-        return "; ".join(verification.failures)
-    return short_of_standoff(scenario, verification) or verification
 
 
 #: Cells of up to this many arms try every order of their arms for the sequential and minimum-delay baselines.

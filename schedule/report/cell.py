@@ -24,15 +24,18 @@ from ...version import coordchart_version
 from ..execution.handshakes import Handshake, delay_handshakes, handshakes_json, wait_for_cycle
 from ..execution.margin import timing_margin
 from ..io.files import Output, figure_writer, json_writer, trajectory_writer
-from ..model.motion import IndependentMotion
+from ..model.motion import CurveMotion, IndependentMotion
+from ..model.provenance import Provenance
 from ..model.trajectory import Trajectory
 from ..model.verification import Verification
 from .result import rounded_duration
 
 #: ``summary.json``'s ``schema_version`` for a cell (the two-arm summary's, with the cell's keys).
 SCHEMA_VERSION = 3
-#: What the cell planner is called in ``method`` and ``provenance``.
+#: The cell planner's first step in ``provenance``, and its ``method`` if no later step improves on it.
 METHOD = "start times"
+#: The provenance of a start-time schedule.
+START_TIMES = Provenance.start(METHOD, solver="HiGHS")
 
 
 @dataclass(frozen=True)
@@ -42,12 +45,15 @@ class CellPlan:
     Parameters
     ----------
     cell : Cell
-    motion : IndependentMotion
-        Every arm on its own law, each started at its own time, as sampled (stretched onto the ``dt`` grid).
+    motion : IndependentMotion or CurveMotion
+        Every arm on its own law, each started at its own time, or every arm along the time-domain NLP's curve,
+        as sampled (stretched onto the ``dt`` grid).
     trajectory : Trajectory
         ``s`` (n, N); ``q``, ``qd``, ``qdd`` (n, 2 N), robot by robot.
     robot_durations : tuple of float
         Each arm alone, ``T_k*``, s.
+    robot_bounds : tuple of float
+        Each arm alone, a proven lower bound on its time, s (at most ``T_k*``).
     charts : dict
         The charts of the pairs that can collide, by arm indices ``(i, j)`` from 0.
     pair_bounds : dict
@@ -58,17 +64,21 @@ class CellPlan:
         ``sequential`` and ``min_delay`` in their best orders: ``(duration or None, order of robot numbers)``.
     dt : float
         Sample step, s.
+    provenance : Provenance
+        The steps that made the schedule: the start times, then the time-domain NLP if it won.
     """
 
     cell: Cell
-    motion: IndependentMotion
+    motion: IndependentMotion | CurveMotion
     trajectory: Trajectory
     robot_durations: tuple[float, ...]
+    robot_bounds: tuple[float, ...]
     charts: dict[tuple[int, int], CoordinationChart]
     pair_bounds: dict[tuple[int, int], float]
     verification: dict[tuple[int, int], Verification]
     baselines: dict[str, tuple[float | None, tuple[int, ...]]]
     dt: float
+    provenance: Provenance = START_TIMES
 
     @property
     def duration(self) -> float:
@@ -87,8 +97,9 @@ class CellPlan:
 
     @property
     def chart_lower_bound(self) -> float:
-        """The largest pairwise chart lower bound, s: every pair of a cell schedule is a two-arm schedule."""
-        return max(self.pair_bounds.values(), default=self.arms_alone_bound)
+        """The largest pairwise chart lower bound, s: every pair of a cell schedule is a two-arm schedule (and
+        at least every arm's own proven bound, for the arms no other can collide with)."""
+        return max(*self.pair_bounds.values(), *self.robot_bounds)
 
     @property
     def optimality_gap(self) -> float:
@@ -139,8 +150,8 @@ class CellPlan:
             "baselines": {name: rounded_duration(value) for name, (value, _) in self.baselines.items()},
             "baseline_orders": {name: list(order) for name, (_, order) in self.baselines.items()},
             "min_clearance": self.min_clearance,
-            "method": METHOD,
-            "provenance": [{"step": METHOD, "solver": "HiGHS"}],
+            "method": self.provenance.method,
+            "provenance": self.provenance.as_list(),
             "dt": self.dt,
             "scenario": self.cell.name,
             "scenario_path": None if self.cell.source is None else str(self.cell.source),

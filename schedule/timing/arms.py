@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ...chart.cell import Cell
 from ...chart.scenario import Scenario
 from ...chart.types import FloatArray
 from ..model.curves import MonotoneCurve, QuadraticCurve
@@ -27,8 +28,9 @@ CORNER_SLOPE = 1e-9
 CURVE_CONVERGENCE = 1e-3
 
 
-def combined_path(scenario: Scenario, curve: MonotoneCurve | QuadraticCurve):
-    """The four-joint path ``sigma -> (q1(s1(sigma)), q2(s2(sigma)))`` with exact chain-rule derivatives."""
+def combined_path(scenario: Scenario | Cell, curve: MonotoneCurve | QuadraticCurve):
+    """The four-joint path ``sigma -> (q1(s1(sigma)), q2(s2(sigma)))`` (``2 N`` joints in a cell) with exact
+    chain-rule derivatives."""
     robots = scenario.robots
 
     def evaluate(sigma: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -45,9 +47,10 @@ def combined_path(scenario: Scenario, curve: MonotoneCurve | QuadraticCurve):
 
 
 def time_curve(
-    scenario: Scenario, curve: MonotoneCurve | QuadraticCurve, convergence: float = CURVE_CONVERGENCE
+    scenario: Scenario | Cell, curve: MonotoneCurve | QuadraticCurve, convergence: float = CURVE_CONVERGENCE
 ) -> CurveMotion:
-    """TOPPRA along a coordination curve, resting wherever an arm passes a sharp corner while moving.
+    """TOPPRA along a coordination curve (of two arms, or of every arm of a cell), resting wherever an arm
+    passes a sharp corner while moving.
 
     An arm whose ``ds/dsigma`` vanishes where it reaches its corner is already
     at rest there, so the combined path has no kink and the other arm need not stop.

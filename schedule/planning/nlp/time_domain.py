@@ -399,7 +399,9 @@ def _time_domain_lookups(
     sites = ca.MX.sym("Z", _TD_ARM_COORDINATES * len(robots) + 1 + len(robots) + len(pairs), count)
     lookups = []
     for tables, distances in _lookup_orders(robots, signed):
-        rows = [ca.vertcat(*table.map(count)(sites[_TD_ARM_COORDINATES * i, :])) for i, table in enumerate(tables)]
+        rows: list[Any] = [
+            ca.vertcat(*table.map(count)(sites[_TD_ARM_COORDINATES * i, :])) for i, table in enumerate(tables)
+        ]
         for (i, j), distance in zip(pairs, distances, strict=True):
             points = sites[[_TD_ARM_COORDINATES * i, _TD_ARM_COORDINATES * j], :cleared]
             rows.append(ca.horzcat(distance.map(cleared)(points), ca.DM.zeros(_TD_PAIR_DATA, count - cleared)))

@@ -1,4 +1,5 @@
-"""Planning cells of more than two arms: start times verified pair by pair, against brute force and the baselines."""
+"""Planning cells of more than two arms: start times verified pair by pair, against brute force and the baselines,
+and the time-domain NLP's refinement."""
 
 from __future__ import annotations
 
@@ -53,6 +54,32 @@ def test_the_exported_cell_passes_the_independent_audit(name, tmp_path):
     assert len(summary["robot_optimal_durations"]) == len(summary["start_times"]) == cell.size
     assert [pair["robots"] for pair in summary["pairs"]] == [[i + 1, j + 1] for i, j in cell.pairs()]
     assert (tmp_path / "trajectory.csv").read_text().splitlines()[0] == csv_columns(cell.size)
+
+
+def test_the_time_domain_nlp_refines_the_table_below_its_start_times():
+    """Around the table the start-time schedule leaves 0.8 % to the chart bound; one time law per arm closes most of
+    it. Where the bound on the grid leaves nothing to gain (conveyor3, ring6, line8) the start times stay."""
+    refined, start_times = planned("table4"), solve_cell(load_cell(bundled_cell_path("table4")), nlp="never")
+    assert refined.provenance.method == "time-domain NLP"
+    assert start_times.provenance.method == "start times"
+    assert refined.chart_lower_bound <= refined.duration < start_times.duration
+    assert refined.optimality_gap < 0.5 * start_times.optimality_gap
+    for name in ("conveyor3", "ring6", "line8"):
+        assert planned(name).provenance.method == "start times"
+
+
+@given(st.lists(st.floats(0.0, 1.0), min_size=1, max_size=20))
+@settings(max_examples=30, deadline=None)
+def test_each_arm_of_the_nlp_curve_reaches_a_position_when_its_progress_says(levels):
+    """``CurveArmLaw.time_at`` (the closed-form root on the curve, then the time law) against the motion's own
+    progress sampled every 10 microseconds: the first sample at or past each level lies within one step of it."""
+    motion = planned("table4").motion
+    times = np.arange(0.0, motion.duration + 1e-5, 1e-5)
+    s = motion.progress(times)[0]
+    for arm, law in enumerate(motion.laws):
+        for level in levels:
+            first = times[np.argmax(s[:, arm] >= level)] if level > 0.0 else law.start
+            assert abs(law.time_at(level) - first) <= 1e-5 + 1e-9
 
 
 def test_a_cell_waits_where_its_arms_cross():
@@ -114,6 +141,7 @@ def unsafe_sets(draw):
         },
     )
 )
+@example((np.array([1.0, 1.0, 1.0, 0.5]), {(0, 2): [(0.0, 0.5)], (2, 3): [(-1e-05, 0.49999)]}))
 def test_the_start_times_are_clear_and_no_order_of_minimum_delays_finishes_sooner(case):
     """Brute force over every order of minimum delays (each arm at the least clear time after the one before):
     the program's makespan is never above any of them, and its start times avoid every unsafe interval."""
