@@ -193,19 +193,19 @@ def _cell_table() -> None:
     from .pipeline.cell import solve_cell
 
     print()
-    print("cells of more than two arms (start times), durations in s at 1 ms, one run each")
+    print("cells of more than two arms (start times, then one law per arm where it gains), s at 1 ms, one run each")
     print(
-        "| cell | arms | interacting pairs | duration | best baseline | interlock | chart bound | gap % | wall s "
+        "| cell | arms | interacting pairs | duration | by | best baseline | interlock | chart bound | gap % | wall s "
         "| cpu s | handshakes | on time with them |"
     )
-    print("|---" * 12 + "|")
+    print("|---" * 13 + "|")
     for name in bundled_cells():
         cell = load_cell(bundled_cell_path(name))
         wall, cpu = time.perf_counter(), time.process_time()
         try:
             plan = solve_cell(cell)
         except NoCoordinationError as error:
-            print(f"| {name} | {cell.size} | - | no schedule: {error} |" + " |" * 8, flush=True)
+            print(f"| {name} | {cell.size} | - | no schedule: {error} |" + " |" * 9, flush=True)
             continue
         wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
         found = [(value, key) for key, (value, _) in plan.baselines.items() if value is not None]
@@ -213,7 +213,7 @@ def _cell_table() -> None:
         interlock = plan.baselines["interlock"][0]
         held = replay(cell, plan.motion, Faults.none(arms=cell.size), plan.handshakes, pairs=sorted(plan.charts))
         print(
-            f"| {name} | {cell.size} | {len(plan.charts)} | {plan.duration:.4f} | {best} "
+            f"| {name} | {cell.size} | {len(plan.charts)} | {plan.duration:.4f} | {plan.provenance.method} | {best} "
             f"| {'none' if interlock is None else f'{interlock:.4f}'} | {plan.chart_lower_bound:.4f} "
             f"| {100 * plan.optimality_gap:.2f} | {wall:.2f} | {cpu:.2f} | {len(plan.handshakes)} "
             f"| {held.cycle_time[0]:.4f} |",

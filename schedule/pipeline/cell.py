@@ -83,7 +83,7 @@ def solve_cell(cell: Cell, dt: float = 1e-3, nlp: str = "auto") -> CellPlan:
     if nlp not in ("auto", "always", "never"):
         raise ValueError(f"nlp must be 'auto', 'always' or 'never', got {nlp!r}")
     charts = _charts(cell)
-    laws = tuple(arm_law(_alone(cell, k), 0) for k in range(cell.size))
+    laws = own_laws(cell)
     arm_bounds = [arm_bound(_alone(cell, k), 0, law) for k, law in enumerate(laws)]
     bounds = {
         (i, j): chart_lower_bound(cell.pair(i, j), chart, (arm_bounds[i], arm_bounds[j]))
@@ -137,6 +137,11 @@ def _charts(cell: Cell) -> dict[tuple[int, int], CoordinationChart]:
         if not chart.is_free():
             charts[(i, j)] = chart
     return charts
+
+
+def own_laws(cell: Cell) -> tuple[TimeLaw, ...]:
+    """Each arm's own time-optimal law, alone on its path from t = 0 (``T_k*`` its duration)."""
+    return tuple(arm_law(_alone(cell, k), 0) for k in range(cell.size))
 
 
 def _alone(cell: Cell, arm: int) -> Scenario:
