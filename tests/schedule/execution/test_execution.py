@@ -9,6 +9,7 @@ import zlib
 import numpy as np
 import pytest
 from coordchart.schedule.checking.verify import link_surface_distance
+from coordchart.schedule.execution.clocks import CLOCK_SHARE, REPLAY_STEP, Clocks
 from coordchart.schedule.execution.handshakes import PAIRS, handshakes, handshakes_json
 from coordchart.schedule.execution.margin import (
     LAG_CHECK_STEP,
@@ -20,7 +21,7 @@ from coordchart.schedule.execution.margin import (
 )
 from coordchart.schedule.execution.plan import HandshakePlan
 from coordchart.schedule.execution.practice import practice
-from coordchart.schedule.execution.replay import CLOCK_SHARE, REPLAY_STEP, Clocks, Faults, replay
+from coordchart.schedule.execution.replay import Faults, replay
 from coordchart.schedule.io.files import commit_all, json_writer
 from coordchart.schedule.model.motion import joint_motion
 from support.cells import FEASIBLE, solved
