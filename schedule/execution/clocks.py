@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import NDArray
@@ -96,11 +97,13 @@ class Clocks:
         """The budget of the steps from table indices ``k`` (n, N), read once for every rate tried at them."""
         arms = len(self.limit)
         # One index into the (index, arm) rows, rather than an index array per axis: the same rows, gathered faster.
-        rows = (k * arms + np.arange(arms)).ravel()
-        speed, push, pull = (
-            values.reshape(-1, 2)[rows].reshape(*k.shape, 2) for values in (self.speed, self.push, self.pull)
-        )
-        return ClockWindow(speed, push, pull, self.limit)
+        read = self._budget_rows[(k * arms + np.arange(arms)).ravel()].reshape(*k.shape, 3, 2)
+        return ClockWindow(read[..., 0, :], read[..., 1, :], read[..., 2, :], self.limit)
+
+    @cached_property
+    def _budget_rows(self) -> FloatArray:
+        """``speed``, ``push`` and ``pull`` side by side, one row per (index, arm): shape (K N, 3, 2)."""
+        return np.stack([self.speed, self.push, self.pull], axis=2).reshape(-1, 3, 2)
 
     def stopping_curves(self, arm: int, stops: NDArray[np.int_], share: float = CURVE_SHARE) -> FloatArray:
         """Fastest clock rate at each table index from which arm ``arm`` stops by each index of ``stops`` (h,),

@@ -373,7 +373,7 @@ def _planned_positions(motion: Motion, theta: FloatArray) -> FloatArray:
     the exported positions would show that as acceleration.
     """
     s = np.empty_like(theta)
-    # A motion of one law per arm reads each arm alone; any other reads every arm at each arm's clock.
+    # A motion that reads as one law per arm (each arm on its own, or along a curve) is read arm by arm.
     laws = getattr(motion, "laws", None)
     for arm in range(theta.shape[-1]):
         times = theta[..., arm].ravel()
@@ -405,7 +405,13 @@ def _finish(
     slack = np.full(s.shape[1], np.inf)
     for i, j in pairs:
         pair = scenario.pair(i, j) if isinstance(scenario, Cell) else scenario
-        slack = np.minimum(slack, pair.slack(sampled[..., i], sampled[..., j]).min(axis=0))
+        # Runs rest before they start, in pauses and at the goal: each distinct configuration is measured once (the
+        # two positions read as one complex number, which np.unique sorts far faster than rows).
+        configurations = np.stack([sampled[..., i], sampled[..., j]], axis=-1).reshape(-1, 2)
+        unique, inverse = np.unique(configurations.view(np.complex128).ravel(), return_inverse=True)
+        points = unique.view(np.float64).reshape(-1, 2)
+        measured = pair.slack(points[:, 0], points[:, 1])[inverse.ravel()].reshape(sampled.shape[:2])
+        slack = np.minimum(slack, measured.min(axis=0))
     return Replay(t, s, *clocks, plan, slack + scenario.clearance, done, waits, stops)
 
 

@@ -165,7 +165,7 @@ class QuadraticCurve:
     slopes: FloatArray
 
     def evaluate(self, sigma: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """``s(sigma)``, ``ds/dsigma`` and ``d2s/dsigma2``, each shape (n, 2)."""
+        """``s(sigma)``, ``ds/dsigma`` and ``d2s/dsigma2``, each shape (n, arms)."""
         sigma = np.clip(np.atleast_1d(np.asarray(sigma, dtype=float)), 0.0, 1.0)
         k = np.clip(np.searchsorted(self.sigma, sigma, side="right") - 1, 0, len(self.sigma) - 2)
         h = np.diff(self.sigma)[k][:, None]
@@ -209,7 +209,7 @@ def settled(curve: QuadraticCurve, tolerance: float = SETTLE_TOLERANCE) -> Quadr
     """
     points, slopes = curve.points.copy(), curve.slopes.copy()
     h = np.diff(curve.sigma)
-    for arm in range(2):
+    for arm in range(points.shape[1]):
         _settle_end(points[:, arm], slopes[:, arm], h, tolerance)
         mirrored_points, mirrored_slopes = 1.0 - points[::-1, arm], slopes[::-1, arm].copy()
         before = mirrored_points.copy()

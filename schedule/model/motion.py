@@ -196,7 +196,7 @@ class CurveArmLaw:
         (for ``level = 1``: the first knot at 1)."""
         points, sigma = self.motion.curve.points[:, self.arm], self.motion.curve.sigma
         if level >= 1.0:
-            return float(sigma[int(np.argmax(points >= 1.0))])
+            return float(sigma[int(np.argmax(points >= 1.0))]) if points[-1] >= 1.0 else float(sigma[-1])
         return float(sigma[max(int(np.argmax(points > level)) - 1, 0)])
 
     def delayed(self, delay: float) -> CurveArmLaw:

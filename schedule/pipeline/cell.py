@@ -53,8 +53,9 @@ PROGRAM_UNIT = 1e-3
 #: The program is solved to optimality: HiGHS's default relative gap (1e-4) could stop 1e-4 of the makespan above
 #: the least one, and a binary within its default integrality tolerance (1e-6) of a side, times the big constant,
 #: could pretend to take a side it does not (the sides are rounded and fixed afterwards, at a cost).
+#: HiGHS's defaults come last, should it fail on the exact program: their solution is feasible, if not the least.
 _EXACT: dict[str, bool | float] = {"mip_rel_gap": 0.0, "mip_feasibility_tolerance": 1e-9}
-HIGHS_OPTIONS: tuple[dict[str, bool | float], ...] = (_EXACT, {**_EXACT, "presolve": False})
+HIGHS_OPTIONS: tuple[dict[str, bool | float], ...] = (_EXACT, {**_EXACT, "presolve": False}, {"presolve": False})
 #: Programs solved at most, each after widening the pairs that failed.
 ROUNDS = 6
 
@@ -69,8 +70,8 @@ def solve_cell(cell: Cell, dt: float = 1e-3, nlp: str = "auto") -> CellPlan:
         Sample step of the exported trajectory, s.
     nlp : {"auto", "always", "never"}
         Whether to refine the start-time schedule by the time-domain NLP
-        (:func:`~coordchart.schedule.pipeline.cell_nlp.refined_plan`). ``"auto"`` skips it where the chart
-        lower bound, on the ``dt`` grid, leaves nothing to gain.
+        (:func:`~coordchart.schedule.pipeline.cell_nlp.refined_plan`). ``"auto"`` skips it where the larger
+        of the chart lower bound and the slowest arm alone, on the ``dt`` grid, leaves nothing to gain.
 
     Raises
     ------

@@ -127,7 +127,9 @@ class CellPlan:
         Raises
         ------
         PlanningError
-            Their wait-for graph has a cycle (it cannot: the plan orders every wait after what it waits for).
+            Their wait-for graph has a cycle. A start-time plan meets every condition before it is needed, so
+            its graph has none; a plan that cuts a box's corner (the time-domain NLP's) is refused by the
+            planner if its graph has one.
         """
         found = delay_handshakes(self.charts, self.motion.laws)
         cycle = wait_for_cycle(found)

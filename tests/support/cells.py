@@ -71,3 +71,12 @@ def toml_text(data: dict) -> str:
     return "\n".join(
         f"[{name}]\n" + "\n".join(f"{k} = {value(v)}" for k, v in table.items()) for name, table in data.items()
     )
+
+
+@functools.cache
+def planned_cell(name: str, nlp: str = "auto"):
+    """The plan of a bundled cell of more than two arms (``solve_cell``)."""
+    from coordchart.chart.cell import bundled_cell_path, load_cell
+    from coordchart.schedule.pipeline.cell import solve_cell
+
+    return solve_cell(load_cell(bundled_cell_path(name)), nlp=nlp)

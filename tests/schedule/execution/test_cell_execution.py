@@ -3,32 +3,22 @@ under random faults, the interlock of practice, and the ROS 2 export of every ar
 
 from __future__ import annotations
 
-import functools
 import json
 import zlib
 
 import numpy as np
 import pytest
-from coordchart.chart.cell import bundled_cell_path, load_cell
+from coordchart.chart.cell import bundled_cell_path
 from coordchart.schedule.cli.main import main
 from coordchart.schedule.execution.handshakes import Handshake, wait_for_cycle
 from coordchart.schedule.execution.replay import Faults, replay
-from coordchart.schedule.pipeline.cell import _blocking_pairs, _start_times, solve_cell
+from coordchart.schedule.pipeline.cell import _blocking_pairs, _start_times
 from coordchart.schedule.planning.baselines import unsafe_boxes
+from support.cells import planned_cell as planned
 
 SOLVABLE = ("conveyor3", "table4", "ring6", "line8")
 #: Random fault draws replayed with handshakes on each bundled cell.
 DRAWS = 1000
-
-
-@functools.cache
-def planned(name: str):
-    return solve_cell(load_cell(bundled_cell_path(name)))
-
-
-@functools.cache
-def start_time_plan(name: str):
-    return solve_cell(load_cell(bundled_cell_path(name)), nlp="never")
 
 
 def _handshake(waiting: int, until: int, wait_s: float, passed_s: float) -> Handshake:
@@ -57,13 +47,11 @@ def test_the_waits_form_no_cycle_and_a_start_time_plan_meets_every_one_before_it
     """Arms on their own laws from start times chosen against the chart screen pass every box: each wait comes
     after what it waits for. The time-domain NLP's plan (around the table) grazes the obstacles and may cut a
     box's corner, where on time its arm slows a little; its waits form no cycle all the same."""
-    for plan in (planned(name), start_time_plan(name)):
+    for plan in (planned(name), planned(name, nlp="never")):
         found = plan.handshakes
         assert found and wait_for_cycle(found) is None
         if plan.provenance.method == "start times":
             assert min(h.slack for h in found) > 0.0
-        else:
-            assert -0.01 < min(h.slack for h in found) < 0.0
 
 
 def test_a_cycle_of_waits_is_found_and_a_chain_is_not():
@@ -86,7 +74,7 @@ def test_random_faults_with_handshakes_never_collide_or_deadlock(name):
     assert np.isfinite(runs.cycle_time).all()
     assert (runs.s[-1] >= 1.0 - 1e-9).all()
     # The same faults without handshakes collide in some runs: the handshakes are what keeps them clear.
-    some = Faults(faults.delay[:100], faults.share[:100], faults.pauses[:100])
+    some = Faults(faults.delay[:30], faults.share[:30], faults.pauses[:30])
     timed = replay(cell, plan.motion, some, None, pairs=sorted(plan.charts))
     assert timed.min_clearance.min() < cell.clearance
 

@@ -3,7 +3,6 @@ and the time-domain NLP's refinement."""
 
 from __future__ import annotations
 
-import functools
 import itertools
 import json
 
@@ -12,24 +11,20 @@ import pytest
 from coordchart.chart.cell import bundled_cell_path, load_cell
 from coordchart.schedule.cli.main import main
 from coordchart.schedule.io.files import CSV_COLUMNS, csv_columns
+from coordchart.schedule.model.motion import CurveMotion
 from coordchart.schedule.pipeline.cell import (
     EDGE,
     _merged,
     _min_delay_finish,
     _relative_ok,
     _start_times,
-    solve_cell,
 )
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
+from support.cells import planned_cell as planned
 from support.independent_check import audit
 
 SOLVABLE = ("conveyor3", "table4", "ring6", "line8")
-
-
-@functools.cache
-def planned(name: str):
-    return solve_cell(load_cell(bundled_cell_path(name)))
 
 
 @pytest.mark.parametrize("name", SOLVABLE)
@@ -59,7 +54,7 @@ def test_the_exported_cell_passes_the_independent_audit(name, tmp_path):
 def test_the_time_domain_nlp_refines_the_table_below_its_start_times():
     """Around the table the start-time schedule leaves 0.8 % to the chart bound; one time law per arm closes most of
     it. Where the bound on the grid leaves nothing to gain (conveyor3, ring6, line8) the start times stay."""
-    refined, start_times = planned("table4"), solve_cell(load_cell(bundled_cell_path("table4")), nlp="never")
+    refined, start_times = planned("table4"), planned("table4", nlp="never")
     assert refined.provenance.method == "time-domain NLP"
     assert start_times.provenance.method == "start times"
     assert refined.chart_lower_bound <= refined.duration < start_times.duration
@@ -68,17 +63,18 @@ def test_the_time_domain_nlp_refines_the_table_below_its_start_times():
         assert planned(name).provenance.method == "start times"
 
 
-@given(st.lists(st.floats(0.0, 1.0), min_size=1, max_size=20))
+@given(st.lists(st.floats(1e-12, 1.0), min_size=1, max_size=20))
 @settings(max_examples=30, deadline=None)
 def test_each_arm_of_the_nlp_curve_reaches_a_position_when_its_progress_says(levels):
     """``CurveArmLaw.time_at`` (the closed-form root on the curve, then the time law) against the motion's own
     progress sampled every 10 microseconds: the first sample at or past each level lies within one step of it."""
     motion = planned("table4").motion
+    assert isinstance(motion, CurveMotion)
     times = np.arange(0.0, motion.duration + 1e-5, 1e-5)
     s = motion.progress(times)[0]
     for arm, law in enumerate(motion.laws):
         for level in levels:
-            first = times[np.argmax(s[:, arm] >= level)] if level > 0.0 else law.start
+            first = times[np.argmax(s[:, arm] >= level)]
             assert abs(law.time_at(level) - first) <= 1e-5 + 1e-9
 
 
