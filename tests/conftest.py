@@ -21,3 +21,8 @@ if os.environ.get("CI"):
 def seed_arm() -> Arm:
     """The seed paper's arm of Fig. 1: l1 = 37 cm, l2 = 23 cm, at the origin."""
     return Arm("robot", (0.0, 0.0), (37.0, 23.0))
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """The slow tests first (a stable sort): the workers then finish together, not one alone on a long test."""
+    items.sort(key=lambda item: item.get_closest_marker("slow") is None)
