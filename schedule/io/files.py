@@ -248,6 +248,9 @@ def trajectory_writer(trajectory: Trajectory) -> Writer:
 
 #: Resolution of the written figures, dots per inch.
 FIGURE_DPI = 110
+#: Pillow's PNG options: the least zlib effort. PNG is lossless at every level; level 1 encodes in about half the
+#: default's time (some 85 ms less for the two default figures of a solve), the files 10-25 % larger.
+PNG_ENCODING: dict[str, int] = {"compress_level": 1}
 
 
 def json_writer(document: Any) -> Writer:
@@ -297,10 +300,12 @@ def figure_writer(
         figure, axes = new_figure(shape, size, margins, share_x)
         draw(axes)
         if margins:
-            figure.savefig(handle, format="png", dpi=FIGURE_DPI)
+            figure.savefig(handle, format="png", dpi=FIGURE_DPI, pil_kwargs=PNG_ENCODING)
         else:
             # A tight bounding box keeps a legend placed beside its Axes inside the picture.
-            figure.savefig(handle, format="png", dpi=FIGURE_DPI, bbox_inches="tight", pad_inches=0.1)
+            figure.savefig(
+                handle, format="png", dpi=FIGURE_DPI, bbox_inches="tight", pad_inches=0.1, pil_kwargs=PNG_ENCODING
+            )
 
     return write
 
