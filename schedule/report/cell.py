@@ -159,6 +159,7 @@ class CellPlan:
             "scenario_path": None if self.cell.source is None else str(self.cell.source),
             "arms": self.cell.size,
             "robot_optimal_durations": [rounded_duration(d) for d in self.robot_durations],
+            "robot_lower_bounds": [rounded_duration(d) for d in self.robot_bounds],
             "start_times": [rounded_duration(d) for d in self.start_times],
             "verification": functools.reduce(Verification.joined, self.verification.values()).as_dict(),
             "pairs": [self._pair_summary(pair) for pair in self.verification],

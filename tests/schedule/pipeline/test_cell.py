@@ -34,6 +34,9 @@ def test_every_bundled_cell_gets_a_schedule_verified_for_every_pair(name):
     assert all(check.passed for check in plan.verification.values())
     assert plan.min_clearance >= plan.cell.clearance
     assert plan.chart_lower_bound <= plan.duration
+    # The proven bound holds every arm alone; each arm's own law is at or above its proven bound.
+    assert plan.chart_lower_bound >= max(plan.robot_bounds)
+    assert all(b <= t for b, t in zip(plan.robot_bounds, plan.robot_durations, strict=True))
     for value, _ in plan.baselines.values():
         assert value is None or plan.duration <= value
 
@@ -47,6 +50,7 @@ def test_the_exported_cell_passes_the_independent_audit(name, tmp_path):
     cell = load_cell(path)
     assert summary["arms"] == cell.size
     assert len(summary["robot_optimal_durations"]) == len(summary["start_times"]) == cell.size
+    assert len(summary["robot_lower_bounds"]) == cell.size
     assert [pair["robots"] for pair in summary["pairs"]] == [[i + 1, j + 1] for i, j in cell.pairs()]
     assert (tmp_path / "trajectory.csv").read_text().splitlines()[0] == csv_columns(cell.size)
 
