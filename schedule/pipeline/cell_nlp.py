@@ -53,7 +53,10 @@ def refined_plan(plan: CellPlan, always: bool = False) -> CellPlan:
         solution = nlp.solve(plan.motion, (offset,))[0]
         if solution.curve is None:
             continue
-        motion = time_curve(cell, settled(solution.curve))
+        try:
+            motion = time_curve(cell, settled(solution.curve))
+        except PlanningError:  # no time law along the NLP's curve: the start times stand
+            continue
         trajectory, sampled = sample(cell, motion, plan.dt)
         if trajectory.duration >= plan.duration:
             continue

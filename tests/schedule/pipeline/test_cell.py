@@ -67,6 +67,20 @@ def test_the_time_domain_nlp_refines_the_table_below_its_start_times():
         assert planned(name).provenance.method == "start times"
 
 
+@pytest.mark.slow
+def test_an_nlp_curve_without_a_time_law_leaves_the_start_times(monkeypatch):
+    """Where the NLP's curve cannot be timed (a law that stalls), the verified start-time schedule stands."""
+    from coordchart.errors import PlanningError
+    from coordchart.schedule.pipeline import cell_nlp
+
+    def stalls(*_args, **_kwargs):
+        raise PlanningError("the time law stalls")
+
+    monkeypatch.setattr(cell_nlp, "time_curve", stalls)
+    start_times = planned("table4", nlp="never")
+    assert cell_nlp.refined_plan(start_times) is start_times
+
+
 @given(st.lists(st.floats(1e-12, 1.0), min_size=1, max_size=20))
 @settings(max_examples=30, deadline=None)
 def test_each_arm_of_the_nlp_curve_reaches_a_position_when_its_progress_says(levels):
