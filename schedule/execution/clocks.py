@@ -131,18 +131,18 @@ class Clocks:
         rate = np.zeros(len(stops))
         running = np.ones(len(stops), dtype=bool)
         for k in range(int(stops.max(initial=0)) - 1, -1, -1):
-            moving = running & (k < stops)
-            if not moving.any():
+            moving = np.flatnonzero(running & (k < stops))
+            if not moving.size:
                 continue
             now = rate[moving]
-            guess = (now * now + 2.0 * np.maximum(brake(k, now), 0.0) * dt) ** 0.5
+            braking = brake(k, now)
+            guess = (now * now + 2.0 * np.maximum(braking, 0.0) * dt) ** 0.5
             # D moves with c^2 either way (the sign of a_j sgn v_j): the lesser at the step's two rates.
-            now = (now * now + 2.0 * np.maximum(np.minimum(brake(k, now), brake(k, guess)), 0.0) * dt) ** 0.5
+            now = (now * now + 2.0 * np.maximum(np.minimum(braking, brake(k, guess)), 0.0) * dt) ** 0.5
             rate[moving] = now
-            over = np.flatnonzero(moving)[now > 1.0]
-            running[over] = False
-            kept = np.flatnonzero(moving)[now <= 1.0]
-            curves[kept, k] = now[now <= 1.0]
+            over = now > 1.0
+            running[moving[over]] = False
+            curves[moving[~over], k] = now[~over]
         return curves
 
 

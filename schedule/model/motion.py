@@ -15,6 +15,7 @@ derivatives. :class:`Motion` is the protocol every kind follows:
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Protocol
 
 import numpy as np
@@ -155,8 +156,9 @@ class CurveArmLaw:
 
     @property
     def start(self) -> float:
-        """Last time the arm is still at s = 0, s."""
-        return self.motion.law.time_at(self._sigma_leaving(0.0))
+        """Last time the arm is still at s = 0 (the curve's last knot before its column rises), s."""
+        points, sigma = self.motion.curve.points[:, self.arm], self.motion.curve.sigma
+        return self.motion.law.time_at(float(sigma[max(int(np.argmax(points > 0.0)) - 1, 0)]))
 
     @property
     def end(self) -> float:
@@ -174,30 +176,18 @@ class CurveArmLaw:
         return s[:, self.arm], rate[:, self.arm], accel[:, self.arm]
 
     def time_at(self, x: float) -> float:
-        """First time ``s`` reaches ``x`` (clipped to [0, 1]), s."""
+        """First time ``s`` reaches ``x`` (clipped to [0, 1]), s: where on the curve, then when."""
         if x <= 0.0:
             return self.start
-        if x >= 1.0:
-            return self.motion.law.time_at(self._sigma_leaving(1.0))
+        return self.motion.law.time_at(self._column.time_at(min(x, 1.0)))
+
+    @cached_property
+    def _column(self) -> TimeLaw:
+        """The arm's column of the curve as a law of ``sigma``: a C1 quadratic curve is exactly one (its slopes
+        the rates), so :meth:`TimeLaw.time_at` finds where the column reaches a level."""
         curve = self.motion.curve
         assert isinstance(curve, QuadraticCurve), "arrival times are read on the NLP's curves"
-        s, ds = curve.points[:, self.arm], curve.slopes[:, self.arm]
-        k = int(np.searchsorted(s, x, side="left")) - 1
-        h = curve.sigma[k + 1] - curve.sigma[k]
-        # tau solves s_k + ds_k tau + a tau^2 = x (a = half the constant curvature); this root is the first one
-        # and has no cancellation as a -> 0.
-        a, rise = 0.5 * (ds[k + 1] - ds[k]) / h, x - s[k]
-        denominator = ds[k] + np.sqrt(max(ds[k] ** 2 + 4.0 * a * rise, 0.0))
-        tau = 2.0 * rise / denominator if denominator > 0.0 else h
-        return self.motion.law.time_at(float(curve.sigma[k] + np.clip(tau, 0.0, h)))
-
-    def _sigma_leaving(self, level: float) -> float:
-        """The last knot ``sigma`` at which the arm's column is still at most ``level`` before rising above it
-        (for ``level = 1``: the first knot at 1)."""
-        points, sigma = self.motion.curve.points[:, self.arm], self.motion.curve.sigma
-        if level >= 1.0:
-            return float(sigma[int(np.argmax(points >= 1.0))]) if points[-1] >= 1.0 else float(sigma[-1])
-        return float(sigma[max(int(np.argmax(points > level)) - 1, 0)])
+        return TimeLaw(curve.sigma, curve.points[:, self.arm], curve.slopes[:, self.arm])
 
     def delayed(self, delay: float) -> CurveArmLaw:
         """The same arm ``delay`` s later (its whole motion delayed)."""
