@@ -15,15 +15,16 @@ import sys
 import time
 import warnings
 from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from contextlib import contextmanager, nullcontext
 from pathlib import Path
 from typing import Any, NoReturn
 
 from ...chart.scenario import Scenario, default_scenario_path, load_scenario
 from ...errors import CoordChartError, NoCoordinationError, OutputError, ScenarioError
-from ..io.files import check_targets
+from ..io.files import Writer, check_targets
 from ..model.sampling import DT_RANGE
 from ..pipeline import EFFORTS
+from .drawing import FigureWorker
 
 EXIT_INVALID = 2
 EXIT_NO_COORDINATION = 3
@@ -487,6 +488,13 @@ def _chart(scenario: Scenario, args: argparse.Namespace) -> int:
 
 
 def _solve(scenario: Scenario, args: argparse.Namespace) -> int:
+    # Started first, the worker imports matplotlib while the solve runs (on a second core).
+    worker = None if args.no_figures else FigureWorker.start()
+    with worker or nullcontext():
+        return _solve_and_write(scenario, args, worker)
+
+
+def _solve_and_write(scenario: Scenario, args: argparse.Namespace, worker: FigureWorker | None) -> int:
     from ..io.files import commit_all
     from ..pipeline.solve import solve
 
@@ -499,12 +507,15 @@ def _solve(scenario: Scenario, args: argparse.Namespace) -> int:
             progress=progress,
             effort=args.effort,
         )
+    # The figures first, so that they are drawn while the other outputs are made.
+    figures: list[tuple[Path, Writer]] = []
+    if not args.no_figures:
+        figures = worker.figures(result, args.out, args.smooth) if worker else result.figures(args.out, args.smooth)
     with_handshakes = args.handshakes or args.handshake_plan
     files = result.outputs(
         args.out, handshakes=with_handshakes, ros=args.ros, smooth=args.smooth, ros_start=args.ros_start
     )
-    if not args.no_figures:
-        files.extend(result.figures(args.out, smooth=args.smooth))
+    files.extend(figures)
     if args.animate:
         from ..report.animation import animation_writer, frame_count
 

@@ -1,0 +1,198 @@
+"""A second process that draws a result's figures, started before the solve so that its imports overlap it.
+
+Importing matplotlib and drawing the first figure cost about as much CPU as a
+solve, and neither needs the solve: a :class:`FigureWorker` is a fresh
+interpreter (``python -m coordchart.schedule.cli.drawing``) that imports
+matplotlib and the report and draws a small figure while the solve runs on
+the other core. Sent the result, it draws every figure while this process
+writes the CSV and JSON, and sends back the PNG bytes.
+
+The worker's figures are :meth:`Result.figures <coordchart.schedule.report.result.Result.figures>`'s,
+drawn by the same code: the same bytes. Where no worker starts, or one ends
+without an answer, the figures are drawn here instead; an error drawing a
+figure is raised here as it was raised there.
+"""
+
+from __future__ import annotations
+
+import io
+import os
+import pickle
+import subprocess
+import sys
+import threading
+from dataclasses import dataclass
+from pathlib import Path
+from typing import IO, TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from ..io.files import Writer
+    from ..report.result import Result
+
+#: How long a written figure waits for the worker's answer before it is drawn here instead, s.
+WORKER_PATIENCE = 120.0
+#: The worker does no linear algebra worth a thread pool, and draws headless whatever the caller's backend.
+WORKER_ENVIRONMENT = {"MPLBACKEND": "Agg", "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
+
+#: What the worker answers: each figure's file name and its PNG bytes, or the exception drawing it raised.
+Pictures = dict[str, bytes | BaseException]
+
+
+@dataclass
+class FigureWorker:
+    """A drawing process; ``with FigureWorker.start() as worker`` ends it however the block ends.
+
+    Attributes
+    ----------
+    process : subprocess.Popen
+        The worker: it reads one pickled request on stdin and writes its pickled :data:`Pictures` on stdout.
+    """
+
+    process: subprocess.Popen[bytes]
+    _answer: Pictures | None = None
+    _exchange: threading.Thread | None = None
+
+    @classmethod
+    def start(cls, python: str = sys.executable) -> FigureWorker | None:
+        """A worker warming up in a new ``python``, or ``None`` if none can be started here."""
+        command = [python, "-m", __name__]
+        environment = {**os.environ, **WORKER_ENVIRONMENT}
+        try:
+            process = subprocess.Popen(
+                command, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, env=environment
+            )
+        except OSError:
+            return None
+        return cls(process)
+
+    def __enter__(self) -> FigureWorker:
+        return self
+
+    def __exit__(self, *exc_info: object) -> None:
+        self.close()
+
+    def figures(self, result: Result, folder: str | Path, smooth: bool = False) -> list[tuple[Path, Writer]]:
+        """:meth:`Result.figures`, drawn by the worker from now on: each writer waits for its PNG.
+
+        Call it before writing the other outputs, so that the figures are drawn meanwhile.
+        """
+        drawn_here = result.figures(folder, smooth)
+        request = pickle.dumps((result, smooth), protocol=pickle.HIGHEST_PROTOCOL)
+        self._exchange = threading.Thread(target=self._ask, args=(request,), daemon=True)
+        self._exchange.start()
+        return [(path, self._writer(path.name, fallback)) for path, fallback in drawn_here]
+
+    def close(self) -> None:
+        """End the worker if it is still running (a solve that failed never sends it a result)."""
+        if self.process.poll() is None:
+            self.process.kill()
+        if self._exchange is not None:
+            self._exchange.join()  # it returns once the worker is gone; then its pipes can be closed
+        self.process.wait()
+        for stream in (self.process.stdin, self.process.stdout):
+            if stream is not None:
+                stream.close()
+
+    def _ask(self, request: bytes) -> None:
+        """Send the request and keep the answer (``None`` if the worker ends without one)."""
+        try:
+            answer, _ = self.process.communicate(request)
+            if self.process.returncode == 0:
+                self._answer = pickle.loads(answer)
+        except (OSError, EOFError, pickle.UnpicklingError):
+            pass  # no answer: the figures are drawn here
+
+    def _pictures(self) -> Pictures | None:
+        """The worker's answer, waited for; ``None`` if it has none (or is past :data:`WORKER_PATIENCE`)."""
+        if self._exchange is None:
+            return None
+        self._exchange.join(WORKER_PATIENCE)
+        if self._exchange.is_alive():
+            self.close()
+        return self._answer
+
+    def _writer(self, name: str, fallback: Writer) -> Writer:
+        """A writer of the worker's picture ``name``, or of ``fallback`` where the worker has none."""
+
+        def write(handle: IO[bytes]) -> None:
+            pictures = self._pictures()
+            if pictures is None or name not in pictures:
+                fallback(handle)
+                return
+            picture = pictures[name]
+            if isinstance(picture, BaseException):
+                raise picture
+            handle.write(picture)
+
+        return write
+
+
+def draw_all(result: Result, smooth: bool) -> Pictures:
+    """Every figure of ``result`` as PNG bytes by file name, or the exception drawing it raised.
+
+    With a second core, every other figure is drawn in a forked copy of this process meanwhile.
+    """
+    figures = result.figures(".", smooth)
+    if len(figures) < 2 or not hasattr(os, "fork") or (os.cpu_count() or 1) < 2:
+        return _drawn(figures)
+    forked, here = figures[0::2], figures[1::2]
+    reader, writer = os.pipe()
+    child = os.fork()
+    if child == 0:
+        try:
+            os.close(reader)
+            with os.fdopen(writer, "wb") as sink:
+                pickle.dump(_drawn(forked), sink, protocol=pickle.HIGHEST_PROTOCOL)
+        finally:
+            os._exit(0)  # a forked copy leaves without the clean-up that belongs to its parent
+    os.close(writer)
+    pictures = _drawn(here)
+    with os.fdopen(reader, "rb") as source:
+        try:
+            pictures.update(pickle.load(source))
+        except (EOFError, pickle.UnpicklingError):  # the copy ended without its pictures: draw them here
+            pictures.update(_drawn(forked))
+    os.waitpid(child, 0)
+    return pictures
+
+
+def _drawn(figures: list[tuple[Path, Writer]]) -> Pictures:
+    """Each figure's PNG bytes by file name, or the exception drawing it raised."""
+    pictures: Pictures = {}
+    for path, write in figures:
+        buffer = io.BytesIO()
+        try:
+            write(buffer)
+        except Exception as error:  # sent back and raised by the command, as drawing there would raise it
+            pictures[path.name] = error
+        else:
+            pictures[path.name] = buffer.getvalue()
+    return pictures
+
+
+def _warm_up() -> None:
+    """Import what unpickling a result and drawing need, and draw a small figure (fonts, tick and text caches)."""
+    from ..io.files import new_figure
+    from ..report import result  # noqa: F401  (the classes a result holds; an NLP's are imported as it arrives)
+
+    figure, ax = new_figure(size=(2.0, 2.0), margins={"left": 0.2, "right": 0.9, "bottom": 0.2, "top": 0.8})
+    ax.plot([0.0, 1.0], [0.0, 1.0], label="warm")
+    ax.set_title("warm")
+    ax.legend()
+    figure.savefig(io.BytesIO(), format="png", dpi=30)
+
+
+def _serve(source: IO[bytes], sink: IO[bytes]) -> None:
+    """Warm up, read one request from ``source`` and write its pictures to ``sink``."""
+    _warm_up()
+    result, smooth = pickle.load(source)
+    pickle.dump(draw_all(result, smooth), sink, protocol=pickle.HIGHEST_PROTOCOL)
+    sink.flush()
+
+
+if __name__ == "__main__":
+    _serve(sys.stdin.buffer, sys.stdout.buffer)
+    # The answer is out: the command waits for this process to end, not for matplotlib's clean-up.
+    os._exit(0)
+    # The answer is out: the command waits for this process to end, not for matplotlib's clean-up.
+    os._exit(0)

@@ -1,0 +1,116 @@
+"""The figure worker draws a result's figures byte for byte as the command itself would, and never loses one."""
+
+from __future__ import annotations
+
+import io
+import sys
+
+import pytest
+from coordchart.schedule.cli import drawing
+from coordchart.schedule.cli.drawing import FigureWorker, draw_all
+
+from ...support.cells import solved
+
+
+def _drawn_here(result, smooth=False) -> dict[str, bytes]:
+    pictures = {}
+    for path, write in result.figures(".", smooth):
+        buffer = io.BytesIO()
+        write(buffer)
+        pictures[path.name] = buffer.getvalue()
+    return pictures
+
+
+def _written(outputs) -> dict[str, bytes]:
+    pictures = {}
+    for path, write in outputs:
+        buffer = io.BytesIO()
+        write(buffer)
+        pictures[path.name] = buffer.getvalue()
+    return pictures
+
+
+@pytest.mark.slow
+def test_the_workers_figures_are_the_bytes_drawn_here():
+    result = solved("transit_b")
+    worker = FigureWorker.start()
+    assert worker is not None
+    with worker:
+        pictures = _written(worker.figures(result, "out"))
+    assert worker.process.returncode == 0  # it answered and ended by itself (the writers took its answer)
+    assert pictures == _drawn_here(result)
+    assert sorted(pictures) == ["chart.png", "joints.png"]
+
+
+def test_without_a_worker_the_figures_are_drawn_here(tmp_path):
+    assert FigureWorker.start(python=str(tmp_path / "no-such-python")) is None
+
+
+@pytest.mark.slow
+def test_a_worker_that_ends_without_an_answer_leaves_the_figures_to_this_process():
+    result = solved("transit_b")
+    worker = FigureWorker.start(python="/bin/true")  # exits at once, answering nothing
+    assert worker is not None
+    with worker:
+        pictures = _written(worker.figures(result, "out"))
+    assert pictures == _drawn_here(result)
+
+
+def test_a_figure_that_fails_in_a_forked_copy_comes_back_as_its_error(monkeypatch):
+    class Result:
+        """Three figures: the first and third drawn in the forked copy, the second here."""
+
+        def figures(self, folder, smooth):
+            def good(handle):
+                handle.write(b"png")
+
+            def bad(handle):
+                raise ValueError("no jerk-limited schedule to draw")
+
+            return [(drawing.Path(name), write) for name, write in (("a", bad), ("b", good), ("c", good))]
+
+    monkeypatch.setattr(drawing.os, "cpu_count", lambda: 2)
+    pictures = draw_all(Result(), smooth=False)
+    assert isinstance(pictures["a"], ValueError) and "jerk-limited" in str(pictures["a"])
+    assert pictures["b"] == pictures["c"] == b"png"
+
+
+def test_an_error_the_worker_sends_back_is_raised_by_the_writer():
+    worker = FigureWorker(process=None)  # type: ignore[arg-type]
+    worker._answer = {"joints.png": ValueError("no jerk-limited schedule to draw")}
+    worker._exchange = _finished_thread()
+
+    def fallback(handle):
+        raise AssertionError("the worker answered: nothing is drawn here")
+
+    with pytest.raises(ValueError, match="jerk-limited"):
+        worker._writer("joints.png", fallback)(io.BytesIO())
+
+
+def _finished_thread():
+    import threading
+
+    thread = threading.Thread(target=lambda: None)
+    thread.start()
+    thread.join()
+    return thread
+
+
+@pytest.mark.slow
+def test_the_command_draws_its_figures_through_the_worker(tmp_path, monkeypatch):
+    from coordchart.chart import bundled_scenario_path
+    from coordchart.schedule.cli.main import main
+
+    started = []
+    real_start = FigureWorker.start.__func__
+
+    def start(cls, python=sys.executable):
+        worker = real_start(cls, python)
+        started.append(worker)
+        return worker
+
+    monkeypatch.setattr(FigureWorker, "start", classmethod(start))
+    assert main(["solve", str(bundled_scenario_path("transit_b")), "--out", str(tmp_path), "--quiet"]) == 0
+    assert len(started) == 1 and started[0].process.returncode == 0
+    written = {name: (tmp_path / name).read_bytes() for name in ("chart.png", "joints.png")}
+    assert written == _drawn_here(solved("transit_b"))
