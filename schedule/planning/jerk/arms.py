@@ -6,19 +6,16 @@ turns a sharp corner or its curvature jumps (as every jerk-limited schedule
 does). Each rest-to-rest segment is solved by :class:`~.segment.SegmentNlp`
 in ``u = s`` with every limit imposed in full at its knots and step
 midpoints, checked densely, slowed uniformly by the measured excess, and
-solved again on twice the steps until the duration moves by less than
-:data:`ARM_CONVERGENCE`. The laws also make the jerk-limited baselines
+solved again on twice the steps, from the coarser solution, until the
+duration moves by less than :data:`ARM_CONVERGENCE`. The laws also make the jerk-limited baselines
 (minimum delay and sequential with each arm on its own law).
 """
 
 from __future__ import annotations
 
 import itertools
-import multiprocessing
-from collections.abc import Callable
 from dataclasses import dataclass, replace
 from functools import partial
-from typing import Any
 
 import numpy as np
 
@@ -30,7 +27,8 @@ from ...checking.verify import MOTION_CHECK_RATE
 from ...model.motion import IndependentMotion
 from ...timing.arms import arm_law
 from .curve import HERMITE, HermiteLaw, joint_path_derivatives
-from .segment import MAX_INTERVALS, MIN_INTERVALS, Geometry, Limits, SegmentNlp, scenario_limits
+from .forked import run_beside
+from .segment import MAX_INTERVALS, MIN_INTERVALS, Geometry, Limits, SegmentNlp, ZSpline, scenario_limits
 
 #: Relative change of an arm's jerk-limited duration between two step counts that ends the refinement.
 ARM_CONVERGENCE = 1e-3
@@ -187,15 +185,18 @@ class _Piece:
     bounds: tuple[float, float]
     steps: int
     law: HermiteLaw
+    spline: ZSpline
     change: float
     refinable: bool = True
 
     @classmethod
     def first(cls, geometry: Geometry, bounds: tuple[float, float], limits: Limits, scenario: Scenario, arm: int):
-        """The piece on one step per :data:`ARM_STEP` of its acceleration-limited time, then doubled once."""
-        rough = arm_law(scenario, arm, bounds, convergence=1e-2).duration
-        steps = int(np.clip(np.ceil(rough / ARM_STEP), MIN_INTERVALS, MAX_INTERVALS))
-        coarse = cls(geometry, bounds, steps, _feasible(geometry, *bounds, limits, steps), np.inf)
+        """The piece on one step per :data:`ARM_STEP` of its acceleration-limited time, started from that law
+        slowed a little, then doubled once."""
+        rough = arm_law(scenario, arm, bounds, convergence=1e-2)
+        steps = int(np.clip(np.ceil(rough.duration / ARM_STEP), MIN_INTERVALS, MAX_INTERVALS))
+        guess = ZSpline.of_law(rough, SegmentNlp(geometry, *bounds, limits, steps, grading=ARM_GRADING).knots())
+        coarse = cls(geometry, bounds, steps, *_feasible(geometry, *bounds, limits, steps, guess), np.inf)
         return coarse.doubled(limits)
 
     def doubled(self, limits: Limits) -> _Piece:
@@ -203,15 +204,23 @@ class _Piece:
         one, no longer refinable."""
         steps = 2 * self.steps
         try:
-            finer = _feasible(self.geometry, *self.bounds, limits, steps)
+            finer, spline = _feasible(self.geometry, *self.bounds, limits, steps, self.spline)
         except PlanningError:
             return replace(self, refinable=False)
         change = abs(self.law.end - finer.end)
-        return _Piece(self.geometry, self.bounds, steps, min(self.law, finer, key=lambda law: law.end), change)
+        if finer.end <= self.law.end:
+            return _Piece(self.geometry, self.bounds, steps, finer, spline, change)
+        return _Piece(self.geometry, self.bounds, steps, self.law, spline, change)
 
 
-def _feasible(geometry: Geometry, start: float, stop: float, limits: Limits, steps: int) -> HermiteLaw:
-    """The segment's law on ``steps`` within every limit at dense samples.
+def _feasible(
+    geometry: Geometry, start: float, stop: float, limits: Limits, steps: int, guess: ZSpline | None = None
+) -> tuple[HermiteLaw, ZSpline]:
+    """The segment's law on ``steps`` within every limit at dense samples, and the NLP's spline it was made from.
+
+    ``guess``: where the first solve starts (a coarser solution, whose knots are
+    every other knot of twice its steps, or a rough law); each later solve starts
+    from the one before.
 
     The limits are imposed in full at the sites; a step whose law exceeds one
     between them has its limits tightened by that ratio and the segment is
@@ -220,8 +229,9 @@ def _feasible(geometry: Geometry, start: float, stop: float, limits: Limits, ste
     """
     shares = np.ones(steps)
     for round_ in range(TIGHTENING_ROUNDS):
-        nlp = SegmentNlp(geometry, start, stop, limits, steps, share=shares, grading=ARM_GRADING)
-        law = nlp.solve()[0]
+        nlp = SegmentNlp(geometry, start, stop, limits, steps, share=shares, grading=ARM_GRADING, guess=guess)
+        solved = nlp.solve_spline()[0]
+        law, guess = SegmentNlp.law(solved.knots, solved.z, solved.slope), solved
         if round_ == TIGHTENING_ROUNDS - 1:
             break
         excess = _step_excess(geometry, law, limits, nlp.knots())
@@ -229,7 +239,7 @@ def _feasible(geometry: Geometry, start: float, stop: float, limits: Limits, ste
             break
         over = excess > 1.0
         shares[over] /= excess[over]
-    return _within(geometry, law, limits)
+    return _within(geometry, law, limits), solved
 
 
 def _step_excess(geometry: Geometry, law: HermiteLaw, limits: Limits, knots: FloatArray) -> FloatArray:
@@ -289,76 +299,12 @@ class JerkProfiles:
 
 
 def jerk_profiles(scenario: Scenario) -> JerkProfiles:
-    """Both arms' own jerk-limited laws, robot 2's solved in a forked process meanwhile where one can be.
-
-    The two solves are independent and each takes seconds; on a machine with
-    a second core they then take the time of the slower one. Where no process
-    can be forked (no ``fork`` start method, or a daemonic process, as a pool's
-    worker is) both are solved here, one after the other.
-    """
-    second = _Forked.start(partial(arm_jerk_law, scenario, 1))
-    try:
-        first = arm_jerk_law(scenario, 0)
-    except BaseException:
-        if second is not None:
-            second.cancel()
-        raise
-    return JerkProfiles((first, second.result() if second is not None else arm_jerk_law(scenario, 1)))
-
-
-@dataclass
-class _Forked:
-    """A task running in a forked child, its result sent back through a pipe."""
-
-    child: Any
-    receiver: Any
-
-    @classmethod
-    def start(cls, task: Callable[[], ArmJerkLaw]) -> _Forked | None:
-        """``task`` started in a forked child, or ``None`` if no child can be forked here."""
-        if "fork" not in multiprocessing.get_all_start_methods() or multiprocessing.current_process().daemon:
-            return None
-        context = multiprocessing.get_context("fork")
-        receiver, sender = context.Pipe(duplex=False)
-        child = context.Process(target=_send_result, args=(task, sender), daemon=True)
-        child.start()
-        sender.close()
-        return cls(child, receiver)
-
-    def result(self) -> ArmJerkLaw:
-        """The task's result, raising what it raised.
-
-        Raises
-        ------
-        PlanningError
-            The child ended without a result.
-        """
-        try:
-            outcome = self.receiver.recv()
-        except EOFError:
-            raise PlanningError("the process solving robot 2's own jerk-limited law ended without a result") from None
-        finally:
-            self.receiver.close()
-            self.child.join()
-        if isinstance(outcome, BaseException):
-            raise outcome
-        return outcome
-
-    def cancel(self) -> None:
-        """End the child without its result (it may be blocked sending one)."""
-        self.child.terminate()
-        self.child.join()
-        self.receiver.close()
-
-
-def _send_result(task: Callable[[], ArmJerkLaw], sender) -> None:
-    """Run ``task`` in the child and send back its result or its exception."""
-    try:
-        outcome: ArmJerkLaw | BaseException = task()
-    except BaseException as error:  # every failure goes back to the parent, which raises it
-        outcome = error
-    sender.send(outcome)
-    sender.close()
+    """Both arms' own jerk-limited laws, robot 2's solved in a forked process meanwhile where one can be
+    (:func:`~.forked.run_beside`)."""
+    second, first = run_beside(
+        partial(arm_jerk_law, scenario, 1), "robot 2's own jerk-limited law", partial(arm_jerk_law, scenario, 0)
+    )
+    return JerkProfiles((first, second))
 
 
 @dataclass(frozen=True)

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import itertools
 from dataclasses import dataclass, field, replace
+from functools import partial
 
 import numpy as np
 
@@ -34,6 +35,7 @@ from ...model.provenance import Provenance
 from ..baselines import BASELINES
 from .arms import ArmJerkLaw, JerkProfiles, OwnJerkLawsMotion, jerk_profiles
 from .curve import RetimedMotion, SmoothCurve
+from .forked import run_beside
 from .segment import Limits, SegmentNlp, jerk_limits, scenario_limits
 
 #: The jerk-limited baselines: these rules of :data:`~coordchart.schedule.planning.baselines.BASELINES` with each
@@ -162,11 +164,16 @@ def jerk_limited(
         No jerk-limited schedule passed verification.
     """
     limits = scenario_limits(scenario)
-    own = jerk_profiles(scenario)
-    baselines = _jerk_baselines(scenario, chart, own, limits, dt)
-    reasons: list[str] = []
-    plans = [plan for plan in (_smoothed(scenario, candidates, limits, dt, reasons),) if plan is not None]
-    plans += [plan for plan in baselines.values() if plan is not None]
+
+    def own_and_baselines() -> tuple[JerkProfiles, dict[str, JerkPlan | None]]:
+        own = jerk_profiles(scenario)
+        return own, _jerk_baselines(scenario, chart, own, limits, dt)
+
+    # The smoothed plan needs neither the arms' own laws nor the baselines: it is made beside them.
+    (smoothed, reasons), (own, baselines) = run_beside(
+        partial(_smoothed, scenario, candidates, limits, dt), "the smoothed plan", own_and_baselines
+    )
+    plans = [plan for plan in (smoothed, *baselines.values()) if plan is not None]
     if not plans:
         raise PlanningError("no jerk-limited schedule passed verification: " + "; ".join(reasons))
     fastest = min(plans, key=lambda plan: (plan.candidate.duration, plan.candidate.planned_duration))
@@ -181,13 +188,14 @@ def jerk_limited(
 
 
 def _smoothed(
-    scenario: Scenario, candidates: tuple[Candidate, ...], limits: Limits, dt: float, reasons: list[str]
-) -> JerkPlan | None:
-    """The first verified schedule re-timed along its smoothed curve, fastest first; why the others fail goes
-    to ``reasons``."""
+    scenario: Scenario, candidates: tuple[Candidate, ...], limits: Limits, dt: float
+) -> tuple[JerkPlan | None, list[str]]:
+    """The first verified schedule re-timed along its smoothed curve, fastest first (``None`` if none), and why
+    the others failed."""
     from ...checking.acceptance import kept_standoff
 
     kept = kept_standoff(scenario)
+    reasons: list[str] = []
     for unlimited in candidates:
         for width in SMOOTHING_WIDTHS:
             curve = SmoothCurve.of(unlimited.motion, width)
@@ -199,8 +207,8 @@ def _smoothed(
             if isinstance(plan, str):
                 reasons.append(f"{unlimited.name} smoothed over {1000 * width:g} ms: {plan}")
                 continue
-            return plan
-    return None
+            return plan, reasons
+    return None, reasons
 
 
 def _jerk_baselines(

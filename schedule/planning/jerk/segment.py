@@ -27,6 +27,7 @@ from ....chart.scenario import Scenario
 from ....chart.types import FloatArray
 from ....errors import PlanningError, raise_if_interrupted
 from ...model.motion import joint_limits
+from ...model.timelaw import TimeLaw
 from ..nlp.site_rows import Site, SiteRows
 from .curve import HermiteLaw, SmoothCurve, combined_derivatives
 
@@ -47,6 +48,16 @@ SUBNODES = 8
 GAUSS_NODES = 12
 #: Where in each step (share of it) the limits are imposed by default.
 SITE_SHARES = (0.0, 0.5, 1.0)
+#: How much slower than its acceleration-limited law an arm's segment's first solve starts.
+ROUGH_SLOWDOWN = 1.1
+#: IPOPT from a guess near the optimum (:attr:`SegmentNlp.guess`): start at it, with a small barrier, rather than
+#: pushed into the interior. From a coarser solution the doubled pieces of an arm's law take 8-19 iterations.
+WARM_OPTIONS: dict[str, Any] = {
+    "ipopt.warm_start_init_point": "yes",
+    "ipopt.mu_init": 1e-4,
+    "ipopt.warm_start_bound_push": 1e-6,
+    "ipopt.warm_start_mult_bound_push": 1e-6,
+}
 _NODES, _WEIGHTS = np.polynomial.legendre.leggauss(GAUSS_NODES)
 #: The rule's nodes and weights on [0, 1], built once (every step of every law uses them).
 _GAUSS = ((_NODES + 1.0) / 2.0, _WEIGHTS / 2.0)
@@ -131,6 +142,9 @@ class SegmentNlp:
         Where in each step (share of it) the limits are imposed.
     grading : float
         The steps at both ends over the mean step (1: equal steps); between, they grow smoothly.
+    guess : ZSpline, optional
+        Where IPOPT starts (taken at the knots), solved with :data:`WARM_OPTIONS`: an earlier solution on
+        the same segment, or a rough law of it. Without one it starts from :meth:`warm_start`'s ramp.
     """
 
     geometry: Geometry
@@ -141,6 +155,7 @@ class SegmentNlp:
     share: float | FloatArray = NLP_SHARE
     sites: tuple[float, ...] = SITE_SHARES
     grading: float = 1.0
+    guess: ZSpline | None = None
 
     @classmethod
     def along(cls, scenario: Scenario, curve: SmoothCurve, start: float, stop: float, limits: Limits) -> SegmentNlp:
@@ -162,16 +177,23 @@ class SegmentNlp:
         return knots
 
     def warm_start(self) -> FloatArray:
-        """The chosen law along the segment (``du/dt`` constant, slowed to ``z = 1/2``), eased from and to rest
-        over :data:`RAMP_SHARE` of it each: ``(z, z')`` at the knots."""
+        """``(z, z')`` at the knots: the :attr:`guess` where there is one, else the chosen law along the segment
+        (``du/dt`` constant, slowed to ``z = 1/2``), eased from and to rest over :data:`RAMP_SHARE` of it each."""
         knots = self.knots()
+        if self.guess is not None:
+            return np.concatenate(self.guess.at(knots))
         x = (knots - self.start) / (self.stop - self.start)
         ramp = np.minimum(np.minimum(x, 1.0 - x) / RAMP_SHARE, 1.0)
         z = 0.5 * ramp
         return np.concatenate([z, np.gradient(z, knots)])
 
     def solve(self) -> tuple[HermiteLaw, dict]:
-        """One IPOPT solve from :meth:`warm_start`: the law and the solver's figures.
+        """One IPOPT solve from :meth:`warm_start`: the law and the solver's figures (:meth:`solve_spline`)."""
+        spline, figures = self.solve_spline()
+        return self.law(spline.knots, spline.z, spline.slope), figures
+
+    def solve_spline(self) -> tuple[ZSpline, dict]:
+        """One IPOPT solve from :meth:`warm_start`: the spline ``z(u)`` and the solver's figures.
 
         Raises
         ------
@@ -191,9 +213,10 @@ class SegmentNlp:
         # Rows site by site (share-major over the steps), each site's velocities, accelerations, then jerks.
         per_row = np.repeat(np.tile(np.broadcast_to(self.share, (n,)), len(self.sites)), 3 * dof)
         bound = per_row ** np.tile(np.repeat([1.5, 3.0, 1.0], dof), len(self.sites) * n)
+        bound = bound[kept_rows(n, dof, self.sites).T.ravel()]
         parameters = np.concatenate([h, *(block.transpose(1, 2, 0).ravel() for block in scaled)])
         x0 = self.warm_start()
-        solver = _segment_solver(n, dof, self.sites)
+        solver = _segment_solver(n, dof, self.sites, self.guess is not None)
         started = time.perf_counter()
         result = solver(
             x0=np.clip(x0, lbx, ubx),
@@ -219,7 +242,7 @@ class SegmentNlp:
         z, slope = solution[: n + 1], solution[n + 1 :]
         if _lowest_inside(knots, z, slope) <= 0.0:
             raise PlanningError(f"IPOPT's law on the segment u in [{self.start:.4g}, {self.stop:.4g}] stops inside it")
-        return self.law(knots, z, slope), figures
+        return ZSpline(knots, z, slope), figures
 
     def _scaled_geometry(self, where: FloatArray) -> FloatArray:
         """The rows' coefficients at ``where`` (m,), shape (6, m, dof): ``|Q1|^1.5 / v^1.5``, ``Q1 / a``,
@@ -243,9 +266,39 @@ class SegmentNlp:
         return HermiteLaw(np.concatenate([[0.0], np.cumsum(steps)]), u, np.cbrt(zu) ** 2, 2.0 / 3.0 * yu * np.cbrt(zu))
 
 
+@dataclass(frozen=True)
+class ZSpline:
+    """A segment's solution: the C1 quadratic spline ``z = (du/dt)^(3/2)`` by its values and slopes at its knots.
+
+    Attributes
+    ----------
+    knots, z, slope : ndarray, shape (N + 1,)
+        Step ends in ``u``; ``z`` and ``dz/du`` there.
+    """
+
+    knots: FloatArray
+    z: FloatArray
+    slope: FloatArray
+
+    @classmethod
+    def of_law(cls, law: TimeLaw, knots: FloatArray) -> ZSpline:
+        """A start for a segment's solve: an acceleration-limited law of it (``x`` its ``u``), slowed by
+        :data:`ROUGH_SLOWDOWN`, at ``knots`` (between the law's knots ``(du/dt)^2`` is linear in ``u``)."""
+        rate = np.sqrt(np.maximum(np.interp(knots, law.x, law.v**2), 0.0)) / ROUGH_SLOWDOWN
+        z = rate**1.5
+        z[[0, -1]] = 0.0
+        return cls(knots, z, np.gradient(z, knots))
+
+    def at(self, u: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """``z`` and ``dz/du`` at ``u`` (shape (m,)) within the knots."""
+        curvature = np.diff(self.slope) / np.diff(self.knots)
+        return _spline(self.knots, self.z, self.slope, curvature, np.asarray(u, dtype=float))
+
+
 @functools.lru_cache(maxsize=16)
-def _segment_solver(n: int, dof: int, shares: tuple[float, ...]) -> ca.Function:
-    """The IPOPT solver of a segment on ``n`` steps of a ``dof``-joint path, built once per process.
+def _segment_solver(n: int, dof: int, shares: tuple[float, ...], warm: bool = False) -> ca.Function:
+    """The IPOPT solver of a segment on ``n`` steps of a ``dof``-joint path, built once per process
+    (``warm``: with :data:`WARM_OPTIONS`, for a start near the optimum).
 
     Its parameters are the steps ``h`` (N,) and the rows' coefficients at every
     site (each step's ``shares``; :meth:`SegmentNlp._scaled_geometry`),
@@ -269,7 +322,7 @@ def _segment_solver(n: int, dof: int, shares: tuple[float, ...]) -> ca.Function:
     objective = ca.sum1(h * ca.fmax(zm, 1e-12) ** (-2.0 / 3.0))  # fmax: iterates may dip below 0
     rows = SiteRows(_site(dof), _no_lookups(3 + width, count))
     continuity = z[1:] - z[:-1] - (y[:-1] + y[1:]) * h / 2
-    problem, functions = rows.problem(x, p, objective, continuity, sites, np.ones((3 * dof, count), dtype=bool))
+    problem, functions = rows.problem(x, p, objective, continuity, sites, kept_rows(n, dof, shares))
     options: dict[str, Any] = {
         "ipopt.print_level": 0,
         "print_time": False,
@@ -279,7 +332,25 @@ def _segment_solver(n: int, dof: int, shares: tuple[float, ...]) -> ca.Function:
         "ipopt.mu_strategy": "adaptive",
         **functions,
     }
+    if warm:
+        options.update(WARM_OPTIONS)
     return ca.nlpsol("jerk_segment", "ipopt", problem, options)
+
+
+def kept_rows(n: int, dof: int, shares: tuple[float, ...]) -> np.ndarray:
+    """The rows imposed at each site, shape (3 dof, len(shares) n): share-major over the steps, as the NLP's sites.
+
+    With sites at both ends of every step, a step's end is the next step's
+    start: ``z`` and ``z'`` are continuous there, so its velocity and
+    acceleration rows, which depend on them alone, are imposed once (the last
+    step's end is a rest, where they vanish). The jerk rows take each step's
+    own ``z''`` and stay on both sides.
+    """
+    keep = np.ones((3 * dof, len(shares) * n), dtype=bool)
+    if 0.0 in shares and 1.0 in shares:
+        end = shares.index(1.0)
+        keep[: 2 * dof, end * n : (end + 1) * n] = False
+    return keep
 
 
 def _site(dof: int) -> Site:

@@ -60,11 +60,11 @@ def test_every_searched_route_is_smoothed_where_a_jerk_limit_applies():
     jerk-limited one than any other candidate does (measured 1.423 s, against 1.602 s without the routes); the
     jerk-limited minimum delay, each arm on its own jerk-limited law, is faster still (1.165 s)."""
     result = solve(load_scenario(EXAMPLE))
-    limits, reasons = scenario_limits(result.scenario), []
+    limits = scenario_limits(result.scenario)
     others = tuple(c for c in result.candidates if c.method != "search")
     assert len(others) < len(result.candidates)
-    with_routes = _smoothed(result.scenario, result.candidates, limits, result.dt, reasons)
-    without = _smoothed(result.scenario, others, limits, result.dt, reasons)
+    with_routes, _ = _smoothed(result.scenario, result.candidates, limits, result.dt)
+    without, _ = _smoothed(result.scenario, others, limits, result.dt)
     assert with_routes is not None and without is not None
     assert with_routes.candidate.duration < without.candidate.duration
     assert with_routes.candidate.provenance.steps[0].method == "search"

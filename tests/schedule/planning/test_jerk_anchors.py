@@ -7,10 +7,11 @@ import functools
 import numpy as np
 import pytest
 from coordchart.schedule import solve
+from coordchart.schedule.planning.jerk import segment
 from coordchart.schedule.planning.jerk.arms import ArmJerkLaw, _feasible, arm_jerk_law
 from coordchart.schedule.planning.jerk.curve import joint_path_derivatives
 from coordchart.schedule.planning.jerk.plan import JERK_BASELINES
-from coordchart.schedule.planning.jerk.segment import Limits, scenario_limits
+from coordchart.schedule.planning.jerk.segment import Limits, SegmentNlp, scenario_limits
 from coordchart.schedule.timing.arms import arm_law
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -52,14 +53,15 @@ def test_a_jerk_limit_costs_an_arm_alone_time(arm):
 
 def test_an_arms_jerk_limited_optimum_is_converged_to_a_tenth_of_a_per_cent():
     """The whole path of transit_c's robot 1 is one segment (it has no path joints): solved again on 528 steps,
-    four to eight times its own, its duration moves by less than 0.1 %."""
+    four to eight times its own, from the ramp rather than a coarser solution, its duration moves by less than
+    0.1 %."""
     robot, limits = scenario("transit_c").robots[0], arm_limits("transit_c", 0)
 
     def geometry(s):
         return joint_path_derivatives(robot, s)[1:]
 
     assert robot.path.joints.size == 0
-    finer = _feasible(geometry, 0.0, 1.0, limits, 528)
+    finer, _ = _feasible(geometry, 0.0, 1.0, limits, 528)
     assert abs(own_law("transit_c", 0).duration - finer.end) <= 1e-3 * finer.end
 
 
@@ -94,3 +96,34 @@ def test_the_anchors_are_reported_and_bound_the_jerk_limited_schedule(smoothed):
     assert all(a > t for a, t in zip(anchors, smoothed.robot_durations, strict=True))
     assert block["duration"] >= max(anchors)
     assert set(block["baselines"]) == set(JERK_BASELINES)
+
+
+def _transit_c_segment(arm: int, steps: int, **options) -> SegmentNlp:
+    robot = scenario("transit_c").robots[arm]
+
+    def geometry(s):
+        return joint_path_derivatives(robot, s)[1:]
+
+    return SegmentNlp(geometry, 0.0, 1.0, arm_limits("transit_c", arm), steps, **options)
+
+
+def test_a_step_ends_velocity_and_acceleration_rows_are_the_next_steps_start_rows(monkeypatch):
+    """Imposed once or twice, the rows at the knots give the same law: those left out are copies."""
+    once = _transit_c_segment(1, 60).solve()[0]
+    kept = segment.kept_rows(60, 2, segment.SITE_SHARES)
+    every = np.ones_like(kept)
+    monkeypatch.setattr(segment, "kept_rows", lambda n, dof, shares: every)
+    segment._segment_solver.cache_clear()
+    try:
+        twice = _transit_c_segment(1, 60).solve()[0]
+    finally:
+        segment._segment_solver.cache_clear()
+    assert int(every.sum() - kept.sum()) == 60 * 4  # both joints' velocity and acceleration at 60 step ends
+    assert abs(once.end - twice.end) <= 1e-7 * twice.end
+
+
+def test_started_from_a_coarser_solution_a_segment_reaches_the_law_it_reaches_from_the_ramp():
+    coarse = _transit_c_segment(0, 60).solve_spline()[0]
+    from_ramp = _transit_c_segment(0, 120).solve()[0]
+    from_coarse = _transit_c_segment(0, 120, guess=coarse).solve()[0]
+    assert abs(from_coarse.end - from_ramp.end) <= 1e-6 * from_ramp.end
