@@ -37,6 +37,9 @@ ARM_CONVERGENCE = 1e-3
 #: times each on average.
 ARM_STEP = 0.012
 MOST_DOUBLINGS = 2
+#: The first step counts a piece may take (the least one at or above what it wants): pieces then share step counts,
+#: and each count's solver is built once per process.
+STEP_LADDER = np.array([40, 48, 64, 80, 96, 128, 160, 192, 256])
 #: A segment's steps at its rests over its mean step: the law is slowest, and most sensitive to its steps, there.
 ARM_GRADING = 0.1
 #: Least excess over a limit between sites (share) for which a segment is solved again; a smaller one is taken out
@@ -194,7 +197,8 @@ class _Piece:
         """The piece on one step per :data:`ARM_STEP` of its acceleration-limited time, started from that law
         slowed a little, then doubled once."""
         rough = arm_law(scenario, arm, bounds, convergence=1e-2)
-        steps = int(np.clip(np.ceil(rough.duration / ARM_STEP), MIN_INTERVALS, MAX_INTERVALS))
+        wanted = np.clip(np.ceil(rough.duration / ARM_STEP), MIN_INTERVALS, MAX_INTERVALS)
+        steps = int(STEP_LADDER[np.searchsorted(STEP_LADDER, wanted)])
         guess = ZSpline.of_law(rough, SegmentNlp(geometry, *bounds, limits, steps, grading=ARM_GRADING).knots())
         coarse = cls(geometry, bounds, steps, *_feasible(geometry, *bounds, limits, steps, guess), np.inf)
         return coarse.doubled(limits)
