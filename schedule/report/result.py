@@ -42,6 +42,8 @@ OTHER_COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:purple", "tab:brown
 CHART_FIGURE = ((9.5, 6.0), {"left": 0.07, "right": 0.63, "bottom": 0.09, "top": 0.94})
 #: Colours of joint 1 and joint 2 in the joints figure.
 JOINT_COLOURS = ("tab:blue", "tab:orange")
+#: Most intervals between the value ticks of a joints plot.
+JOINT_TICKS = 4
 #: Size and margins of the joints figure (3 x 2 plots).
 JOINTS_FIGURE = (
     (11.0, 8.5),
@@ -391,7 +393,14 @@ class Result:
 
 
 def _draw_joint_row(ax: Axes, t: np.ndarray, values: np.ndarray, limits) -> None:
-    """Both joints of one arm against time, each with its (lo, hi) limit lines if it has limits."""
+    """Both joints of one arm against time, each with its (lo, hi) limit lines if it has limits.
+
+    At most :data:`JOINT_TICKS` intervals between value ticks: enough to read a plot this size, and every tick
+    is a few artists to build and draw.
+    """
+    from matplotlib.ticker import MaxNLocator
+
+    ax.yaxis.set_major_locator(MaxNLocator(JOINT_TICKS, steps=[1, 2, 5, 10]))
     for j in range(2):
         line = ax.plot(t, values[:, j], color=JOINT_COLOURS[j])[0]
         if limits is not None:
