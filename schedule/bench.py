@@ -22,6 +22,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 
 from ..chart.scenario import bundled_scenario_path, bundled_scenarios
 from .best_known import BEST_KNOWN
@@ -31,6 +32,7 @@ from .execution.practice import practice
 from .execution.replay import Faults, replay
 from .pipeline import EFFORTS
 from .pipeline.solve import solve
+from .report.drawing import draw_all
 from .report.result import Result
 
 
@@ -302,8 +304,11 @@ def _command_table(runs: int) -> None:
     """The whole ``coordchart solve`` per cell as a new process, with its default figures and without."""
     print()
     print(f"coordchart solve per cell as a new process, wall s, median of {runs} runs (target: 1.0 with figures)")
-    print("| scenario | with figures | --no-figures | figures in process (chart + joints) | solve() cpu in process |")
-    print("|---" * 5 + "|")
+    print(
+        "| scenario | with figures | --no-figures | figures' cost in the command | figures in process, one after "
+        "the other | figures as the worker draws them (two at once) | solve() cpu in process |"
+    )
+    print("|---" * 7 + "|")
     for name in FEASIBLE:
         path = str(bundled_scenario_path(name))
         with tempfile.TemporaryDirectory() as out:
@@ -313,14 +318,23 @@ def _command_table(runs: int) -> None:
         result = solve(load_scenario(path))
         cpu = time.process_time() - cpu
         drawn = statistics.median(_figure_seconds(result) for _ in range(runs))
-        print(f"| {name} | {figures:.2f} | {plain:.2f} | {drawn:.2f} | {cpu:.2f} |", flush=True)
+        together = statistics.median(_figure_seconds(result, draw_all) for _ in range(runs))
+        print(
+            f"| {name} | {figures:.2f} | {plain:.2f} | {figures - plain:+.2f} | {drawn:.2f} | {together:.2f} "
+            f"| {cpu:.2f} |",
+            flush=True,
+        )
 
 
-def _figure_seconds(result: Result) -> float:
-    """Wall time of drawing and encoding the command's two default figures of a result, s."""
+def _figure_seconds(result: Result, draw: Callable[[Result, bool], object] | None = None) -> float:
+    """Wall time of drawing and encoding the command's two default figures of a result, s: one after the other
+    here, or by ``draw`` (the worker's :func:`~coordchart.schedule.report.drawing.draw_all`)."""
     wall = time.perf_counter()
-    for _, write in result.figures("."):
-        write(io.BytesIO())
+    if draw is not None:
+        draw(result, False)
+    else:
+        for _, write in result.figures("."):
+            write(io.BytesIO())
     return time.perf_counter() - wall
 
 

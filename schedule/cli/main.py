@@ -24,7 +24,7 @@ from ...errors import CoordChartError, NoCoordinationError, OutputError, Scenari
 from ..io.files import Writer, check_targets
 from ..model.sampling import DT_RANGE
 from ..pipeline import EFFORTS
-from .drawing import FigureWorker
+from ..report.drawing import FigureWorker
 
 EXIT_INVALID = 2
 EXIT_NO_COORDINATION = 3

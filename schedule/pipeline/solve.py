@@ -34,6 +34,7 @@ from .candidates import CandidatePool, Stages, attempt
 from .nlp_chain import SearchedRoutes, run_path_rate_nlps, run_time_domain_nlp
 
 if TYPE_CHECKING:
+    from ..planning.jerk.arms import PendingJerkProfiles
     from ..planning.jerk.plan import JerkPlan
     from ..planning.nlp.common import NlpSolution
     from ..planning.nlp.time_domain import ArmTimeLaws
@@ -139,6 +140,28 @@ def _planned(
     effort: str = "default",
 ) -> Result:
     """The pipeline behind :func:`solve`, its arguments checked."""
+    jerk_limited = smooth or has_jerk_limit(scenario)
+    if not jerk_limited:
+        return _planned_with(scenario, dt, columns, nlp, handshake_plan, stages, effort, None)
+    from ..planning.jerk.arms import PendingJerkProfiles
+
+    # Each arm's own jerk-limited law needs nothing from the plan: both are solved (forked) meanwhile.
+    with PendingJerkProfiles.start(scenario) as own_jerk:
+        return _planned_with(scenario, dt, columns, nlp, handshake_plan, stages, effort, own_jerk)
+
+
+def _planned_with(
+    scenario: Scenario,
+    dt: float,
+    columns: int,
+    nlp: str,
+    handshake_plan: bool,
+    stages: Stages,
+    effort: str,
+    own_jerk: PendingJerkProfiles | None,
+) -> Result:
+    """:func:`_planned`, with the arms' own jerk-limited laws under way where the schedule is to be jerk-limited
+    (``own_jerk``; ``None`` otherwise)."""
     chart = stages.timed("chart", lambda: build_chart(scenario, columns=columns))
     connectivity = stages.timed("chart", chart.connectivity)
     if connectivity.blocked:
@@ -170,8 +193,7 @@ def _planned(
                 run_time_domain_nlp(scenario, chart, stages, pool, distance, FINE_INTERVALS, FINE_CONVERGENCE)
             )
     searched.time_contenders(scenario, stages, pool)
-    jerk_limited = smooth or has_jerk_limit(scenario)
-    if jerk_limited:
+    if own_jerk is not None:
         searched.time_all(scenario, stages, pool)
     best = pool.best
     if best is None:
@@ -179,7 +201,7 @@ def _planned(
             "no candidate schedule passed verification: " + "; ".join(f"{k}: {v}" for k, v in pool.rejected.items())
         )
     accepted = tuple(sorted(pool.accepted, key=lambda c: c.planned_duration))
-    jerk = _jerk_limited(scenario, chart, accepted, dt, stages) if jerk_limited else None
+    jerk = _jerk_limited(scenario, chart, accepted, dt, stages, own_jerk) if own_jerk is not None else None
     if handshake_plan:
         best = stages.timed("handshakes", partial(_handshake_plan, scenario, chart, pool))
     return Result(
@@ -203,11 +225,16 @@ def has_jerk_limit(scenario: Scenario) -> bool:
 
 
 def _jerk_limited(
-    scenario: Scenario, chart: CoordinationChart, accepted: tuple[Candidate, ...], dt: float, stages: Stages
+    scenario: Scenario,
+    chart: CoordinationChart,
+    accepted: tuple[Candidate, ...],
+    dt: float,
+    stages: Stages,
+    own: PendingJerkProfiles,
 ) -> JerkPlan:
     from ..planning.jerk.plan import jerk_limited
 
-    return stages.timed("jerk", lambda: jerk_limited(scenario, chart, accepted, dt))
+    return stages.timed("jerk", lambda: jerk_limited(scenario, chart, accepted, dt, own))
 
 
 def _handshake_plan(scenario: Scenario, chart: CoordinationChart, pool: CandidatePool) -> Candidate:

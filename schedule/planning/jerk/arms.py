@@ -27,7 +27,7 @@ from ...checking.verify import MOTION_CHECK_RATE
 from ...model.motion import IndependentMotion
 from ...timing.arms import arm_law
 from .curve import HERMITE, HermiteLaw, joint_path_derivatives
-from .forked import run_beside
+from .forked import Forked
 from .segment import MAX_INTERVALS, MIN_INTERVALS, Geometry, Limits, SegmentNlp, ZSpline, scenario_limits
 
 #: Relative change of an arm's jerk-limited duration between two step counts that ends the refinement.
@@ -198,7 +198,7 @@ class _Piece:
         slowed a little, then doubled once."""
         rough = arm_law(scenario, arm, bounds, convergence=1e-2)
         wanted = np.clip(np.ceil(rough.duration / ARM_STEP), MIN_INTERVALS, MAX_INTERVALS)
-        steps = int(STEP_LADDER[np.searchsorted(STEP_LADDER, wanted)])
+        steps = int(STEP_LADDER[min(int(np.searchsorted(STEP_LADDER, wanted)), len(STEP_LADDER) - 1)])
         guess = ZSpline.of_law(rough, SegmentNlp(geometry, *bounds, limits, steps, grading=ARM_GRADING).knots())
         coarse = cls(geometry, bounds, steps, *_feasible(geometry, *bounds, limits, steps, guess), np.inf)
         return coarse.doubled(limits)
@@ -303,12 +303,48 @@ class JerkProfiles:
 
 
 def jerk_profiles(scenario: Scenario) -> JerkProfiles:
-    """Both arms' own jerk-limited laws, robot 2's solved in a forked process meanwhile where one can be
-    (:func:`~.forked.run_beside`)."""
-    second, first = run_beside(
-        partial(arm_jerk_law, scenario, 1), "robot 2's own jerk-limited law", partial(arm_jerk_law, scenario, 0)
-    )
-    return JerkProfiles((first, second))
+    """Both arms' own jerk-limited laws (:func:`arm_jerk_law`), each in a forked process where one can be."""
+    with PendingJerkProfiles.start(scenario) as pending:
+        return pending.result()
+
+
+@dataclass
+class PendingJerkProfiles:
+    """Both arms' own jerk-limited laws being solved, each in a forked process, while this process plans.
+
+    The laws need nothing from the plan, and each takes about a second: a
+    solve with a jerk limit starts them first, and they run on the other core
+    meanwhile. Where no process can be forked (no ``fork`` start method, or a
+    daemonic process, as a pool's worker is) :meth:`result` solves them here.
+    ``with`` ends the children that were not asked for their result.
+    """
+
+    scenario: Scenario
+    children: tuple[Forked[ArmJerkLaw] | None, ...]
+
+    @classmethod
+    def start(cls, scenario: Scenario) -> PendingJerkProfiles:
+        """Both laws started (robot 2's first: it is often the slower)."""
+        second = Forked.start(partial(arm_jerk_law, scenario, 1), "robot 2's own jerk-limited law")
+        first = Forked.start(partial(arm_jerk_law, scenario, 0), "robot 1's own jerk-limited law")
+        return cls(scenario, (first, second))
+
+    def __enter__(self) -> PendingJerkProfiles:
+        return self
+
+    def __exit__(self, *exc_info: object) -> None:
+        for child in self.children:
+            if child is not None:
+                child.cancel()
+
+    def result(self) -> JerkProfiles:
+        """Both laws, waited for (or solved here where they were not forked)."""
+        laws = [
+            child.result() if child is not None else arm_jerk_law(self.scenario, arm)
+            for arm, child in enumerate(self.children)
+        ]
+        self.children = (None, None)
+        return JerkProfiles((laws[0], laws[1]))
 
 
 @dataclass(frozen=True)

@@ -33,7 +33,7 @@ from ...model.candidate import Candidate
 from ...model.motion import IndependentMotion, Motion
 from ...model.provenance import Provenance
 from ..baselines import BASELINES
-from .arms import LIMIT_MARGIN, ArmJerkLaw, JerkProfiles, OwnJerkLawsMotion, jerk_profiles
+from .arms import LIMIT_MARGIN, ArmJerkLaw, JerkProfiles, OwnJerkLawsMotion, PendingJerkProfiles
 from .curve import RetimedMotion, SmoothCurve
 from .forked import run_beside
 from .segment import Limits, SegmentNlp, jerk_limits, scenario_limits
@@ -144,7 +144,11 @@ class JerkPlan:
 
 
 def jerk_limited(
-    scenario: Scenario, chart: CoordinationChart, candidates: tuple[Candidate, ...], dt: float
+    scenario: Scenario,
+    chart: CoordinationChart,
+    candidates: tuple[Candidate, ...],
+    dt: float,
+    own: PendingJerkProfiles | None = None,
 ) -> JerkPlan:
     """The fastest verified jerk-limited schedule: a re-timed plan (see the module notes) or a jerk-limited baseline.
 
@@ -156,7 +160,8 @@ def jerk_limited(
     each arm on its own jerk-limited optimal law, :mod:`.arms`) are verified
     the same way, and the faster of the two is returned, so it is never slower
     than a verified jerk-limited baseline. The cost is reported against the
-    fastest schedule without a jerk limit.
+    fastest schedule without a jerk limit. ``own``: the arms' own laws, started
+    earlier (:class:`~.arms.PendingJerkProfiles`); without it they are started here.
 
     Raises
     ------
@@ -165,14 +170,17 @@ def jerk_limited(
     """
     limits = scenario_limits(scenario)
 
+    pending = own if own is not None else PendingJerkProfiles.start(scenario)
+
     def own_and_baselines() -> tuple[JerkProfiles, dict[str, JerkPlan | None]]:
-        own = jerk_profiles(scenario)
-        return own, _jerk_baselines(scenario, chart, own, limits, dt)
+        laws = pending.result()
+        return laws, _jerk_baselines(scenario, chart, laws, limits, dt)
 
     # The smoothed plan needs neither the arms' own laws nor the baselines: it is made beside them.
-    (smoothed, reasons), (own, baselines) = run_beside(
-        partial(_smoothed, scenario, candidates, limits, dt), "the smoothed plan", own_and_baselines
-    )
+    with pending:
+        (smoothed, reasons), (laws, baselines) = run_beside(
+            partial(_smoothed, scenario, candidates, limits, dt), "the smoothed plan", own_and_baselines
+        )
     plans = [plan for plan in (smoothed, *baselines.values()) if plan is not None]
     if not plans:
         raise PlanningError("no jerk-limited schedule passed verification: " + "; ".join(reasons))
@@ -181,8 +189,8 @@ def jerk_limited(
     return replace(
         fastest,
         unlimited=candidates[0],
-        robot_durations=own.durations,
-        robot_refinements=own.refinements,
+        robot_durations=laws.durations,
+        robot_refinements=laws.refinements,
         baselines=durations,
     )
 

@@ -211,9 +211,8 @@ class SegmentNlp:
         # A rest is left and reached at a finite slope of z: a zero slope would take infinite time.
         lbx[n + 1], ubx[-1] = MIN_SLOPE / span, -MIN_SLOPE / span
         # Rows site by site (share-major over the steps), each site's velocities, accelerations, then jerks.
-        per_row = np.repeat(np.tile(np.broadcast_to(self.share, (n,)), len(self.sites)), 3 * dof)
-        bound = per_row ** np.tile(np.repeat([1.5, 3.0, 1.0], dof), len(self.sites) * n)
-        bound = bound[kept_rows(n, dof, self.sites).T.ravel()]
+        bound = row_shares(self.share, n, dof, self.sites) ** np.repeat([1.5, 3.0, 1.0], dof)
+        bound = bound.ravel()[kept_rows(n, dof, self.sites).T.ravel()]
         parameters = np.concatenate([h, *(block.transpose(1, 2, 0).ravel() for block in scaled)])
         x0 = self.warm_start()
         solver = _segment_solver(n, dof, self.sites, self.guess is not None)
@@ -337,14 +336,30 @@ def _segment_solver(n: int, dof: int, shares: tuple[float, ...], warm: bool = Fa
     return ca.nlpsol("jerk_segment", "ipopt", problem, options)
 
 
+def row_shares(share: float | FloatArray, n: int, dof: int, sites: tuple[float, ...]) -> FloatArray:
+    """The share of its limit each row keeps, shape (len(sites), n, 3 dof), as the NLP's sites and rows.
+
+    Each step's rows keep its own share; where the end rows are left out
+    (:func:`kept_rows`), a step start's velocity and acceleration rows stand
+    for the step before too, and keep the lesser of the two shares.
+    """
+    per_step = np.broadcast_to(np.asarray(share, dtype=float), (n,))
+    shares = np.repeat(np.tile(per_step, (len(sites), 1))[:, :, None], 3 * dof, axis=2)
+    if 0.0 in sites and 1.0 in sites:
+        before = np.concatenate([per_step[:1], per_step[:-1]])
+        shares[sites.index(0.0), :, : 2 * dof] = np.minimum(per_step, before)[:, None]
+    return shares
+
+
 def kept_rows(n: int, dof: int, shares: tuple[float, ...]) -> np.ndarray:
     """The rows imposed at each site, shape (3 dof, len(shares) n): share-major over the steps, as the NLP's sites.
 
     With sites at both ends of every step, a step's end is the next step's
     start: ``z`` and ``z'`` are continuous there, so its velocity and
     acceleration rows, which depend on them alone, are imposed once (the last
-    step's end is a rest, where they vanish). The jerk rows take each step's
-    own ``z''`` and stay on both sides.
+    step's end is a rest, where they vanish), with the lesser of the two
+    steps' shares (:func:`row_shares`). The jerk rows take each step's own
+    ``z''`` and stay on both sides.
     """
     keep = np.ones((3 * dof, len(shares) * n), dtype=bool)
     if 0.0 in shares and 1.0 in shares:

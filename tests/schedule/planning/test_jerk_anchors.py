@@ -107,18 +107,27 @@ def _transit_c_segment(arm: int, steps: int, **options) -> SegmentNlp:
     return SegmentNlp(geometry, 0.0, 1.0, arm_limits("transit_c", arm), steps, **options)
 
 
-def test_a_step_ends_velocity_and_acceleration_rows_are_the_next_steps_start_rows(monkeypatch):
-    """Imposed once or twice, the rows at the knots give the same law: those left out are copies."""
-    once = _transit_c_segment(1, 60).solve()[0]
+@pytest.mark.parametrize("tightened", [False, True])
+def test_a_step_ends_velocity_and_acceleration_rows_are_the_next_steps_start_rows(monkeypatch, tightened):
+    """Imposed once (with the lesser of two steps' shares) or twice (each with its own step's), the rows at the
+    knots give the same law: those left out are copies. ``tightened``: the shares differ from step to step, as
+    after a tightening round."""
+    shares = np.where(np.arange(60) % 2 == 0, 0.6, 0.995) if tightened else 0.995
+    once = _transit_c_segment(1, 60, share=shares).solve()[0]
     kept = segment.kept_rows(60, 2, segment.SITE_SHARES)
-    every = np.ones_like(kept)
-    monkeypatch.setattr(segment, "kept_rows", lambda n, dof, shares: every)
+
+    def own_step_shares(share, n, dof, sites):
+        per_step = np.broadcast_to(np.asarray(share, dtype=float), (n,))
+        return np.repeat(np.tile(per_step, (len(sites), 1))[:, :, None], 3 * dof, axis=2)
+
+    monkeypatch.setattr(segment, "kept_rows", lambda n, dof, sites: np.ones_like(kept))
+    monkeypatch.setattr(segment, "row_shares", own_step_shares)
     segment._segment_solver.cache_clear()
     try:
-        twice = _transit_c_segment(1, 60).solve()[0]
+        twice = _transit_c_segment(1, 60, share=shares).solve()[0]
     finally:
         segment._segment_solver.cache_clear()
-    assert int(every.sum() - kept.sum()) == 60 * 4  # both joints' velocity and acceleration at 60 step ends
+    assert int(kept.size - kept.sum()) == 60 * 4  # both joints' velocity and acceleration at 60 step ends
     assert abs(once.end - twice.end) <= 1e-7 * twice.end
 
 

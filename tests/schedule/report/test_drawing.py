@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import io
+import os
+import pickle
 import sys
 
 import pytest
-from coordchart.schedule.cli import drawing
-from coordchart.schedule.cli.drawing import FigureWorker, draw_all
+from coordchart.schedule.report import drawing
+from coordchart.schedule.report.drawing import FigureWorker, draw_all
 
 from ...support.cells import solved
 
@@ -31,13 +33,17 @@ def _written(outputs) -> dict[str, bytes]:
 
 
 @pytest.mark.slow
-def test_the_workers_figures_are_the_bytes_drawn_here():
+def test_the_workers_figures_are_the_bytes_drawn_here(tmp_path, monkeypatch):
+    """Started from a folder whose own pickle.py would shadow the standard library's, were it on the path."""
     result = solved("transit_b")
+    (tmp_path / "pickle.py").write_text("raise SystemExit(3)\n")
+    monkeypatch.chdir(tmp_path)
     worker = FigureWorker.start()
     assert worker is not None
     with worker:
         pictures = _written(worker.figures(result, "out"))
-    assert worker.process.returncode == 0  # it answered and ended by itself (the writers took its answer)
+    assert worker.process.returncode == 0  # it answered and ended by itself
+    assert sorted(worker._answer) == ["chart.png", "joints.png"]  # the writers took its answer, not the fallback
     assert pictures == _drawn_here(result)
     assert sorted(pictures) == ["chart.png", "joints.png"]
 
@@ -53,26 +59,43 @@ def test_a_worker_that_ends_without_an_answer_leaves_the_figures_to_this_process
     assert worker is not None
     with worker:
         pictures = _written(worker.figures(result, "out"))
+    assert worker._answer is None
     assert pictures == _drawn_here(result)
+
+
+def test_what_the_worker_prints_stays_off_its_answer(monkeypatch, capsys):
+    monkeypatch.setattr(sys, "stdout", sys.stdout)  # _serve points it at stderr; restored after the test
+    monkeypatch.setattr(drawing, "_warm_up", lambda: print("Matplotlib is building the font cache"))
+    monkeypatch.setattr(drawing, "draw_all", lambda result, smooth: {"chart.png": b"png"})
+    sink = io.BytesIO()
+    drawing._serve(io.BytesIO(pickle.dumps((None, False))), sink)
+    assert pickle.loads(sink.getvalue()) == {"chart.png": b"png"}
+    assert "font cache" in capsys.readouterr().err
+
+
+def test_junk_on_the_workers_stdout_is_no_answer():
+    assert drawing._pictures_in(3) is None
+    assert drawing._pictures_in({"chart.png": "not bytes"}) is None
+    assert drawing._pictures_in({"chart.png": b"png", "joints.png": ValueError("x")}) is not None
 
 
 def test_a_figure_that_fails_in_a_forked_copy_comes_back_as_its_error(monkeypatch):
     class Result:
-        """Three figures: the first and third drawn in the forked copy, the second here."""
+        """Three figures: the first and third drawn in the forked copy, the second here; each says where."""
 
         def figures(self, folder, smooth):
             def good(handle):
-                handle.write(b"png")
+                handle.write(str(os.getpid()).encode())
 
             def bad(handle):
                 raise ValueError("no jerk-limited schedule to draw")
 
             return [(drawing.Path(name), write) for name, write in (("a", bad), ("b", good), ("c", good))]
 
-    monkeypatch.setattr(drawing.os, "cpu_count", lambda: 2)
+    monkeypatch.setattr(drawing, "available_cores", lambda: 2)
     pictures = draw_all(Result(), smooth=False)
     assert isinstance(pictures["a"], ValueError) and "jerk-limited" in str(pictures["a"])
-    assert pictures["b"] == pictures["c"] == b"png"
+    assert pictures["b"] == str(os.getpid()).encode() != pictures["c"]
 
 
 def test_an_error_the_worker_sends_back_is_raised_by_the_writer():

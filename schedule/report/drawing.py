@@ -2,7 +2,7 @@
 
 Importing matplotlib and drawing the first figure cost about as much CPU as a
 solve, and neither needs the solve: a :class:`FigureWorker` is a fresh
-interpreter (``python -m coordchart.schedule.cli.drawing``) that imports
+interpreter (``python -m coordchart.schedule.report.drawing``) that imports
 matplotlib and the report and draws a small figure while the solve runs on
 the other core. Sent the result, it draws every figure while this process
 writes the CSV and JSON, and sends back the PNG bytes.
@@ -27,7 +27,7 @@ from typing import IO, TYPE_CHECKING
 
 if TYPE_CHECKING:
     from ..io.files import Writer
-    from ..report.result import Result
+    from .result import Result
 
 #: How long a written figure waits for the worker's answer before it is drawn here instead, s.
 WORKER_PATIENCE = 120.0
@@ -54,8 +54,12 @@ class FigureWorker:
 
     @classmethod
     def start(cls, python: str = sys.executable) -> FigureWorker | None:
-        """A worker warming up in a new ``python``, or ``None`` if none can be started here."""
-        command = [python, "-m", __name__]
+        """A worker warming up in a new ``python``, or ``None`` if none can be started here or this process has
+        a single core (the worker would only take turns with the solve)."""
+        if available_cores() < 2:
+            return None
+        # -P: the working folder is not on the worker's path, so no file there can shadow a module it imports.
+        command = [python, "-P", "-m", __name__]
         environment = {**os.environ, **WORKER_ENVIRONMENT}
         try:
             process = subprocess.Popen(
@@ -77,7 +81,11 @@ class FigureWorker:
         Call it before writing the other outputs, so that the figures are drawn meanwhile.
         """
         drawn_here = result.figures(folder, smooth)
-        request = pickle.dumps((result, smooth), protocol=pickle.HIGHEST_PROTOCOL)
+        try:
+            request = pickle.dumps((result, smooth), protocol=pickle.HIGHEST_PROTOCOL)
+        except Exception:  # a result that cannot be sent is drawn here
+            self.close()
+            return drawn_here
         self._exchange = threading.Thread(target=self._ask, args=(request,), daemon=True)
         self._exchange.start()
         return [(path, self._writer(path.name, fallback)) for path, fallback in drawn_here]
@@ -87,7 +95,8 @@ class FigureWorker:
         if self.process.poll() is None:
             self.process.kill()
         if self._exchange is not None:
-            self._exchange.join()  # it returns once the worker is gone; then its pipes can be closed
+            # It returns once the worker's stdout is closed: its forked copy does not hold it (draw_all).
+            self._exchange.join(WORKER_PATIENCE)
         self.process.wait()
         for stream in (self.process.stdin, self.process.stdout):
             if stream is not None:
@@ -98,9 +107,9 @@ class FigureWorker:
         try:
             answer, _ = self.process.communicate(request)
             if self.process.returncode == 0:
-                self._answer = pickle.loads(answer)
-        except (OSError, EOFError, pickle.UnpicklingError):
-            pass  # no answer: the figures are drawn here
+                self._answer = _pictures_in(pickle.loads(answer))
+        except Exception:  # a broken pipe, or an answer that is no pickle: the figures are drawn here
+            self._answer = None
 
     def _pictures(self) -> Pictures | None:
         """The worker's answer, waited for; ``None`` if it has none (or is past :data:`WORKER_PATIENCE`)."""
@@ -127,19 +136,40 @@ class FigureWorker:
         return write
 
 
+def available_cores() -> int:
+    """The cores this process may run on (its affinity where the system tells it, else the machine's)."""
+    if hasattr(os, "sched_getaffinity"):
+        return len(os.sched_getaffinity(0))
+    return os.cpu_count() or 1
+
+
+def _pictures_in(answer: object) -> Pictures | None:
+    """``answer`` if it is :data:`Pictures` (file names to bytes or exceptions), else ``None``."""
+    if isinstance(answer, dict) and all(
+        isinstance(name, str) and isinstance(picture, bytes | BaseException) for name, picture in answer.items()
+    ):
+        return answer
+    return None
+
+
 def draw_all(result: Result, smooth: bool) -> Pictures:
     """Every figure of ``result`` as PNG bytes by file name, or the exception drawing it raised.
 
     With a second core, every other figure is drawn in a forked copy of this process meanwhile.
     """
     figures = result.figures(".", smooth)
-    if len(figures) < 2 or not hasattr(os, "fork") or (os.cpu_count() or 1) < 2:
+    if len(figures) < 2 or not hasattr(os, "fork") or available_cores() < 2:
         return _drawn(figures)
     forked, here = figures[0::2], figures[1::2]
     reader, writer = os.pipe()
     child = os.fork()
     if child == 0:
         try:
+            # The copy answers through its pipe alone: holding the worker's stdin or stdout would keep the command
+            # waiting for an end of file as long as the copy lives.
+            quiet = os.open(os.devnull, os.O_RDWR)
+            os.dup2(quiet, 0)
+            os.dup2(quiet, 1)
             os.close(reader)
             with os.fdopen(writer, "wb") as sink:
                 pickle.dump(_drawn(forked), sink, protocol=pickle.HIGHEST_PROTOCOL)
@@ -150,7 +180,7 @@ def draw_all(result: Result, smooth: bool) -> Pictures:
     with os.fdopen(reader, "rb") as source:
         try:
             pictures.update(pickle.load(source))
-        except (EOFError, pickle.UnpicklingError):  # the copy ended without its pictures: draw them here
+        except Exception:  # the copy ended without its pictures: draw them here
             pictures.update(_drawn(forked))
     os.waitpid(child, 0)
     return pictures
@@ -173,7 +203,7 @@ def _drawn(figures: list[tuple[Path, Writer]]) -> Pictures:
 def _warm_up() -> None:
     """Import what unpickling a result and drawing need, and draw a small figure (fonts, tick and text caches)."""
     from ..io.files import new_figure
-    from ..report import result  # noqa: F401  (the classes a result holds; an NLP's are imported as it arrives)
+    from . import result  # noqa: F401  (the classes a result holds; an NLP's are imported as it arrives)
 
     figure, ax = new_figure(size=(2.0, 2.0), margins={"left": 0.2, "right": 0.9, "bottom": 0.2, "top": 0.8})
     ax.plot([0.0, 1.0], [0.0, 1.0], label="warm")
@@ -183,7 +213,11 @@ def _warm_up() -> None:
 
 
 def _serve(source: IO[bytes], sink: IO[bytes]) -> None:
-    """Warm up, read one request from ``source`` and write its pictures to ``sink``."""
+    """Warm up, read one request from ``source`` and write its pictures to ``sink``.
+
+    ``sink`` is the worker's stdout: whatever Python code prints meanwhile goes to stderr instead.
+    """
+    sys.stdout = sys.stderr
     _warm_up()
     result, smooth = pickle.load(source)
     pickle.dump(draw_all(result, smooth), sink, protocol=pickle.HIGHEST_PROTOCOL)
@@ -192,7 +226,5 @@ def _serve(source: IO[bytes], sink: IO[bytes]) -> None:
 
 if __name__ == "__main__":
     _serve(sys.stdin.buffer, sys.stdout.buffer)
-    # The answer is out: the command waits for this process to end, not for matplotlib's clean-up.
-    os._exit(0)
     # The answer is out: the command waits for this process to end, not for matplotlib's clean-up.
     os._exit(0)
