@@ -1,8 +1,10 @@
 """A task run in a forked child while this process works on, its result sent back through a pipe.
 
-The jerk-limited stage has independent solves of seconds each (each arm's own
-law, the smoothed plan); on a machine with a second core they then take the
-time of the slowest. Where no process can be forked (no ``fork`` start
+The jerk-limited stage has independent solves of about a second each (each
+arm's own law, the smoothed plan): forked, they share the machine's cores
+with the rest of the solve instead of waiting for it, which on two cores
+takes the jerk stage from the sum of their times toward half of it. Where no
+process can be forked (no ``fork`` start
 method, or a daemonic process, as a pool's worker is) :meth:`Forked.start`
 gives ``None`` and the caller runs the task itself.
 """
