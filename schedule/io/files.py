@@ -263,43 +263,54 @@ def json_writer(document: Any) -> Writer:
     return text_writer(write)
 
 
-def new_figure(
-    shape: tuple[int, int] = (1, 1),
-    size: tuple[float, float] = (6.5, 6),
-    margins: dict[str, float] | None = None,
-    share_x: bool = False,
-) -> tuple[Any, Any]:
-    """A figure and its Axes (one, or an array for ``shape``), outside pyplot's global state.
+@dataclass(frozen=True)
+class FigureLayout:
+    """How a figure is laid out: :func:`new_figure`'s arguments.
 
-    ``margins`` (``Figure.subplots_adjust``'s keywords, shares of the figure) fix the layout, so the
-    figure is drawn once; without them the layout is measured (constrained). ``share_x``: the plots
-    of a column share their x axis (tick labels on the bottom row only).
+    Attributes
+    ----------
+    shape : (int, int)
+        Rows and columns of Axes.
+    size : (float, float)
+        Width and height, inches.
+    margins : tuple of (str, float)
+        ``Figure.subplots_adjust``'s keywords (shares of the figure), which fix the layout so that the figure
+        is drawn once; empty: the layout is measured (constrained).
+    share_x : bool
+        The plots of a column share their x axis (tick labels on the bottom row only).
     """
+
+    shape: tuple[int, int] = (1, 1)
+    size: tuple[float, float] = (6.5, 6.0)
+    margins: tuple[tuple[str, float], ...] = ()
+    share_x: bool = False
+
+
+#: One plot of 6.5 x 6 inches, its layout measured.
+DEFAULT_LAYOUT = FigureLayout()
+
+
+def new_figure(layout: FigureLayout = DEFAULT_LAYOUT) -> tuple[Any, Any]:
+    """A figure of ``layout`` and its Axes (one, or an array for its shape), outside pyplot's global state."""
     from matplotlib.figure import Figure  # no pyplot: no global backend or figure manager
 
-    figure = Figure(figsize=size, layout=None if margins else "constrained")
-    if margins:
-        figure.subplots_adjust(**margins)
-    return figure, figure.subplots(*shape, sharex="col" if share_x else False)
+    figure = Figure(figsize=layout.size, layout=None if layout.margins else "constrained")
+    if layout.margins:
+        figure.subplots_adjust(**dict(layout.margins))
+    return figure, figure.subplots(*layout.shape, sharex="col" if layout.share_x else False)
 
 
-def figure_writer(
-    draw: Callable[[Any], Any],
-    shape: tuple[int, int] = (1, 1),
-    size: tuple[float, float] = (6.5, 6),
-    margins: dict[str, float] | None = None,
-    share_x: bool = False,
-) -> Writer:
-    """A :data:`Writer` of a PNG: ``draw`` fills the Axes of a :func:`new_figure`.
+def figure_writer(draw: Callable[[Any], Any], layout: FigureLayout = DEFAULT_LAYOUT) -> Writer:
+    """A :data:`Writer` of a PNG: ``draw`` fills the Axes of a :func:`new_figure` of ``layout``.
 
-    With ``margins`` the figure is drawn once. Without them the layout is measured (constrained,
+    With margins the figure is drawn once. Without them the layout is measured (constrained,
     then a tight bounding box), which draws it twice and takes most of a second for a grid of plots.
     """
 
     def write(handle: IO[bytes]) -> None:
-        figure, axes = new_figure(shape, size, margins, share_x)
+        figure, axes = new_figure(layout)
         draw(axes)
-        if margins:
+        if layout.margins:
             figure.savefig(handle, format="png", dpi=FIGURE_DPI, pil_kwargs=PNG_ENCODING)
         else:
             # A tight bounding box keeps a legend placed beside its Axes inside the picture.

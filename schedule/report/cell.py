@@ -23,7 +23,7 @@ from ...errors import PlanningError
 from ...version import coordchart_version
 from ..execution.handshakes import Handshake, delay_handshakes, handshakes_json, wait_for_cycle
 from ..execution.margin import timing_margin
-from ..io.files import Output, figure_writer, json_writer, trajectory_writer
+from ..io.files import FigureLayout, Output, figure_writer, json_writer, trajectory_writer
 from ..model.motion import CurveMotion, IndependentMotion
 from ..model.provenance import Provenance
 from ..model.trajectory import Trajectory
@@ -223,4 +223,4 @@ def charts_writer(charts: list[tuple[tuple[int, int], CoordinationChart]], plan:
         for ax in panels[len(charts) :]:
             ax.set_visible(False)
 
-    return figure_writer(draw, (rows, columns), (4.2 * columns, 4.2 * rows))
+    return figure_writer(draw, FigureLayout((rows, columns), (4.2 * columns, 4.2 * rows)))

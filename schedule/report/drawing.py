@@ -202,10 +202,11 @@ def _drawn(figures: list[tuple[Path, Writer]]) -> Pictures:
 
 def _warm_up() -> None:
     """Import what unpickling a result and drawing need, and draw a small figure (fonts, tick and text caches)."""
-    from ..io.files import new_figure
+    from ..io.files import FigureLayout, new_figure
     from . import result  # noqa: F401  (the classes a result holds; an NLP's are imported as it arrives)
 
-    figure, ax = new_figure(size=(2.0, 2.0), margins={"left": 0.2, "right": 0.9, "bottom": 0.2, "top": 0.8})
+    small = FigureLayout(size=(2.0, 2.0), margins=(("left", 0.2), ("right", 0.9), ("bottom", 0.2), ("top", 0.8)))
+    figure, ax = new_figure(small)
     ax.plot([0.0, 1.0], [0.0, 1.0], label="warm")
     ax.set_title("warm")
     ax.legend()

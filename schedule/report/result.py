@@ -21,7 +21,7 @@ from ..execution.handshakes import PAIRS as HANDSHAKE_PAIRS
 from ..execution.handshakes import handshakes as find_handshakes
 from ..execution.handshakes import handshakes_json
 from ..execution.margin import timing_margin
-from ..io.files import Output, Writer, commit_all, figure_writer, json_writer, trajectory_writer
+from ..io.files import FigureLayout, Output, Writer, commit_all, figure_writer, json_writer, trajectory_writer
 from ..model.candidate import Candidate
 from ..model.provenance import Provenance
 from ..model.trajectory import Trajectory
@@ -39,15 +39,17 @@ if TYPE_CHECKING:
 OTHER_COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:purple", "tab:brown", "tab:pink", "tab:olive", "tab:cyan")
 
 #: Size (inches) and margins (shares) of the chart figure: the square chart at the left, its legend beside it.
-CHART_FIGURE = ((9.5, 6.0), {"left": 0.07, "right": 0.63, "bottom": 0.09, "top": 0.94})
+CHART_LAYOUT = FigureLayout(size=(9.5, 6.0), margins=(("left", 0.07), ("right", 0.63), ("bottom", 0.09), ("top", 0.94)))
 #: Colours of joint 1 and joint 2 in the joints figure.
 JOINT_COLOURS = ("tab:blue", "tab:orange")
 #: Most intervals between the value ticks of a joints plot.
 JOINT_TICKS = 4
 #: Size and margins of the joints figure (3 x 2 plots).
-JOINTS_FIGURE = (
+JOINTS_LAYOUT = FigureLayout(
+    (3, 2),
     (11.0, 8.5),
-    {"left": 0.06, "right": 0.985, "bottom": 0.06, "top": 0.93, "wspace": 0.16, "hspace": 0.3},
+    (("left", 0.06), ("right", 0.985), ("bottom", 0.06), ("top", 0.93), ("wspace", 0.16), ("hspace", 0.3)),
+    share_x=True,
 )
 #: Version of the ``summary.json`` layout (CHANGELOG.md): 3 makes ``method`` the short name of the last step and
 #: adds ``provenance``, the steps that made the schedule.
@@ -257,15 +259,13 @@ class Result:
         """The command's default figures in ``folder``: ``chart.png`` and ``joints.png`` (and with ``smooth``
         ``joints_smooth.png``), laid out by fixed margins so that each is drawn once."""
         folder = Path(folder)
-        chart_size, chart_margins = CHART_FIGURE
-        joints_size, joints_margins = JOINTS_FIGURE
         files: list[tuple[Path, Writer]] = [
-            (folder / "chart.png", figure_writer(self.plot_chart, size=chart_size, margins=chart_margins)),
-            (folder / "joints.png", figure_writer(self.plot_joints, (3, 2), joints_size, joints_margins, share_x=True)),
+            (folder / "chart.png", figure_writer(self.plot_chart, CHART_LAYOUT)),
+            (folder / "joints.png", figure_writer(self.plot_joints, JOINTS_LAYOUT)),
         ]
         if smooth:
             draw = partial(self.plot_joints, smooth=True)
-            smoothed = figure_writer(draw, (3, 2), joints_size, joints_margins, share_x=True)
+            smoothed = figure_writer(draw, JOINTS_LAYOUT)
             files.append((folder / "joints_smooth.png", smoothed))
         return files
 
@@ -312,8 +312,8 @@ class Result:
         if ax is None:
             import matplotlib.pyplot as plt
 
-            figure, ax = plt.subplots(figsize=CHART_FIGURE[0])
-            figure.subplots_adjust(**CHART_FIGURE[1])
+            figure, ax = plt.subplots(figsize=CHART_LAYOUT.size)
+            figure.subplots_adjust(**dict(CHART_LAYOUT.margins))
         ax.set_anchor("W")  # the square chart at the left of its box, the legend in the room beside it
         ax = draw_chart(self.chart, ax)
         others = self.candidates[1:] if baselines else ()
@@ -372,8 +372,8 @@ class Result:
         if axes is None:
             import matplotlib.pyplot as plt
 
-            figure, axes = plt.subplots(3, 2, figsize=JOINTS_FIGURE[0], sharex=True)
-            figure.subplots_adjust(**JOINTS_FIGURE[1])
+            figure, axes = plt.subplots(*JOINTS_LAYOUT.shape, figsize=JOINTS_LAYOUT.size, sharex=True)
+            figure.subplots_adjust(**dict(JOINTS_LAYOUT.margins))
         trajectory = self.jerk.candidate.trajectory if smooth and self.jerk is not None else self.trajectory
         for i, arm in enumerate(self.scenario.arms):
             rows = (

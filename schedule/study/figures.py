@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..io.files import Writer, commit_all, figure_writer
+from ..io.files import FigureLayout, Writer, commit_all, figure_writer
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -166,9 +166,9 @@ def _edges(centres: list[float]) -> np.ndarray:
     return np.concatenate([[2 * c[0] - middle[0]], middle, [2 * c[-1] - middle[-1]]])
 
 
-#: The figures a study may draw, and their size, inches.
+#: The figures a study may draw, and their layout (one plot of 7.5 x 5.5 inches, measured).
 FIGURES = ("heatmap.png", "line.png")
-FIGURE_SIZE = (7.5, 5.5)
+LAYOUT = FigureLayout(size=(7.5, 5.5))
 
 
 def write_figures(result: StudyResult, out: Path, length_unit: str = "length unit") -> list[Path]:
@@ -187,5 +187,5 @@ def figure_outputs(result: StudyResult, out: Path, length_unit: str = "length un
         return []
     if len(numeric) == 2:
         draw = lambda ax: draw_heatmap(result, numeric[0], numeric[1], ax)  # noqa: E731
-        return [(out / "heatmap.png", figure_writer(draw, size=FIGURE_SIZE))]
-    return [(out / "line.png", figure_writer(lambda ax: draw_line(result, numeric[0], ax), size=FIGURE_SIZE))]
+        return [(out / "heatmap.png", figure_writer(draw, LAYOUT))]
+    return [(out / "line.png", figure_writer(lambda ax: draw_line(result, numeric[0], ax), LAYOUT))]

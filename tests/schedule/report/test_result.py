@@ -71,15 +71,15 @@ def test_the_written_figures_fixed_layouts_hold_their_legends_titles_and_labels(
     """The command's figures are laid out by fixed margins (drawn once, not measured): every legend, title and
     tick label of every bundled cell's figures lies inside the picture, and no two plots overlap."""
     from coordchart.schedule.io.files import new_figure
-    from coordchart.schedule.report.result import CHART_FIGURE, JOINTS_FIGURE
+    from coordchart.schedule.report.result import CHART_LAYOUT, JOINTS_LAYOUT
 
     result = solved(name)
-    figure, ax = new_figure(size=CHART_FIGURE[0], margins=CHART_FIGURE[1])
+    figure, ax = new_figure(CHART_LAYOUT)
     result.plot_chart(ax)
     renderer = figure._get_renderer()
     assert _inside(figure, ax.get_legend().get_window_extent(renderer))
     assert _inside(figure, ax.get_tightbbox(renderer))
-    figure, axes = new_figure((3, 2), JOINTS_FIGURE[0], JOINTS_FIGURE[1], share_x=True)
+    figure, axes = new_figure(JOINTS_LAYOUT)
     result.plot_joints(axes)
     renderer = figure._get_renderer()
     boxes = [ax.get_tightbbox(renderer) for ax in axes.ravel()]
