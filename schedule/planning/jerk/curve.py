@@ -42,6 +42,10 @@ def _pieces() -> FloatArray:
 
 
 PIECES = _pieces()
+#: The pieces' derivatives of order 0 to 3 (``[order][m]``, coefficients of ``t**p``), taken once.
+PIECE_DERIVATIVES = tuple(
+    tuple(np.polynomial.polynomial.polyder(piece, order) if order else piece for piece in PIECES) for order in range(4)
+)
 
 
 @dataclass(frozen=True)
@@ -77,6 +81,14 @@ class SmoothCurve:
 
     def derivatives(self, u: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
         """``s`` and its first three derivatives in ``u`` at ``u`` (shape (n,)), each shape (n, 2)."""
+        return self._orders(u, 4)  # type: ignore[return-value]
+
+    def positions(self, u: FloatArray) -> FloatArray:
+        """``s`` at ``u`` (shape (n,)), shape (n, 2): :meth:`derivatives`' first, alone."""
+        return self._orders(u, 1)[0]
+
+    def _orders(self, u: FloatArray, orders: int) -> tuple[FloatArray, ...]:
+        """``s`` and its derivatives in ``u`` up to order ``orders - 1`` at ``u`` (shape (n,)), each shape (n, 2)."""
         x = np.clip(np.asarray(u, dtype=float), 0.0, self.end) / self.width + DEGREE + 1
         first = np.clip(np.floor(x).astype(int), DEGREE + 1, len(self.coefficients) - 2)
         t = x - first
@@ -84,27 +96,20 @@ class SmoothCurve:
         base = self.coefficients[first - DEGREE]
         active = np.stack([self.coefficients[first - m] - base for m in range(DEGREE + 1)], axis=1)
         out = []
-        for order in range(4):
-            basis = np.stack([_piece_value(PIECES[m], t, order) for m in range(DEGREE + 1)], axis=1)
+        for order in range(orders):
+            basis = np.stack([np.polynomial.polynomial.polyval(t, c) for c in PIECE_DERIVATIVES[order]], axis=1)
             value = np.einsum("nm,nmi->ni", basis, active) / self.width**order
             out.append(np.clip(value + base, 0.0, 1.0) if order == 0 else value)
-        at_end = np.asarray(u) >= self.end
-        out[0][at_end] = 1.0
-        return out[0], out[1], out[2], out[3]
+        out[0][np.asarray(u) >= self.end] = 1.0
+        return tuple(out)
 
     def first_reach(self, arm: int, level: float) -> float:
         """Least ``u`` where ``s_arm`` reaches ``level`` (bisection on the monotone spline), s."""
         lo, hi = 0.0, self.end
         for _ in range(60):
             mid = 0.5 * (lo + hi)
-            lo, hi = (mid, hi) if self.derivatives(np.array([mid]))[0][0, arm] < level else (lo, mid)
+            lo, hi = (mid, hi) if self.positions(np.array([mid]))[0, arm] < level else (lo, mid)
         return hi
-
-
-def _piece_value(coef: FloatArray, t: FloatArray, order: int) -> FloatArray:
-    """A piece polynomial's ``order``-th derivative at ``t`` (Horner)."""
-    poly = np.polynomial.polynomial.polyder(coef, order) if order else coef
-    return np.asarray(np.polynomial.polynomial.polyval(t, poly), dtype=float)
 
 
 def joint_path_derivatives(robot: JointPath, s: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:

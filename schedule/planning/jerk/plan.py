@@ -278,7 +278,7 @@ def _curve_clearance(scenario: Scenario, curve: SmoothCurve) -> float:
     from ...checking.verify import link_surface_distance
 
     u = np.linspace(0.0, curve.end, max(int(curve.end / 1e-4), 2) + 1)
-    s = curve.derivatives(u)[0]
+    s = curve.positions(u)
     q = np.hstack([robot.positions(s[:, i]) for i, robot in enumerate(scenario.robots)])
     return float(link_surface_distance(scenario, q).min())
 
@@ -325,4 +325,4 @@ def _deviation(motion: Motion, curve: SmoothCurve) -> float:
     """Largest chart distance between the smoothed curve at ``u`` and the schedule at ``u - 2 W``."""
     u = np.linspace(0.0, curve.end, 4001)
     original = motion.progress(np.clip(u - 2.0 * curve.width, 0.0, motion.duration))[0]
-    return float(np.max(np.hypot(*(curve.derivatives(u)[0] - original).T)))
+    return float(np.max(np.hypot(*(curve.positions(u) - original).T)))
