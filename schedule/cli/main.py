@@ -24,7 +24,7 @@ from ...errors import CoordChartError, NoCoordinationError, OutputError, Scenari
 from ..io.files import Writer, check_targets
 from ..model.sampling import DT_RANGE
 from ..pipeline import EFFORTS
-from ..report.drawing import FigureWorker
+from ..report.drawing import Drawable, FigureWorker
 
 EXIT_INVALID = 2
 EXIT_NO_COORDINATION = 3
@@ -442,11 +442,15 @@ def _cell_solve(args: argparse.Namespace) -> int:
     from ..pipeline.cell import solve_cell
 
     cell = load_cell(args.scenario)
-    plan = solve_cell(cell, dt=args.dt)
-    files = plan.outputs(
-        args.out, figures=not args.no_figures, handshakes=args.handshakes, ros=args.ros, ros_start=args.ros_start
-    )
-    written = commit_all(files, stale=[args.out / "charts.png", args.out / "handshakes.json"])
+    worker = None if args.no_figures else FigureWorker.start()
+    with worker or nullcontext():
+        plan = solve_cell(cell, dt=args.dt)
+        figures = [] if args.no_figures else _figures(plan, args.out, worker)
+        files = plan.outputs(
+            args.out, figures=False, handshakes=args.handshakes, ros=args.ros, ros_start=args.ros_start
+        )
+        files.extend(figures)
+        written = commit_all(files, stale=[args.out / "charts.png", args.out / "handshakes.json"])
     best = [(value, name) for name, (value, _) in plan.baselines.items() if value is not None]
     baseline = f"{min(best)[0]:.4f} s by {min(best)[1]}" if best else "none collision-free"
     bounds = f"max T_k* {plan.arms_alone_bound:.4f} s, chart lower bound {plan.chart_lower_bound:.4f} s"
@@ -457,6 +461,13 @@ def _cell_solve(args: argparse.Namespace) -> int:
     )
     _report(written)
     return 0
+
+
+def _figures(
+    drawable: Drawable, out: Path, worker: FigureWorker | None, smooth: bool = False
+) -> list[tuple[Path, Writer]]:
+    """``drawable``'s figures in ``out``, drawn by ``worker`` from now on where there is one."""
+    return worker.figures(drawable, out, smooth) if worker else drawable.figures(out, smooth)
 
 
 def _fail(code: int, message: str) -> int:
@@ -508,9 +519,7 @@ def _solve_and_write(scenario: Scenario, args: argparse.Namespace, worker: Figur
             effort=args.effort,
         )
     # The figures first, so that they are drawn while the other outputs are made.
-    figures: list[tuple[Path, Writer]] = []
-    if not args.no_figures:
-        figures = worker.figures(result, args.out, args.smooth) if worker else result.figures(args.out, args.smooth)
+    figures = [] if args.no_figures else _figures(result, args.out, worker, args.smooth)
     with_handshakes = args.handshakes or args.handshake_plan
     files = result.outputs(
         args.out, handshakes=with_handshakes, ros=args.ros, smooth=args.smooth, ros_start=args.ros_start

@@ -23,7 +23,7 @@ from ...errors import PlanningError
 from ...version import coordchart_version
 from ..execution.handshakes import Handshake, delay_handshakes, handshakes_json, wait_for_cycle
 from ..execution.margin import timing_margin
-from ..io.files import FigureLayout, Output, figure_writer, json_writer, trajectory_writer
+from ..io.files import FigureLayout, Output, Writer, figure_writer, json_writer, trajectory_writer
 from ..model.motion import CurveMotion, IndependentMotion
 from ..model.provenance import Provenance
 from ..model.trajectory import Trajectory
@@ -196,10 +196,24 @@ class CellPlan:
             from ..io.ros import ros_outputs
 
             files += ros_outputs(self.cell, self.trajectory, ros, ros_start)
-        if figures and self.charts:
-            numbered = [((i + 1, j + 1), chart) for (i, j), chart in sorted(self.charts.items())]
-            files.append((folder / "charts.png", charts_writer(numbered, self)))
+        if figures:
+            files += self.figures(folder)
         return files
+
+    def figures(self, folder: str | Path, smooth: bool = False) -> list[tuple[Path, Writer]]:
+        """``charts.png`` in ``folder``, the schedule on every interacting pair's chart (none without a pair).
+
+        Raises
+        ------
+        ValueError
+            ``smooth``: a cell has no jerk-limited schedule.
+        """
+        if smooth:
+            raise ValueError("a cell has no jerk-limited schedule to draw")
+        if not self.charts:
+            return []
+        numbered = [((i + 1, j + 1), chart) for (i, j), chart in sorted(self.charts.items())]
+        return [(Path(folder) / "charts.png", charts_writer(numbered, self))]
 
 
 def charts_writer(charts: list[tuple[tuple[int, int], CoordinationChart]], plan: CellPlan | None = None):
@@ -223,4 +237,25 @@ def charts_writer(charts: list[tuple[tuple[int, int], CoordinationChart]], plan:
         for ax in panels[len(charts) :]:
             ax.set_visible(False)
 
-    return figure_writer(draw, FigureLayout((rows, columns), (4.2 * columns, 4.2 * rows)))
+    return figure_writer(draw, charts_layout(rows, columns))
+
+
+#: Inches of one panel of ``charts.png``, and around and between its square charts: a y label and its tick
+#: labels at the left, an x label below, a title above.
+PANEL, LEFT, RIGHT, BOTTOM, TOP, BETWEEN_COLUMNS, BETWEEN_ROWS = 4.2, 0.65, 0.2, 0.55, 0.35, 0.8, 0.9
+
+
+def charts_layout(rows: int, columns: int) -> FigureLayout:
+    """The layout of ``charts.png``, its margins fixed (in inches, as shares of the figure): it is drawn once."""
+    width, height = PANEL * columns, PANEL * rows
+    plot_width = (width - LEFT - RIGHT - (columns - 1) * BETWEEN_COLUMNS) / columns
+    plot_height = (height - BOTTOM - TOP - (rows - 1) * BETWEEN_ROWS) / rows
+    margins = {
+        "left": LEFT / width,
+        "right": 1.0 - RIGHT / width,
+        "bottom": BOTTOM / height,
+        "top": 1.0 - TOP / height,
+        "wspace": BETWEEN_COLUMNS / plot_width,
+        "hspace": BETWEEN_ROWS / plot_height,
+    }
+    return FigureLayout((rows, columns), (width, height), tuple(margins.items()))

@@ -7,10 +7,11 @@ matplotlib and the report and draws a small figure while the solve runs on
 the other core. Sent the result, it draws every figure while this process
 writes the CSV and JSON, and sends back the PNG bytes.
 
-The worker's figures are :meth:`Result.figures <coordchart.schedule.report.result.Result.figures>`'s,
-drawn by the same code: the same bytes. Where no worker starts, or one ends
-without an answer, the figures are drawn here instead; an error drawing a
-figure is raised here as it was raised there.
+The worker's figures are the result's own (``figures(folder, smooth)`` of a
+:class:`~.result.Result` or a :class:`~.cell.CellPlan`), drawn by the same
+code: the same bytes. Where no worker starts, or one ends without an answer,
+the figures are drawn here instead; an error drawing a figure is raised here
+as it was raised there.
 """
 
 from __future__ import annotations
@@ -23,11 +24,20 @@ import sys
 import threading
 from dataclasses import dataclass
 from pathlib import Path
-from typing import IO, TYPE_CHECKING
+from typing import IO, TYPE_CHECKING, Protocol
 
 if TYPE_CHECKING:
     from ..io.files import Writer
-    from .result import Result
+
+
+class Drawable(Protocol):
+    """What has figures to draw: a :class:`~.result.Result` (chart and joints) or a
+    :class:`~.cell.CellPlan` (its pairs' charts)."""
+
+    def figures(self, folder: str | Path, smooth: bool = False) -> list[tuple[Path, Writer]]:
+        """The figures in ``folder``, each a file and its writer."""
+        ...
+
 
 #: How long a written figure waits for the worker's answer before it is drawn here instead, s.
 WORKER_PATIENCE = 120.0
@@ -75,8 +85,8 @@ class FigureWorker:
     def __exit__(self, *exc_info: object) -> None:
         self.close()
 
-    def figures(self, result: Result, folder: str | Path, smooth: bool = False) -> list[tuple[Path, Writer]]:
-        """:meth:`Result.figures`, drawn by the worker from now on: each writer waits for its PNG.
+    def figures(self, result: Drawable, folder: str | Path, smooth: bool = False) -> list[tuple[Path, Writer]]:
+        """``result.figures(folder, smooth)``, drawn by the worker from now on: each writer waits for its PNG.
 
         Call it before writing the other outputs, so that the figures are drawn meanwhile.
         """
@@ -152,7 +162,7 @@ def _pictures_in(answer: object) -> Pictures | None:
     return None
 
 
-def draw_all(result: Result, smooth: bool) -> Pictures:
+def draw_all(result: Drawable, smooth: bool) -> Pictures:
     """Every figure of ``result`` as PNG bytes by file name, or the exception drawing it raised.
 
     With a second core, every other figure is drawn in a forked copy of this process meanwhile.

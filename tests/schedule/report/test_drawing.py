@@ -11,7 +11,7 @@ import pytest
 from coordchart.schedule.report import drawing
 from coordchart.schedule.report.drawing import FigureWorker, draw_all
 
-from ...support.cells import solved
+from ...support.cells import planned_cell, solved
 
 
 def _drawn_here(result, smooth=False) -> dict[str, bytes]:
@@ -137,3 +137,16 @@ def test_the_command_draws_its_figures_through_the_worker(tmp_path, monkeypatch)
     assert len(started) == 1 and started[0].process.returncode == 0
     written = {name: (tmp_path / name).read_bytes() for name in ("chart.png", "joints.png")}
     assert written == _drawn_here(solved("transit_b"))
+
+
+@pytest.mark.slow
+def test_a_cells_charts_are_drawn_by_the_worker_as_here():
+    plan = planned_cell("conveyor3")
+    worker = FigureWorker.start()
+    assert worker is not None
+    with worker:
+        pictures = _written(worker.figures(plan, "out"))
+    assert sorted(worker._answer) == ["charts.png"]
+    assert pictures == _drawn_here(plan)
+    with pytest.raises(ValueError, match="no jerk-limited schedule"):
+        plan.figures("out", smooth=True)
