@@ -181,6 +181,10 @@ class CurveArmLaw:
             return self.start
         return self.motion.law.time_at(self._column.time_at(min(x, 1.0)))
 
+    def times_at(self, xs: FloatArray) -> FloatArray:
+        """:meth:`time_at` of each of ``xs`` (shape (m,)), s."""
+        return np.array([self.time_at(float(x)) for x in np.asarray(xs, dtype=float)])
+
     @cached_property
     def _column(self) -> TimeLaw:
         """The arm's column of the curve as a law of ``sigma``: a C1 quadratic curve is exactly one (its slopes

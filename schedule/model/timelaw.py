@@ -49,6 +49,10 @@ class ArmLaw(Protocol):
         """First time ``s`` reaches ``x``, s."""
         ...
 
+    def times_at(self, xs: FloatArray) -> FloatArray:
+        """First time ``s`` reaches each of ``xs`` (shape (m,)), s."""
+        ...
+
     def delayed(self, delay: float) -> ArmLaw:
         """The same motion ``delay`` s later."""
         ...
@@ -148,18 +152,21 @@ class TimeLaw:
         return x, v, np.where(before | after, 0.0, a)
 
     def time_at(self, x: float) -> float:
-        """First time the parameter reaches ``x`` (clipped to the law's range), s."""
-        if x <= self.x[0]:
-            return self.start
-        if x >= self.x[-1]:
-            k = int(np.argmax(self.x >= self.x[-1]))
-            return float(self.t[k])
-        k = int(np.searchsorted(self.x, x, side="left")) - 1
+        """First time the parameter reaches ``x`` (clipped to the law's range), s (:meth:`times_at` of one)."""
+        return float(self.times_at(np.array([x], dtype=float))[0])
+
+    def times_at(self, xs: FloatArray) -> FloatArray:
+        """First time the parameter reaches each of ``xs`` (shape (m,), clipped to the law's range), s."""
+        xs = np.asarray(xs, dtype=float)
+        k = np.clip(np.searchsorted(self.x, xs, side="left") - 1, 0, len(self.t) - 2)
         dt = self.t[k + 1] - self.t[k]
-        accel = (self.v[k + 1] - self.v[k]) / dt if dt > 0 else 0.0
-        dx = x - self.x[k]
-        # tau solves dx = v tau + a tau^2 / 2; this form has no cancellation as a -> 0.
-        root = np.sqrt(max(self.v[k] ** 2 + 2.0 * accel * dx, 0.0))
-        denominator = self.v[k] + root
-        tau = 2.0 * dx / denominator if denominator > 0.0 else 0.0
-        return float(self.t[k] + np.clip(tau, 0.0, dt))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            accel = np.where(dt > 0.0, (self.v[k + 1] - self.v[k]) / dt, 0.0)
+            dx = xs - self.x[k]
+            # tau solves dx = v tau + a tau^2 / 2; this form has no cancellation as a -> 0.
+            root = np.sqrt(np.maximum(self.v[k] ** 2 + 2.0 * accel * dx, 0.0))
+            denominator = self.v[k] + root
+            tau = np.where(denominator > 0.0, 2.0 * dx / denominator, 0.0)
+        times = self.t[k] + np.clip(tau, 0.0, dt)
+        arrival = self.t[int(np.argmax(self.x >= self.x[-1]))]
+        return np.where(xs <= self.x[0], self.start, np.where(xs >= self.x[-1], arrival, times))

@@ -101,7 +101,7 @@ class UnsafeBoxes:
 def unsafe_boxes(chart: CoordinationChart, laws: tuple[ArmLaw, ArmLaw]) -> UnsafeBoxes:
     """The chart's boxes and their unsafe delays of robot 2 after robot 1, for arms on ``laws`` (see
     :func:`unsafe_delays`)."""
-    arrive1 = np.array([laws[0].time_at(float(v)) for v in chart.s1])
+    arrive1 = laws[0].times_at(chart.s1)
     arrive1[0] = -np.inf
     last = chart.columns - 1
     spans = [(k, k + 1, np.concatenate(chart.intervals[k : k + 2])) for k in range(last)]
@@ -110,9 +110,11 @@ def unsafe_boxes(chart: CoordinationChart, laws: tuple[ArmLaw, ArmLaw]) -> Unsaf
     for k, k_next, intervals in spans:
         after = np.inf if k == k_next else arrive1[k_next]
         for lo, hi in intervals.reshape(-1, 2):
-            low, high = _arrivals(laws[1], np.array([lo, hi]))
-            rows.append((chart.s1[k], chart.s1[k_next], lo, hi, arrive1[k] - high, after - low))
+            rows.append((chart.s1[k], chart.s1[k_next], lo, hi, arrive1[k], after))
     table = np.array(rows, dtype=float).reshape(-1, 6)
+    # Robot 2's arrivals at every interval end at once: the delays are robot 1's times less them.
+    low, high = _arrivals(laws[1], table[:, 2]), _arrivals(laws[1], table[:, 3])
+    table[:, 4], table[:, 5] = table[:, 4] - high, table[:, 5] - low
     return UnsafeBoxes(*(table[:, column] for column in range(6)))
 
 
@@ -135,7 +137,7 @@ def unsafe_delays(chart: CoordinationChart, laws: tuple[ArmLaw, ArmLaw]) -> list
 
 def _arrivals(law: ArmLaw, s: FloatArray) -> FloatArray:
     """First time the law reaches each ``s``; ``-inf`` at ``s = 0`` and ``+inf`` at ``s = 1`` (it rests there)."""
-    times = np.array([law.time_at(float(v)) for v in s])
+    times = law.times_at(s)
     return np.where(s <= 0.0, -np.inf, np.where(s >= 1.0, np.inf, times))
 
 

@@ -111,24 +111,28 @@ class ArmJerkLaw:
         return self.derivatives(times)[:3]
 
     def time_at(self, x: float) -> float:
-        """First time ``s`` reaches ``x``, s: bisection within the node step that holds it (``s`` is monotone)."""
-        law = self.law
-        if x <= law.u[0]:
-            return self.start
-        if x >= law.u[-1]:
-            return self.end
-        k = int(np.searchsorted(law.u, x, side="left")) - 1
-        h = float(law.t[k + 1] - law.t[k])
-        data = np.array([law.u[k], h * law.v[k], h**2 * law.a[k], law.u[k + 1], h * law.v[k + 1], h**2 * law.a[k + 1]])
-        coefficients = (data @ HERMITE).tolist()[::-1]  # highest power first, for Horner
-        lo, hi = 0.0, 1.0
+        """First time ``s`` reaches ``x``, s (:meth:`times_at` of one)."""
+        return float(self.times_at(np.array([x], dtype=float))[0])
+
+    def times_at(self, xs: FloatArray) -> FloatArray:
+        """First time ``s`` reaches each of ``xs`` (shape (m,)), s: bisection within the node step that holds it
+        (``s`` is monotone)."""
+        law, xs = self.law, np.asarray(xs, dtype=float)
+        k = np.clip(np.searchsorted(law.u, xs, side="left") - 1, 0, len(law.u) - 2)
+        h = law.t[k + 1] - law.t[k]
+        data = np.stack([law.u[k], h * law.v[k], h**2 * law.a[k], law.u[k + 1], h * law.v[k + 1], h**2 * law.a[k + 1]])
+        # Each step's polynomial as one vector-matrix product, highest power first for Horner.
+        coefficients = np.array([row @ HERMITE for row in data.T]).T[::-1]
+        lo, hi = np.zeros_like(xs), np.ones_like(xs)
         for _ in range(TIME_BISECTIONS):
             mid = 0.5 * (lo + hi)
-            value = 0.0
+            value = np.zeros_like(xs)
             for c in coefficients:
                 value = value * mid + c
-            lo, hi = (lo, mid) if value >= x else (mid, hi)
-        return min(self.delay + float(law.t[k]) + h * hi, self.end)
+            reached = value >= xs
+            lo, hi = np.where(reached, lo, mid), np.where(reached, mid, hi)
+        times = np.minimum(self.delay + law.t[k] + h * hi, self.end)
+        return np.where(xs <= law.u[0], self.start, np.where(xs >= law.u[-1], self.end, times))
 
 
 def arm_jerk_law(scenario: Scenario, arm: int) -> ArmJerkLaw:
