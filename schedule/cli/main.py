@@ -21,10 +21,10 @@ from typing import Any, NoReturn
 
 from ...chart.scenario import Scenario, default_scenario_path, load_scenario
 from ...errors import CoordChartError, NoCoordinationError, OutputError, ScenarioError
-from ..io.files import Writer, check_targets
+from ..io.files import check_targets
 from ..model.sampling import DT_RANGE
 from ..pipeline import EFFORTS
-from ..report.drawing import Drawable, FigureWorker
+from ..report.drawing import FigureWorker, figures_of
 
 EXIT_INVALID = 2
 EXIT_NO_COORDINATION = 3
@@ -445,7 +445,7 @@ def _cell_solve(args: argparse.Namespace) -> int:
     worker = None if args.no_figures else FigureWorker.start()
     with worker or nullcontext():
         plan = solve_cell(cell, dt=args.dt)
-        figures = [] if args.no_figures else _figures(plan, args.out, worker)
+        figures = [] if args.no_figures else figures_of(plan, args.out, worker)
         files = plan.outputs(
             args.out, figures=False, handshakes=args.handshakes, ros=args.ros, ros_start=args.ros_start
         )
@@ -461,13 +461,6 @@ def _cell_solve(args: argparse.Namespace) -> int:
     )
     _report(written)
     return 0
-
-
-def _figures(
-    drawable: Drawable, out: Path, worker: FigureWorker | None, smooth: bool = False
-) -> list[tuple[Path, Writer]]:
-    """``drawable``'s figures in ``out``, drawn by ``worker`` from now on where there is one."""
-    return worker.figures(drawable, out, smooth) if worker else drawable.figures(out, smooth)
 
 
 def _fail(code: int, message: str) -> int:
@@ -519,7 +512,7 @@ def _solve_and_write(scenario: Scenario, args: argparse.Namespace, worker: Figur
             effort=args.effort,
         )
     # The figures first, so that they are drawn while the other outputs are made.
-    figures = [] if args.no_figures else _figures(result, args.out, worker, args.smooth)
+    figures = [] if args.no_figures else figures_of(result, args.out, worker, args.smooth)
     with_handshakes = args.handshakes or args.handshake_plan
     files = result.outputs(
         args.out, handshakes=with_handshakes, ros=args.ros, smooth=args.smooth, ros_start=args.ros_start

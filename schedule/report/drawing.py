@@ -146,6 +146,13 @@ class FigureWorker:
         return write
 
 
+def figures_of(
+    drawable: Drawable, folder: str | Path, worker: FigureWorker | None, smooth: bool = False
+) -> list[tuple[Path, Writer]]:
+    """``drawable``'s figures in ``folder``, drawn by ``worker`` from now on where there is one."""
+    return worker.figures(drawable, folder, smooth) if worker else drawable.figures(folder, smooth)
+
+
 def available_cores() -> int:
     """The cores this process may run on (its affinity where the system tells it, else the machine's)."""
     if hasattr(os, "sched_getaffinity"):
