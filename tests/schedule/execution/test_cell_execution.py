@@ -111,6 +111,7 @@ def test_no_start_times_name_the_pairs_whose_orders_form_a_cycle():
     assert _blocking_pairs(durations, unsafe) == [(0, 1), (0, 2), (1, 2)]
 
 
+@pytest.mark.slow
 def test_solve_writes_handshakes_and_one_ros_topic_per_arm(tmp_path):
     pytest.importorskip("rosbags")
     from rosbags.rosbag2 import Reader
@@ -129,6 +130,7 @@ def test_solve_writes_handshakes_and_one_ros_topic_per_arm(tmp_path):
     assert sorted(p.name for p in ros.glob("*.yaml")) == ["cell.yaml"] + [f"robot{k}.yaml" for k in range(1, 5)]
 
 
+@pytest.mark.slow
 def test_replay_of_a_cell_exits_4_timed_and_0_with_handshakes(tmp_path, capsys):
     path = str(bundled_cell_path("table4"))
     assert main(["replay", path, "--out", str(tmp_path / "timed"), "--delay", "robot2:0.1"]) == 4
