@@ -47,9 +47,6 @@ ARM_GRADING = 0.1
 RESOLVE_EXCESS = 1e-3
 #: Solves of a segment at most, each with the steps that exceeded a limit between sites tightened.
 TIGHTENING_ROUNDS = 2
-#: Share of each limit an arm's law keeps clear of at the dense samples: between them its rates rise by at most
-#: about 3e-5 of a limit (measured at 3 million samples on the bundled cells).
-LIMIT_MARGIN = 1e-4
 #: How far inside a piece (units of s) its geometry is taken at its ends.
 PIECE_INSET = 1e-9
 #: Bisection steps of :meth:`ArmJerkLaw.time_at`.
@@ -215,10 +212,8 @@ class _Piece:
             finer, spline = _feasible(self.geometry, *self.bounds, limits, steps, self.spline)
         except PlanningError:
             return replace(self, refinable=False)
-        change = abs(self.law.end - finer.end)
-        if finer.end <= self.law.end:
-            return _Piece(self.geometry, self.bounds, steps, finer, spline, change)
-        return _Piece(self.geometry, self.bounds, steps, self.law, spline, change)
+        fastest = min(self.law, finer, key=lambda law: law.end)
+        return _Piece(self.geometry, self.bounds, steps, fastest, spline, abs(self.law.end - finer.end))
 
 
 def _feasible(
@@ -239,7 +234,7 @@ def _feasible(
     for round_ in range(TIGHTENING_ROUNDS):
         nlp = SegmentNlp(geometry, start, stop, limits, steps, share=shares, grading=ARM_GRADING, guess=guess)
         solved = nlp.solve_spline()[0]
-        law, guess = SegmentNlp.law(solved.knots, solved.z, solved.slope), solved
+        law, guess = solved.law(), solved
         if round_ == TIGHTENING_ROUNDS - 1:
             break
         excess = _step_excess(geometry, law, limits, nlp.knots())
@@ -271,11 +266,9 @@ def _step_excess(geometry: Geometry, law: HermiteLaw, limits: Limits, knots: Flo
 
 
 def _within(geometry: Geometry, law: HermiteLaw, limits: Limits) -> HermiteLaw:
-    """``law`` slowed uniformly by the least factor that keeps every limit, less :data:`LIMIT_MARGIN`, at dense
-    samples (the margin covers what lies between them)."""
+    """``law`` slowed uniformly by :meth:`~.segment.Limits.slowdown` of its rates at dense samples."""
     times = np.linspace(0.0, law.end, max(int(law.end * MOTION_CHECK_RATE), 2) + 1)
-    ratios = np.array(limits.ratios(*joint_rates(geometry, law.evaluate(times)))) / (1.0 - LIMIT_MARGIN)
-    factor = max(1.0, ratios[0], np.sqrt(ratios[1]), np.cbrt(ratios[2]))
+    factor = limits.slowdown(limits.ratios(*joint_rates(geometry, law.evaluate(times))))
     return law.scaled(factor) if factor > 1.0 else law
 
 

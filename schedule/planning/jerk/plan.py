@@ -33,7 +33,7 @@ from ...model.candidate import Candidate
 from ...model.motion import IndependentMotion, Motion
 from ...model.provenance import Provenance
 from ..baselines import BASELINES
-from .arms import LIMIT_MARGIN, ArmJerkLaw, JerkProfiles, OwnJerkLawsMotion, PendingJerkProfiles
+from .arms import ArmJerkLaw, JerkProfiles, OwnJerkLawsMotion, PendingJerkProfiles
 from .curve import RetimedMotion, SmoothCurve
 from .forked import run_beside
 from .segment import Limits, SegmentNlp, jerk_limits, scenario_limits
@@ -286,17 +286,12 @@ def _curve_clearance(scenario: Scenario, curve: SmoothCurve) -> float:
 def _within_limits(
     scenario: Scenario, motion: JerkMotion, limits: Limits
 ) -> tuple[JerkMotion, tuple[float, float, float]]:
-    """Slow the motion uniformly by the least factor that keeps its exact rates :data:`~.arms.LIMIT_MARGIN` inside
-    the limits at dense samples (the margin covers the peaks between them, which the verification's own samples
-    may hit).
-
-    A factor ``f`` divides velocities by ``f``, accelerations by ``f^2`` and jerks by ``f^3``.
-    """
+    """Slow the motion uniformly by :meth:`~.segment.Limits.slowdown` of its exact rates at dense samples (its
+    margin covers the peaks between them, which the verification's own samples may hit)."""
     count = min(max(int(motion.duration * MOTION_CHECK_RATE), 2), MOTION_CHECK_SAMPLES)
     times = np.linspace(0.0, motion.duration, count + 1)
     ratios = limits.ratios(*motion.joint_rates(scenario, times))
-    needed = np.array(ratios) / (1.0 - LIMIT_MARGIN)
-    factor = max(1.0, needed[0], np.sqrt(needed[1]), np.cbrt(needed[2]))
+    factor = limits.slowdown(ratios)
     if factor > 1.0:
         motion = motion.scaled(factor * (1.0 + 1e-9))
         ratios = limits.ratios(*motion.joint_rates(scenario, times * factor * (1.0 + 1e-9)))

@@ -34,6 +34,9 @@ from .curve import HermiteLaw, SmoothCurve, combined_derivatives
 #: Without a ``jerk_limit`` in the scenario, ``--smooth`` limits each joint's jerk to its acceleration limit over
 #: this ramp time, s: the acceleration may go from zero to its limit in 50 ms.
 RAMP_TIME = 0.05
+#: Share of each limit a law keeps clear of at the dense samples: between them its rates rise by at most
+#: about 3e-5 of a limit (measured at 3 million samples on the bundled cells).
+LIMIT_MARGIN = 1e-4
 #: Time steps of a segment's law: one per this much of the chosen law's time, within the bounds below.
 STEP_PER_INTERVAL = 0.006
 MIN_INTERVALS, MAX_INTERVALS = 40, 200
@@ -70,6 +73,14 @@ class Limits:
     velocity: FloatArray
     acceleration: FloatArray
     jerk: FloatArray
+
+    @staticmethod
+    def slowdown(ratios: tuple[float, float, float]) -> float:
+        """The least uniform slowdown (at least 1) that brings rates reaching ``ratios`` of the velocity,
+        acceleration and jerk limits :data:`LIMIT_MARGIN` inside them: a factor ``f`` divides velocities by
+        ``f``, accelerations by ``f^2`` and jerks by ``f^3``."""
+        needed = np.array(ratios) / (1.0 - LIMIT_MARGIN)
+        return float(max(1.0, needed[0], np.sqrt(needed[1]), np.cbrt(needed[2])))
 
     def ratios(self, qd: FloatArray, qdd: FloatArray, qddd: FloatArray) -> tuple[float, float, float]:
         """Largest share of each limit reached by rows of joint rates."""
@@ -190,7 +201,7 @@ class SegmentNlp:
     def solve(self) -> tuple[HermiteLaw, dict]:
         """One IPOPT solve from :meth:`warm_start`: the law and the solver's figures (:meth:`solve_spline`)."""
         spline, figures = self.solve_spline()
-        return self.law(spline.knots, spline.z, spline.slope), figures
+        return spline.law(), figures
 
     def solve_spline(self) -> tuple[ZSpline, dict]:
         """One IPOPT solve from :meth:`warm_start`: the spline ``z(u)`` and the solver's figures.
@@ -250,20 +261,6 @@ class SegmentNlp:
         v, a, j = self.limits.velocity, self.limits.acceleration, self.limits.jerk
         return np.stack([np.abs(q1) ** 1.5 / v**1.5, q1 / a, q2 / a, q1 / j, q2 / j, q3 / j])
 
-    @staticmethod
-    def law(knots: FloatArray, z: FloatArray, slope: FloatArray) -> HermiteLaw:
-        """The time law of the spline ``z(u)``: exact ``u``, ``du/dt``, ``d2u/dt2`` at :data:`SUBNODES` nodes per
-        step, their times integrated by Gauss-Legendre (``u - u0 = r^3`` at a rest, where ``dt/du`` is singular)."""
-        h = np.diff(knots)
-        curvature = np.diff(slope) / h
-        fine = np.linspace(0.0, 1.0, SUBNODES + 1)[:-1]
-        u = np.concatenate([(knots[:-1, None] + h[:, None] * fine[None, :]).ravel(), knots[-1:]])
-        zu, yu = _spline(knots, z, slope, curvature, u)
-        zu = np.maximum(zu, 0.0)
-        zu[0] = zu[-1] = 0.0
-        steps = _step_times(knots, z, slope, curvature, u)
-        return HermiteLaw(np.concatenate([[0.0], np.cumsum(steps)]), u, np.cbrt(zu) ** 2, 2.0 / 3.0 * yu * np.cbrt(zu))
-
 
 @dataclass(frozen=True)
 class ZSpline:
@@ -288,10 +285,27 @@ class ZSpline:
         z[[0, -1]] = 0.0
         return cls(knots, z, np.gradient(z, knots))
 
+    @property
+    def curvature(self) -> FloatArray:
+        """``d2z/du2`` on each step, shape (N,)."""
+        return np.diff(self.slope) / np.diff(self.knots)
+
     def at(self, u: FloatArray) -> tuple[FloatArray, FloatArray]:
         """``z`` and ``dz/du`` at ``u`` (shape (m,)) within the knots."""
-        curvature = np.diff(self.slope) / np.diff(self.knots)
-        return _spline(self.knots, self.z, self.slope, curvature, np.asarray(u, dtype=float))
+        return _spline(self.knots, self.z, self.slope, self.curvature, np.asarray(u, dtype=float))
+
+    def law(self) -> HermiteLaw:
+        """The time law of the spline: exact ``u``, ``du/dt``, ``d2u/dt2`` at :data:`SUBNODES` nodes per step, their
+        times integrated by Gauss-Legendre (``u - u0 = r^3`` at a rest, where ``dt/du`` is singular)."""
+        knots, z, slope, curvature = self.knots, self.z, self.slope, self.curvature
+        h = np.diff(knots)
+        fine = np.linspace(0.0, 1.0, SUBNODES + 1)[:-1]
+        u = np.concatenate([(knots[:-1, None] + h[:, None] * fine[None, :]).ravel(), knots[-1:]])
+        zu, yu = _spline(knots, z, slope, curvature, u)
+        zu = np.maximum(zu, 0.0)
+        zu[0] = zu[-1] = 0.0
+        steps = _step_times(knots, z, slope, curvature, u)
+        return HermiteLaw(np.concatenate([[0.0], np.cumsum(steps)]), u, np.cbrt(zu) ** 2, 2.0 / 3.0 * yu * np.cbrt(zu))
 
 
 @functools.lru_cache(maxsize=16)
