@@ -15,7 +15,7 @@ import tempfile
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import IO, TYPE_CHECKING, Any
+from typing import IO, TYPE_CHECKING, Any, Literal
 
 import numpy as np
 
@@ -290,11 +290,20 @@ class FigureLayout:
 DEFAULT_LAYOUT = FigureLayout()
 
 
-def new_figure(layout: FigureLayout = DEFAULT_LAYOUT) -> tuple[Any, Any]:
-    """A figure of ``layout`` and its Axes (one, or an array for its shape), outside pyplot's global state."""
-    from matplotlib.figure import Figure  # no pyplot: no global backend or figure manager
+def new_figure(layout: FigureLayout = DEFAULT_LAYOUT, pyplot: bool = False) -> tuple[Any, Any]:
+    """A figure of ``layout`` and its Axes (one, or an array for its shape).
 
-    figure = Figure(figsize=layout.size, layout=None if layout.margins else "constrained")
+    Outside pyplot's global state (no backend, no figure manager) unless ``pyplot``: a figure a notebook shows.
+    """
+    engine: Literal["constrained"] | None = None if layout.margins else "constrained"
+    if pyplot:
+        import matplotlib.pyplot as plt
+
+        figure = plt.figure(figsize=layout.size, layout=engine)
+    else:
+        from matplotlib.figure import Figure
+
+        figure = Figure(figsize=layout.size, layout=engine)
     if layout.margins:
         figure.subplots_adjust(**dict(layout.margins))
     return figure, figure.subplots(*layout.shape, sharex="col" if layout.share_x else False)

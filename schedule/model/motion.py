@@ -176,14 +176,15 @@ class CurveArmLaw:
         return s[:, self.arm], rate[:, self.arm], accel[:, self.arm]
 
     def time_at(self, x: float) -> float:
-        """First time ``s`` reaches ``x`` (clipped to [0, 1]), s: where on the curve, then when."""
-        if x <= 0.0:
-            return self.start
-        return self.motion.law.time_at(self._column.time_at(min(x, 1.0)))
+        """First time ``s`` reaches ``x`` (clipped to [0, 1]), s (:meth:`times_at` of one)."""
+        return float(self.times_at(np.array([x], dtype=float))[0])
 
     def times_at(self, xs: FloatArray) -> FloatArray:
-        """:meth:`time_at` of each of ``xs`` (shape (m,)), s."""
-        return np.array([self.time_at(float(x)) for x in np.asarray(xs, dtype=float)])
+        """First time ``s`` reaches each of ``xs`` (shape (m,), clipped to [0, 1]), s: where on the curve, then
+        when."""
+        xs = np.asarray(xs, dtype=float)
+        times = self.motion.law.times_at(self._column.times_at(np.minimum(xs, 1.0)))
+        return np.where(xs <= 0.0, self.start, times)
 
     @cached_property
     def _column(self) -> TimeLaw:

@@ -21,7 +21,16 @@ from ..execution.handshakes import PAIRS as HANDSHAKE_PAIRS
 from ..execution.handshakes import handshakes as find_handshakes
 from ..execution.handshakes import handshakes_json
 from ..execution.margin import timing_margin
-from ..io.files import FigureLayout, Output, Writer, commit_all, figure_writer, json_writer, trajectory_writer
+from ..io.files import (
+    FigureLayout,
+    Output,
+    Writer,
+    commit_all,
+    figure_writer,
+    json_writer,
+    new_figure,
+    trajectory_writer,
+)
 from ..model.candidate import Candidate
 from ..model.provenance import Provenance
 from ..model.trajectory import Trajectory
@@ -310,10 +319,7 @@ class Result:
         from ...chart.plot import draw_chart, draw_curve, wrapped
 
         if ax is None:
-            import matplotlib.pyplot as plt
-
-            figure, ax = plt.subplots(figsize=CHART_LAYOUT.size)
-            figure.subplots_adjust(**dict(CHART_LAYOUT.margins))
+            ax = new_figure(CHART_LAYOUT, pyplot=True)[1]
         ax.set_anchor("W")  # the square chart at the left of its box, the legend in the room beside it
         ax = draw_chart(self.chart, ax)
         others = self.candidates[1:] if baselines else ()
@@ -370,10 +376,7 @@ class Result:
         if smooth and self.jerk is None:
             raise ValueError("no jerk-limited schedule to draw: solve with smooth=True")
         if axes is None:
-            import matplotlib.pyplot as plt
-
-            figure, axes = plt.subplots(*JOINTS_LAYOUT.shape, figsize=JOINTS_LAYOUT.size, sharex=True)
-            figure.subplots_adjust(**dict(JOINTS_LAYOUT.margins))
+            axes = new_figure(JOINTS_LAYOUT, pyplot=True)[1]
         trajectory = self.jerk.candidate.trajectory if smooth and self.jerk is not None else self.trajectory
         for i, arm in enumerate(self.scenario.arms):
             rows = (
