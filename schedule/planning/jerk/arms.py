@@ -49,6 +49,9 @@ RESOLVE_EXCESS = 1e-3
 TIGHTENING_ROUNDS = 2
 #: How far inside a piece (units of s) its geometry is taken at its ends.
 PIECE_INSET = 1e-9
+#: Niceness of the processes solving the arms' own laws beside the plan: the plan, which is needed first, keeps
+#: its core, and they share the other.
+BACKGROUND = 10
 #: Bisection steps of :meth:`ArmJerkLaw.time_at`.
 TIME_BISECTIONS = 52
 
@@ -310,8 +313,9 @@ class PendingJerkProfiles:
     """Both arms' own jerk-limited laws being solved, each in a forked process, while this process plans.
 
     The laws need nothing from the plan, and each takes about a second: a
-    solve with a jerk limit starts them first, and they run on the other core
-    meanwhile. Where no process can be forked (no ``fork`` start method, or a
+    solve with a jerk limit starts them first, at a lower priority
+    (:data:`BACKGROUND`), and they run on the other core meanwhile without
+    taking turns with the plan on its own. Where no process can be forked (no ``fork`` start method, or a
     daemonic process, as a pool's worker is) :meth:`result` solves them here.
     ``with`` ends the children that were not asked for their result.
     """
@@ -322,8 +326,8 @@ class PendingJerkProfiles:
     @classmethod
     def start(cls, scenario: Scenario) -> PendingJerkProfiles:
         """Both laws started (robot 2's first: it is often the slower)."""
-        second = Forked.start(partial(arm_jerk_law, scenario, 1), "robot 2's own jerk-limited law")
-        first = Forked.start(partial(arm_jerk_law, scenario, 0), "robot 1's own jerk-limited law")
+        second = Forked.start(partial(arm_jerk_law, scenario, 1), "robot 2's own jerk-limited law", BACKGROUND)
+        first = Forked.start(partial(arm_jerk_law, scenario, 0), "robot 1's own jerk-limited law", BACKGROUND)
         return cls(scenario, (first, second))
 
     def __enter__(self) -> PendingJerkProfiles:

@@ -12,6 +12,7 @@ gives ``None`` and the caller runs the task itself.
 from __future__ import annotations
 
 import multiprocessing
+import os
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Generic, TypeVar
@@ -36,13 +37,17 @@ class Forked(Generic[Outcome]):
     receiver: Any
 
     @classmethod
-    def start(cls, task: Callable[[], Outcome], what: str) -> Forked[Outcome] | None:
-        """``task`` started in a forked child, or ``None`` if no child can be forked here."""
+    def start(cls, task: Callable[[], Outcome], what: str, niceness: int = 0) -> Forked[Outcome] | None:
+        """``task`` started in a forked child, or ``None`` if no child can be forked here.
+
+        ``niceness`` is added to the child's (``os.nice``): a task whose result is wanted only later yields the
+        core to the work that is wanted first.
+        """
         if "fork" not in multiprocessing.get_all_start_methods() or multiprocessing.current_process().daemon:
             return None
         context = multiprocessing.get_context("fork")
         receiver, sender = context.Pipe(duplex=False)
-        child = context.Process(target=_send_result, args=(task, sender), daemon=True)
+        child = context.Process(target=_send_result, args=(task, sender, niceness), daemon=True)
         child.start()
         sender.close()
         return cls(what, child, receiver)
@@ -86,8 +91,10 @@ def run_beside(task: Callable[[], Outcome], what: str, meanwhile: Callable[[], A
     return (forked.result() if forked is not None else task()), here
 
 
-def _send_result(task: Callable[[], Any], sender) -> None:
-    """Run ``task`` in the child and send back its result or its exception."""
+def _send_result(task: Callable[[], Any], sender, niceness: int) -> None:
+    """Run ``task`` in the child (``niceness`` lower in priority) and send back its result or its exception."""
+    if niceness:
+        os.nice(niceness)
     try:
         outcome = task()
     except BaseException as error:  # every failure goes back to the parent, which raises it

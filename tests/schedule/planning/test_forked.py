@@ -15,6 +15,13 @@ def test_the_forked_task_runs_in_another_process_and_its_result_comes_back():
     assert here == os.getpid() and there != here
 
 
+def test_a_background_task_runs_at_a_lower_priority_and_this_process_keeps_its_own():
+    mine = os.nice(0)
+    child = forked.Forked.start(lambda: os.nice(0), "a niceness", niceness=3)
+    assert child is not None
+    assert child.result() == mine + 3 and os.nice(0) == mine
+
+
 def test_the_forked_tasks_error_is_raised_here():
     def fails():
         raise PlanningError("IPOPT could not time the segment")
