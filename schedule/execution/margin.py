@@ -115,8 +115,8 @@ def _lag_times(start: float, end: float, step: float) -> FloatArray:
     return np.linspace(start, end, max(int(np.ceil((end - start) / step)), 1) + 1)
 
 
-def _lagged_slack(scenario: Scenario, motion: Motion, lag: float, t: FloatArray) -> FloatArray:
-    """Slack at times ``t`` with robot 2 ``lag`` seconds behind its plan, length unit."""
+def _lagged_slack(scenario: Scenario, motion: Motion, lag: float | FloatArray, t: FloatArray) -> FloatArray:
+    """Slack at times ``t`` with robot 2 ``lag`` seconds (one, or one per time) behind its plan, length unit."""
     return scenario.slack(motion.progress(t)[0][:, 0], motion.progress(t - lag)[0][:, 1])
 
 
@@ -124,11 +124,13 @@ def _lagged_slack(scenario: Scenario, motion: Motion, lag: float, t: FloatArray)
 class _LagCheck:
     """Exact lag checks restricted to the times both arms are inside their shared zones (only there can they meet).
 
-    The plan's own slack is tabulated once. Running robot 2 ``lag`` late moves
-    its links by at most its link speed times ``|lag|``, and between table
-    times both arms' links move no faster than their speeds, so a time whose
-    table slack exceeds those bounds is clear for the lag: only the others are
-    evaluated on the exact geometry, with the same outcome as evaluating all.
+    The plan's own slack is tabulated once, over the times both arms can be
+    in their zones with a lag up to ``reach``. Running robot 2 ``lag`` late
+    moves its links by at most its link speed times ``|lag|``, and between
+    table times both arms' links move no faster than their speeds, so a time
+    whose table slack exceeds those bounds is clear for the lag: only the
+    others (and any time outside the table) are evaluated on the exact
+    geometry, with the same outcome as evaluating all.
     """
 
     scenario: Scenario
@@ -140,7 +142,9 @@ class _LagCheck:
     speeds: tuple[float, float]
 
     @classmethod
-    def of(cls, scenario: Scenario, chart: CoordinationChart, motion: Motion, table: PlanTable) -> _LagCheck:
+    def of(
+        cls, scenario: Scenario, chart: CoordinationChart, motion: Motion, table: PlanTable, reach: float = np.inf
+    ) -> _LagCheck:
         zones = shared_zones(chart)
         if zones is None:
             raise ValueError("a free chart has no shared zones to check")
@@ -150,7 +154,13 @@ class _LagCheck:
             for i, (lo, hi) in enumerate((zone1, zone2))
         ]
         table_t = _lag_times(0.0, motion.duration, LAG_CHECK_STEP / 4)
-        plan_slack = _lagged_slack(scenario, motion, 0.0, table_t)
+        # The times any check within the reach can read, a table step wider; elsewhere everything is doubtful.
+        margin = reach + 2.0 * LAG_CHECK_STEP + table_t[1]
+        read = (table_t >= max(windows[0][0], windows[1][0]) - margin) & (
+            table_t <= min(windows[0][1], windows[1][1]) + margin
+        )
+        plan_slack = np.full(table_t.shape, -np.inf)
+        plan_slack[read] = _lagged_slack(scenario, motion, 0.0, table_t[read])
         speeds = (scenario.arms[0].link_speed_limit, scenario.arms[1].link_speed_limit)
         return cls(scenario, motion, windows[0], windows[1], table_t, plan_slack, speeds)
 
@@ -162,35 +172,50 @@ class _LagCheck:
 
     def collides(self, lag: float, step: float = LAG_CHECK_STEP) -> bool:
         """Whether the plan with robot 2 ``lag`` s late collides at the check times of its :meth:`window`."""
+        return bool(self.collisions(np.array([lag]), step)[0])
+
+    def collisions(self, lags: FloatArray, step: float = LAG_CHECK_STEP) -> FloatArray:
+        """:meth:`collides` for each of ``lags`` (shape (m,)), their doubtful times evaluated at once: bool, (m,)."""
+        times, owners = [], []
+        for index, lag in enumerate(lags):
+            doubtful = self._doubtful_times(float(lag), step)
+            times.append(doubtful)
+            owners.append(np.full(doubtful.shape, index))
+        t, owner = np.concatenate(times), np.concatenate(owners)
+        colliding = np.zeros(len(lags), dtype=bool)
+        if t.size:
+            colliding[owner[_lagged_slack(self.scenario, self.motion, lags[owner], t) < 0.0]] = True
+        return colliding
+
+    def _doubtful_times(self, lag: float, step: float) -> FloatArray:
+        """The check times of a lag's :meth:`window` that its table slack does not prove clear, s."""
         start, end = self.window(lag, step)
         if end < start:
-            return False
+            return np.empty(0)
         t = _lag_times(start, end, step)
         # Before the start and after the end both arms rest, so the plan's slack there is its slack at the ends.
         inside = np.clip(t, 0.0, self.motion.duration)
         k = np.clip(np.rint(inside / (self.table_t[1] - self.table_t[0])).astype(int), 0, len(self.table_t) - 1)
         drift = (self.speeds[0] + self.speeds[1]) * np.abs(inside - self.table_t[k]) + self.speeds[1] * abs(lag)
         # A percent on the bound, and the contact tolerance as a rounding floor, keep the proof on the safe side.
-        doubtful = self.table_slack[k] <= 1.01 * drift + self.scenario.contact_tolerance
-        return bool(doubtful.any()) and bool((_lagged_slack(self.scenario, self.motion, lag, t[doubtful]) < 0.0).any())
+        return t[self.table_slack[k] <= 1.01 * drift + self.scenario.contact_tolerance]
 
     def first_colliding(self, sign: float, span: float) -> float:
         """The least ``|lag|`` of the given sign within ``span`` at which the lagged plan collides, from below.
 
         Returns the largest lag checked clear under it (``inf``: no collision within ``span``).
         """
-        clear = 0.0
-        for size in np.linspace(0.0, span, LAG_SAMPLES + 1)[1:]:
-            if self.collides(sign * size):
-                lo, hi = clear, float(size)
-                # Relative as well as absolute: a plan that touches its clearance has a margin far below 1e-7 s.
-                while hi - lo > min(LAG_TOLERANCE, 0.01 * hi):
-                    mid = 0.5 * (lo + hi)
-                    lo, hi = (lo, mid) if self.collides(sign * mid, LAG_CHECK_STEP / 4) else (mid, hi)
-                # The largest lag proven clear, so the margin is never overstated.
-                return lo
-            clear = float(size)
-        return np.inf
+        sizes = np.linspace(0.0, span, LAG_SAMPLES + 1)
+        colliding = np.flatnonzero(self.collisions(sign * sizes[1:]))
+        if not colliding.size:
+            return np.inf
+        lo, hi = float(sizes[colliding[0]]), float(sizes[colliding[0] + 1])
+        # Relative as well as absolute: a plan that touches its clearance has a margin far below 1e-7 s.
+        while hi - lo > min(LAG_TOLERANCE, 0.01 * hi):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (lo, mid) if self.collides(sign * mid, LAG_CHECK_STEP / 4) else (mid, hi)
+        # The largest lag proven clear, so the margin is never overstated.
+        return lo
 
 
 def timing_margin(scenario: Scenario, chart: CoordinationChart, motion: Motion) -> float:
@@ -224,7 +249,7 @@ def timing_margin(scenario: Scenario, chart: CoordinationChart, motion: Motion) 
     estimate = chart_timing_margin(chart, table)
     if not np.isfinite(estimate):
         return np.inf
-    check = _LagCheck.of(scenario, chart, motion, table)
     span = 4.0 * estimate + 4.0 * TABLE_STEP
+    check = _LagCheck.of(scenario, chart, motion, table, reach=span)
     exact = 0.5 * min(check.first_colliding(sign, span) for sign in (1.0, -1.0))
     return exact if np.isfinite(exact) else estimate

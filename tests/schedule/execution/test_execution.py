@@ -76,12 +76,16 @@ def test_the_prefiltered_lag_check_decides_as_the_full_exact_check(name):
     cannot clear says "collides" exactly when the exact slack at every check time has a negative value."""
     result = solved(name)
     motion = result.best.motion
-    check = _LagCheck.of(result.scenario, result.chart, motion, PlanTable.of(motion))
     tau = margin_of(name)
-    for lag in np.concatenate([np.linspace(-6.0, 6.0, 25) * tau, [-0.05, -0.01, 0.01, 0.05]]):
+    lags = np.concatenate([np.linspace(-6.0, 6.0, 25) * tau, [-0.05, -0.01, 0.01, 0.05]])
+    # Tabulated for every lag, and for lags up to the margin only (the others then read no table: all doubtful).
+    for reach in (np.inf, tau):
+        check = _LagCheck.of(result.scenario, result.chart, motion, PlanTable.of(motion), reach)
         for step in (LAG_CHECK_STEP, LAG_CHECK_STEP / 4):
-            window = check.window(lag, step)
-            assert check.collides(lag, step) == (lag_slack(result.scenario, motion, lag, step, window) < 0.0)
+            exact = [lag_slack(result.scenario, motion, lag, step, check.window(lag, step)) < 0.0 for lag in lags]
+            assert [check.collides(lag, step) for lag in lags] == exact
+            assert check.collisions(lags, step).tolist() == exact
+        assert any(exact) and not all(exact)
 
 
 @pytest.mark.slow
