@@ -290,11 +290,32 @@ class FigureLayout:
 DEFAULT_LAYOUT = FigureLayout()
 
 
+#: Figures made ahead of their drawing (:func:`prepare_figures`), each with its Axes, by layout.
+_PREPARED: dict[FigureLayout, tuple[Any, Any]] = {}
+
+
+def prepare_figures(layouts: Iterable[FigureLayout]) -> None:
+    """Make a figure of each layout now, for the next :func:`new_figure` of it outside pyplot.
+
+    A process that draws later (the figure worker, waiting for a result) makes its figures while it waits, and
+    the drawing it is asked for then starts from them.
+    """
+    for layout in layouts:
+        _PREPARED[layout] = _made_figure(layout, pyplot=False)
+
+
 def new_figure(layout: FigureLayout = DEFAULT_LAYOUT, pyplot: bool = False) -> tuple[Any, Any]:
     """A figure of ``layout`` and its Axes (one, or an array for its shape).
 
     Outside pyplot's global state (no backend, no figure manager) unless ``pyplot``: a figure a notebook shows.
     """
+    if not pyplot and layout in _PREPARED:
+        return _PREPARED.pop(layout)
+    return _made_figure(layout, pyplot)
+
+
+def _made_figure(layout: FigureLayout, pyplot: bool) -> tuple[Any, Any]:
+    """A new figure of ``layout`` and its Axes (:func:`new_figure`)."""
     engine: Literal["constrained"] | None = None if layout.margins else "constrained"
     if pyplot:
         import matplotlib.pyplot as plt

@@ -218,9 +218,10 @@ def _drawn(figures: list[tuple[Path, Writer]]) -> Pictures:
 
 
 def _warm_up() -> None:
-    """Import what unpickling a result and drawing need, and draw a small figure (fonts, tick and text caches)."""
-    from ..io.files import FigureLayout, new_figure
-    from . import result  # noqa: F401  (the classes a result holds; an NLP's are imported as it arrives)
+    """Import what unpickling a result and drawing need, draw a small figure (fonts, tick and text caches), and
+    make the figures of a result's chart and joints."""
+    from ..io.files import FigureLayout, new_figure, prepare_figures
+    from .result import CHART_LAYOUT, JOINTS_LAYOUT  # and the classes a result holds (an NLP's come with it)
 
     small = FigureLayout(size=(2.0, 2.0), margins=(("left", 0.2), ("right", 0.9), ("bottom", 0.2), ("top", 0.8)))
     figure, ax = new_figure(small)
@@ -228,6 +229,7 @@ def _warm_up() -> None:
     ax.set_title("warm")
     ax.legend()
     figure.savefig(io.BytesIO(), format="png", dpi=30)
+    prepare_figures([CHART_LAYOUT, JOINTS_LAYOUT])
 
 
 def _serve(source: IO[bytes], sink: IO[bytes]) -> None:

@@ -110,3 +110,20 @@ def test_the_smoothed_joint_profiles_draw_the_jerk_limited_motion():
     drawn = result.plot_joints(smooth=True)[2, 0].lines[0].get_ydata()  # robot 1 joint 1 acceleration
     assert np.array_equal(drawn, result.jerk.candidate.trajectory.qdd[:, 0])
     assert not np.array_equal(result.plot_joints()[2, 0].lines[0].get_ydata(), drawn)
+
+
+def test_a_prepared_figure_is_the_next_of_its_layout_and_only_that_one():
+    """The figure worker makes its figures while it waits: the next figure of that layout is the one made, the
+    one after it a new one, and a pyplot figure (a notebook's) is never taken from the prepared ones."""
+    import matplotlib.pyplot as plt
+    from coordchart.schedule.io import files
+    from coordchart.schedule.report.result import CHART_LAYOUT, JOINTS_LAYOUT
+
+    files.prepare_figures([JOINTS_LAYOUT, CHART_LAYOUT])
+    joints, chart = (files._PREPARED[layout][0] for layout in (JOINTS_LAYOUT, CHART_LAYOUT))
+    assert files.new_figure(JOINTS_LAYOUT)[0] is joints
+    assert files.new_figure(JOINTS_LAYOUT)[0] is not joints
+    shown = files.new_figure(CHART_LAYOUT, pyplot=True)[0]
+    plt.close(shown)
+    assert shown is not chart
+    assert files.new_figure(CHART_LAYOUT)[0] is chart
