@@ -17,14 +17,15 @@ import warnings
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager, nullcontext
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import TYPE_CHECKING, Any, NoReturn
 
-from ...chart.scenario import Scenario, default_scenario_path, load_scenario
 from ...errors import CoordChartError, NoCoordinationError, OutputError, ScenarioError
-from ..io.files import check_targets
 from ..model.sampling import DT_RANGE
 from ..pipeline import EFFORTS
 from ..report.drawing import FigureWorker, figures_of
+
+if TYPE_CHECKING:
+    from ...chart.scenario import Scenario
 
 EXIT_INVALID = 2
 EXIT_NO_COORDINATION = 3
@@ -331,6 +332,17 @@ def _run(argv: list[str] | None) -> int:
                 require_rosbags()
             except ImportError as exc:
                 return _fail(EXIT_INVALID, str(exc))
+    # Started before numpy and the planner are imported, the worker imports matplotlib meanwhile (on a second
+    # core) and is ready to draw when the solve ends.
+    worker = FigureWorker.start() if args.command == "solve" and not args.no_figures else None
+    with worker or nullcontext():
+        return _dispatch(args, worker)
+
+
+def _dispatch(args: argparse.Namespace, worker: FigureWorker | None) -> int:
+    """Run the parsed command (the figure worker already started for ``solve``); returns the exit status."""
+    from ..io.files import check_targets
+
     try:
         arms = _arms_in(args.scenario)
         if args.command != "check":
@@ -341,7 +353,7 @@ def _run(argv: list[str] | None) -> int:
         if unknown is not None:
             return _fail(EXIT_INVALID, unknown)
         if arms > 2 and args.command == "solve":
-            return _cell_solve(args)
+            return _cell_solve(args, worker)
         if arms > 2 and args.command == "replay":
             return _cell_replay(args)
         scenario = _load(args.scenario)
@@ -352,7 +364,7 @@ def _run(argv: list[str] | None) -> int:
             return _chart(scenario, args)
         if args.command == "replay":
             return _replay(scenario, args)
-        return _solve(scenario, args)
+        return _solve(scenario, args, worker)
     except ScenarioError as exc:
         return _fail(EXIT_INVALID, f"invalid scenario: {exc}")
     except OutputError as exc:
@@ -431,7 +443,7 @@ def _unsupported_in_cell(args: argparse.Namespace) -> int | None:
     return None
 
 
-def _cell_solve(args: argparse.Namespace) -> int:
+def _cell_solve(args: argparse.Namespace, worker: FigureWorker | None) -> int:
     """``solve`` of a cell of more than two arms: start times that keep every pair clear, refined by the
     time-domain NLP where it gains, verified pair by pair."""
     refused = _unsupported_in_cell(args)
@@ -442,15 +454,11 @@ def _cell_solve(args: argparse.Namespace) -> int:
     from ..pipeline.cell import solve_cell
 
     cell = load_cell(args.scenario)
-    worker = None if args.no_figures else FigureWorker.start()
-    with worker or nullcontext():
-        plan = solve_cell(cell, dt=args.dt)
-        figures = [] if args.no_figures else figures_of(plan, args.out, worker)
-        files = plan.outputs(
-            args.out, figures=False, handshakes=args.handshakes, ros=args.ros, ros_start=args.ros_start
-        )
-        files.extend(figures)
-        written = commit_all(files, stale=[args.out / "charts.png", args.out / "handshakes.json"])
+    plan = solve_cell(cell, dt=args.dt)
+    figures = [] if args.no_figures else figures_of(plan, args.out, worker)
+    files = plan.outputs(args.out, figures=False, handshakes=args.handshakes, ros=args.ros, ros_start=args.ros_start)
+    files.extend(figures)
+    written = commit_all(files, stale=[args.out / "charts.png", args.out / "handshakes.json"])
     best = [(value, name) for name, (value, _) in plan.baselines.items() if value is not None]
     baseline = f"{min(best)[0]:.4f} s by {min(best)[1]}" if best else "none collision-free"
     bounds = f"max T_k* {plan.arms_alone_bound:.4f} s, chart lower bound {plan.chart_lower_bound:.4f} s"
@@ -469,6 +477,8 @@ def _fail(code: int, message: str) -> int:
 
 
 def _load(path: Path | None) -> Scenario:
+    from ...chart.scenario import default_scenario_path, load_scenario
+
     if path is None:
         path = default_scenario_path()
         print(f"using the built-in default scenario {path.stem} ({path})")
@@ -491,14 +501,7 @@ def _chart(scenario: Scenario, args: argparse.Namespace) -> int:
     return 0
 
 
-def _solve(scenario: Scenario, args: argparse.Namespace) -> int:
-    # Started first, the worker imports matplotlib while the solve runs (on a second core).
-    worker = None if args.no_figures else FigureWorker.start()
-    with worker or nullcontext():
-        return _solve_and_write(scenario, args, worker)
-
-
-def _solve_and_write(scenario: Scenario, args: argparse.Namespace, worker: FigureWorker | None) -> int:
+def _solve(scenario: Scenario, args: argparse.Namespace, worker: FigureWorker | None) -> int:
     from ..io.files import commit_all
     from ..pipeline.solve import solve
 
