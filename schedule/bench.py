@@ -5,16 +5,6 @@ Speed is measured here, never asserted in tests.
 
 from __future__ import annotations
 
-from pathlib import Path
-from typing import TYPE_CHECKING
-
-import numpy as np
-
-from ..chart.scenario import load_scenario
-from ..chart.types import FloatArray
-
-if TYPE_CHECKING:
-    from .report.result import Result
 import argparse
 import io
 import statistics
@@ -23,17 +13,22 @@ import sys
 import tempfile
 import time
 from collections.abc import Callable
+from pathlib import Path
 
-from ..chart.scenario import bundled_scenario_path, bundled_scenarios
+import numpy as np
+
+from ..chart.scenario import Scenario, bundled_scenario_path, bundled_scenarios, load_scenario
+from ..chart.types import FloatArray
 from .best_known import BEST_KNOWN
 from .execution.handshakes import handshakes
 from .execution.plan import handshake_plan
 from .execution.practice import practice
 from .execution.replay import Faults, replay
+from .io.files import prepare_figures
 from .pipeline import EFFORTS
 from .pipeline.solve import solve
 from .report.drawing import draw_all
-from .report.result import Result
+from .report.result import CHART_LAYOUT, JOINTS_LAYOUT, Result
 
 
 def execution_row(result: Result) -> str:
@@ -306,7 +301,7 @@ def _command_table(runs: int) -> None:
     print(f"coordchart solve per cell as a new process, wall s, median of {runs} runs (target: 1.0 with figures)")
     print(
         "| scenario | with figures | --no-figures | figures' cost in the command | figures in process, one after "
-        "the other | figures as the worker draws them (two at once) | solve() cpu in process |"
+        "the other | figures as the worker draws them (two at once) | solve() cpu in process (median) |"
     )
     print("|---" * 7 + "|")
     for name in FEASIBLE:
@@ -314,9 +309,9 @@ def _command_table(runs: int) -> None:
         with tempfile.TemporaryDirectory() as out:
             figures = _process_wall(["solve", path, "--out", out, "--quiet"], runs)
             plain = _process_wall(["solve", path, "--out", out, "--quiet", "--no-figures"], runs)
-        cpu = time.process_time()
-        result = solve(load_scenario(path))
-        cpu = time.process_time() - cpu
+        scenario = load_scenario(path)
+        cpu = statistics.median(_solve_cpu(scenario) for _ in range(runs))
+        result = solve(scenario)
         drawn = statistics.median(_figure_seconds(result) for _ in range(runs))
         together = statistics.median(_figure_seconds(result, draw_all) for _ in range(runs))
         print(
@@ -326,9 +321,19 @@ def _command_table(runs: int) -> None:
         )
 
 
+def _solve_cpu(scenario: Scenario) -> float:
+    """CPU seconds of one ``solve(scenario)`` in this process."""
+    cpu = time.process_time()
+    solve(scenario)
+    return time.process_time() - cpu
+
+
 def _figure_seconds(result: Result, draw: Callable[[Result, bool], object] | None = None) -> float:
     """Wall time of drawing and encoding the command's two default figures of a result, s: one after the other
-    here, or by ``draw`` (the worker's :func:`~coordchart.schedule.report.drawing.draw_all`)."""
+    here, or by ``draw`` (the worker's :func:`~coordchart.schedule.report.drawing.draw_all`) from figures made
+    beforehand, as the worker makes them while it waits for the result."""
+    if draw is not None:
+        prepare_figures([CHART_LAYOUT, JOINTS_LAYOUT])
     wall = time.perf_counter()
     if draw is not None:
         draw(result, False)
