@@ -109,7 +109,7 @@ def main(argv: list[str] | None = None) -> None:
     _nlp_table()
     _effort_table()
     _execution_table()
-    _jerk_table()
+    _jerk_table(args.runs)
     _start_up(args.runs)
     _command_table(args.runs)
     _cell_table()
@@ -146,12 +146,13 @@ def _start_up(runs: int) -> None:
     print(f"| {check:.3f} | {whole:.3f} | {inside:.3f} | {whole - inside:.3f} |")
 
 
-def _jerk_table() -> None:
-    """Every cell without and with a jerk limit, against each arm's own jerk-limited optimum (one run each)."""
+def _jerk_table(runs: int) -> None:
+    """Every cell without and with a jerk limit, against each arm's own jerk-limited optimum (times: median of
+    ``runs`` solves, whose results are the same)."""
     print()
     print(
         "jerk-limited schedules at 1 ms (bundled cells with --smooth, and the example with its jerk_limit): "
-        "T* and T^J each arm alone without and with the jerk limit"
+        f"T* and T^J each arm alone without and with the jerk limit; times the median of {runs} runs"
     )
     print(
         "| scenario | T1* | T2* | T1^J | T2^J | best jerk baseline s | without s | jerk-limited s | by | extra ms "
@@ -159,9 +160,12 @@ def _jerk_table() -> None:
     )
     print("|---" * 13 + "|")
     for path, smooth in JERK_CELLS:
-        wall = time.perf_counter()
-        result = solve(load_scenario(path), smooth=smooth)
-        wall = time.perf_counter() - wall
+        walls, stages = [], []
+        for _ in range(runs):
+            wall = time.perf_counter()
+            result = solve(load_scenario(path), smooth=smooth)
+            walls.append(time.perf_counter() - wall)
+            stages.append(result.stages["jerk"])
         jerk = result.jerk
         assert jerk is not None
         own, alone = jerk.robot_durations, result.robot_durations
@@ -171,7 +175,8 @@ def _jerk_table() -> None:
             f"| {Path(path).stem} | {alone[0]:.4f} | {alone[1]:.4f} | {own[0]:.4f} | {own[1]:.4f} "
             f"| {min(baselines, default=float('nan')):.4f} | {jerk.unlimited.duration:.4f} "
             f"| {jerk.candidate.duration:.4f} | {jerk.candidate.provenance.steps[0].method} "
-            f"| {1000 * jerk.extra_time:+.1f} | {1500 * arm_extra:.1f} | {result.stages['jerk']:.2f} | {wall:.2f} |",
+            f"| {1000 * jerk.extra_time:+.1f} | {1500 * arm_extra:.1f} | {statistics.median(stages):.2f} "
+            f"| {statistics.median(walls):.2f} |",
             flush=True,
         )
     print(
