@@ -24,7 +24,7 @@ from .execution.handshakes import handshakes
 from .execution.plan import handshake_plan
 from .execution.practice import practice
 from .execution.replay import Faults, replay
-from .io.files import prepare_figures
+from .io.files import drop_prepared_figures, prepare_figures
 from .pipeline import EFFORTS
 from .pipeline.solve import solve
 from .report.drawing import draw_all
@@ -337,15 +337,18 @@ def _figure_seconds(result: Result, draw: Callable[[Result, bool], object] | Non
     """Wall time of drawing and encoding the command's two default figures of a result, s: one after the other
     here, or by ``draw`` (the worker's :func:`~coordchart.schedule.report.drawing.draw_all`) from figures made
     beforehand, as the worker makes them while it waits for the result."""
-    if draw is not None:
-        prepare_figures([CHART_LAYOUT, JOINTS_LAYOUT])
-    wall = time.perf_counter()
-    if draw is not None:
-        draw(result, False)
-    else:
+    if draw is None:
+        wall = time.perf_counter()
         for _, write in result.figures("."):
             write(io.BytesIO())
-    return time.perf_counter() - wall
+        return time.perf_counter() - wall
+    prepare_figures([CHART_LAYOUT, JOINTS_LAYOUT])
+    wall = time.perf_counter()
+    draw(result, False)
+    wall = time.perf_counter() - wall
+    # The figure the forked copy took is still here: the next drawing must make its own, as the command does.
+    drop_prepared_figures()
+    return wall
 
 
 if __name__ == "__main__":

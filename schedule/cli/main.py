@@ -305,7 +305,10 @@ def main(argv: list[str] | None = None) -> int:
     # restored on return, so that a caller's own warning display stays as it was.
     with warnings.catch_warnings():
         warnings.showwarning = _show_warning
-        return _run(argv)
+        try:
+            return _run(argv)
+        except KeyboardInterrupt:  # every output goes through one atomic commit: nothing partial is left behind
+            return _fail(EXIT_INTERRUPTED, "interrupted; no output of this run was written")
 
 
 def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
@@ -376,9 +379,6 @@ def _dispatch(args: argparse.Namespace, worker: FigureWorker | None) -> int:
         return _fail(EXIT_PLANNING, f"planning failed: {exc}")
     except OSError as exc:
         return _fail(EXIT_PLANNING, f"cannot write the outputs: {exc.strerror}: {exc.filename}")
-    except KeyboardInterrupt:
-        # Every output goes through one atomic commit, so nothing partial is left behind.
-        return _fail(EXIT_INTERRUPTED, "interrupted; no output of this run was written")
     except Exception as exc:
         return _fail(EXIT_PLANNING, f"internal error ({type(exc).__name__}): {exc}")
 

@@ -14,7 +14,7 @@ import numpy as np
 
 from ...chart.coordination import CoordinationChart
 from ...chart.scenario import Scenario
-from ...chart.types import FloatArray
+from ...chart.types import BoolArray, FloatArray
 from ..model.motion import Motion
 from ..planning.baselines import shared_zones
 
@@ -129,8 +129,8 @@ class _LagCheck:
     moves its links by at most its link speed times ``|lag|``, and between
     table times both arms' links move no faster than their speeds, so a time
     whose table slack exceeds those bounds is clear for the lag: only the
-    others (and any time outside the table) are evaluated on the exact
-    geometry, with the same outcome as evaluating all.
+    others (and any time outside the tabulated range) are evaluated on the
+    exact geometry, with the same outcome as evaluating all.
     """
 
     scenario: Scenario
@@ -174,9 +174,9 @@ class _LagCheck:
         """Whether the plan with robot 2 ``lag`` s late collides at the check times of its :meth:`window`."""
         return bool(self.collisions(np.array([lag]), step)[0])
 
-    def collisions(self, lags: FloatArray, step: float = LAG_CHECK_STEP) -> FloatArray:
-        """:meth:`collides` for each of ``lags`` (shape (m,)), their doubtful times evaluated at once: bool, (m,)."""
-        times, owners = [], []
+    def collisions(self, lags: FloatArray, step: float = LAG_CHECK_STEP) -> BoolArray:
+        """:meth:`collides` for each of ``lags`` (shape (m,)), their doubtful times evaluated at once, shape (m,)."""
+        times, owners = [np.empty(0)], [np.empty(0, dtype=int)]
         for index, lag in enumerate(lags):
             doubtful = self._doubtful_times(float(lag), step)
             times.append(doubtful)

@@ -285,6 +285,12 @@ class FigureLayout:
     margins: tuple[tuple[str, float], ...] = ()
     share_x: bool = False
 
+    def __post_init__(self) -> None:
+        # Tuples whatever the caller passed (lists, a dict's items), so that a layout is a key of the prepared figures.
+        object.__setattr__(self, "shape", tuple(self.shape))
+        object.__setattr__(self, "size", tuple(self.size))
+        object.__setattr__(self, "margins", tuple(tuple(pair) for pair in self.margins))
+
 
 #: One plot of 6.5 x 6 inches, its layout measured.
 DEFAULT_LAYOUT = FigureLayout()
@@ -304,14 +310,18 @@ def prepare_figures(layouts: Iterable[FigureLayout]) -> None:
         _PREPARED[layout] = _made_figure(layout, pyplot=False)
 
 
+def drop_prepared_figures() -> None:
+    """Forget the figures :func:`prepare_figures` made that no drawing took."""
+    _PREPARED.clear()
+
+
 def new_figure(layout: FigureLayout = DEFAULT_LAYOUT, pyplot: bool = False) -> tuple[Any, Any]:
     """A figure of ``layout`` and its Axes (one, or an array for its shape).
 
     Outside pyplot's global state (no backend, no figure manager) unless ``pyplot``: a figure a notebook shows.
     """
-    if not pyplot and layout in _PREPARED:
-        return _PREPARED.pop(layout)
-    return _made_figure(layout, pyplot)
+    prepared = None if pyplot else _PREPARED.pop(layout, None)
+    return prepared if prepared is not None else _made_figure(layout, pyplot)
 
 
 def _made_figure(layout: FigureLayout, pyplot: bool) -> tuple[Any, Any]:

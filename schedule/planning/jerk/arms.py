@@ -314,10 +314,11 @@ class PendingJerkProfiles:
 
     The laws need nothing from the plan, and each takes about a second: a
     solve with a jerk limit starts them first, at a lower priority
-    (:data:`BACKGROUND`), and they run on the other core meanwhile without
-    taking turns with the plan on its own. Where no process can be forked (no ``fork`` start method, or a
-    daemonic process, as a pool's worker is) :meth:`result` solves them here.
-    ``with`` ends the children that were not asked for their result.
+    (:data:`BACKGROUND`), and they share the other core meanwhile, leaving
+    the plan its own. Where no process can be forked (no ``fork`` start
+    method, or a daemonic process, as a pool's worker is) :meth:`result`
+    solves them here. ``with`` ends the children that were not asked for
+    their result.
     """
 
     scenario: Scenario

@@ -93,8 +93,11 @@ def run_beside(task: Callable[[], Outcome], what: str, meanwhile: Callable[[], A
 
 def _send_result(task: Callable[[], Any], sender, niceness: int) -> None:
     """Run ``task`` in the child (``niceness`` lower in priority) and send back its result or its exception."""
-    if niceness:
-        os.nice(niceness)
+    try:
+        if niceness:
+            os.nice(niceness)
+    except OSError:  # a host that refuses the change: the task runs at this process's priority
+        pass
     try:
         outcome = task()
     except BaseException as error:  # every failure goes back to the parent, which raises it

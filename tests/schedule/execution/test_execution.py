@@ -13,6 +13,8 @@ from coordchart.schedule.execution.clocks import CLOCK_SHARE, REPLAY_STEP, Clock
 from coordchart.schedule.execution.handshakes import PAIRS, handshakes, handshakes_json
 from coordchart.schedule.execution.margin import (
     LAG_CHECK_STEP,
+    LAG_SAMPLES,
+    LAG_TOLERANCE,
     TABLE_STEP,
     PlanTable,
     _LagCheck,
@@ -83,9 +85,35 @@ def test_the_prefiltered_lag_check_decides_as_the_full_exact_check(name):
         check = _LagCheck.of(result.scenario, result.chart, motion, PlanTable.of(motion), reach)
         for step in (LAG_CHECK_STEP, LAG_CHECK_STEP / 4):
             exact = [lag_slack(result.scenario, motion, lag, step, check.window(lag, step)) < 0.0 for lag in lags]
+            assert any(exact) and not all(exact)
             assert [check.collides(lag, step) for lag in lags] == exact
             assert check.collisions(lags, step).tolist() == exact
-        assert any(exact) and not all(exact)
+
+
+@pytest.mark.parametrize("name", ["transit_b", "swap_a", "corridor"])
+def test_the_first_colliding_lag_is_the_one_a_scan_lag_by_lag_finds(name):
+    """The scan checks its lags in one evaluation: the same bracket and bisection as checking them one by one,
+    the least first, and stopping at the first that collides."""
+    result = solved(name)
+    motion = result.best.motion
+    table = PlanTable.of(motion)
+    span = 4.0 * chart_timing_margin(result.chart, table) + 4.0 * TABLE_STEP
+    check = _LagCheck.of(result.scenario, result.chart, motion, table, reach=span)
+    for sign in (1.0, -1.0):
+        assert check.first_colliding(sign, span) == _first_colliding_lag_by_lag(check, sign, span)
+
+
+def _first_colliding_lag_by_lag(check, sign: float, span: float) -> float:
+    clear = 0.0
+    for size in np.linspace(0.0, span, LAG_SAMPLES + 1)[1:]:
+        if check.collides(sign * size):
+            lo, hi = clear, float(size)
+            while hi - lo > min(LAG_TOLERANCE, 0.01 * hi):
+                mid = 0.5 * (lo + hi)
+                lo, hi = (lo, mid) if check.collides(sign * mid, LAG_CHECK_STEP / 4) else (mid, hi)
+            return lo
+        clear = float(size)
+    return np.inf
 
 
 @pytest.mark.slow

@@ -17,9 +17,19 @@ def test_the_forked_task_runs_in_another_process_and_its_result_comes_back():
 
 def test_a_background_task_runs_at_a_lower_priority_and_this_process_keeps_its_own():
     mine = os.nice(0)
-    child = forked.Forked.start(lambda: os.nice(0), "a niceness", niceness=3)
+    child = forked.Forked.start(lambda: os.nice(0), "a niceness", niceness=1)
     assert child is not None
-    assert child.result() == mine + 3 and os.nice(0) == mine
+    assert child.result() == min(mine + 1, 19) and os.nice(0) == mine  # 19: the kernel's lowest priority
+
+
+def test_the_arms_own_jerk_laws_are_started_at_the_background_priority(monkeypatch):
+    from coordchart.schedule.planning.jerk import arms
+    from support.cells import scenario
+
+    asked = []
+    monkeypatch.setattr(arms.Forked, "start", lambda task, what, niceness=0: asked.append(niceness))
+    arms.PendingJerkProfiles.start(scenario("transit_a"))
+    assert asked == [arms.BACKGROUND, arms.BACKGROUND] and arms.BACKGROUND > 0
 
 
 def test_the_forked_tasks_error_is_raised_here():

@@ -120,10 +120,21 @@ def test_a_prepared_figure_is_the_next_of_its_layout_and_only_that_one():
     from coordchart.schedule.report.result import CHART_LAYOUT, JOINTS_LAYOUT
 
     files.prepare_figures([JOINTS_LAYOUT, CHART_LAYOUT])
-    joints, chart = (files._PREPARED[layout][0] for layout in (JOINTS_LAYOUT, CHART_LAYOUT))
-    assert files.new_figure(JOINTS_LAYOUT)[0] is joints
-    assert files.new_figure(JOINTS_LAYOUT)[0] is not joints
-    shown = files.new_figure(CHART_LAYOUT, pyplot=True)[0]
-    plt.close(shown)
-    assert shown is not chart
-    assert files.new_figure(CHART_LAYOUT)[0] is chart
+    try:
+        joints, chart = (files._PREPARED[layout][0] for layout in (JOINTS_LAYOUT, CHART_LAYOUT))
+        assert files.new_figure(JOINTS_LAYOUT)[0] is joints
+        assert files.new_figure(JOINTS_LAYOUT)[0] is not joints
+        shown = files.new_figure(CHART_LAYOUT, pyplot=True)[0]
+        plt.close(shown)
+        assert shown is not chart
+        assert files.new_figure(CHART_LAYOUT)[0] is chart
+    finally:
+        files.drop_prepared_figures()
+
+
+def test_a_layout_given_lists_is_the_layout_of_tuples():
+    from coordchart.schedule.io.files import FigureLayout
+
+    given = FigureLayout([2, 1], [6.0, 4.0], [["left", 0.1], ["right", 0.9]])
+    assert given == FigureLayout((2, 1), (6.0, 4.0), (("left", 0.1), ("right", 0.9)))
+    assert hash(given) == hash(FigureLayout((2, 1), (6.0, 4.0), (("left", 0.1), ("right", 0.9))))
