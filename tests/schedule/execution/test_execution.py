@@ -81,11 +81,14 @@ def test_the_prefiltered_lag_check_decides_as_the_full_exact_check(name):
     tau = margin_of(name)
     lags = np.concatenate([np.linspace(-6.0, 6.0, 25) * tau, [-0.05, -0.01, 0.01, 0.05]])
     # Tabulated for every lag, and for lags up to the margin only (the others then read no table: all doubtful).
-    for reach in (np.inf, tau):
-        check = _LagCheck.of(result.scenario, result.chart, motion, PlanTable.of(motion), reach)
-        for step in (LAG_CHECK_STEP, LAG_CHECK_STEP / 4):
-            exact = [lag_slack(result.scenario, motion, lag, step, check.window(lag, step)) < 0.0 for lag in lags]
-            assert any(exact) and not all(exact)
+    checks = [
+        _LagCheck.of(result.scenario, result.chart, motion, PlanTable.of(motion), reach) for reach in (np.inf, tau)
+    ]
+    for step in (LAG_CHECK_STEP, LAG_CHECK_STEP / 4):
+        # The windows depend on the zones alone, not on the reach: one exact answer for both checks.
+        exact = [lag_slack(result.scenario, motion, lag, step, checks[0].window(lag, step)) < 0.0 for lag in lags]
+        assert any(exact) and not all(exact)
+        for check in checks:
             assert [check.collides(lag, step) for lag in lags] == exact
             assert check.collisions(lags, step).tolist() == exact
 
