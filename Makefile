@@ -19,10 +19,8 @@ $(STAMP): pyproject.toml | $(BIN)/python
 	$(BIN)/python -m pip install --quiet --quiet -e .
 	touch $@
 
-# Without compiling every installed module up front: the tests import a fraction of what the extras bring
-# (Jupyter's server, the docs' plugins), and Python compiles what they import as it imports it.
 $(TEST_STAMP): pyproject.toml | $(BIN)/python
-	$(BIN)/python -m pip install --quiet --quiet --no-compile -e ".[test,docs]"
+	$(BIN)/python -m pip install --quiet --quiet -e ".[test,docs]"
 	$(BIN)/python -m ipykernel install --sys-prefix --name python3 >/dev/null
 	touch $(STAMP) $@
 
