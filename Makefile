@@ -8,6 +8,9 @@ OUT ?= out/demo
 # Everything ruff checks and formats; mypy checks the package files as configured in pyproject.toml.
 SOURCES := __init__.py __main__.py errors.py version.py lazy.py chart schedule tests examples docs
 MYPY_FILES := __init__.py errors.py version.py lazy.py chart schedule
+# The package's own modules, compiled to bytecode at install as a wheel's would be: an editable install is not,
+# and where Python writes no bytecode (PYTHONDONTWRITEBYTECODE) every command would compile them again.
+PACKAGE := __init__.py __main__.py errors.py version.py lazy.py chart schedule
 
 .PHONY: demo test test-fast lint docs bench bench-study pictures clean
 
@@ -17,10 +20,12 @@ $(BIN)/python:
 
 $(STAMP): pyproject.toml | $(BIN)/python
 	$(BIN)/python -m pip install --quiet --quiet -e .
+	$(BIN)/python -m compileall -q $(PACKAGE) >/dev/null
 	touch $@
 
 $(TEST_STAMP): pyproject.toml | $(BIN)/python
 	$(BIN)/python -m pip install --quiet --quiet -e ".[test,docs]"
+	$(BIN)/python -m compileall -q $(PACKAGE) >/dev/null
 	$(BIN)/python -m ipykernel install --sys-prefix --name python3 >/dev/null
 	touch $(STAMP) $@
 
