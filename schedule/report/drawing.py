@@ -23,6 +23,7 @@ import subprocess
 import sys
 import threading
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 from typing import IO, TYPE_CHECKING, Protocol
 
@@ -172,34 +173,22 @@ def _pictures_in(answer: object) -> Pictures | None:
 def draw_all(result: Drawable, smooth: bool) -> Pictures:
     """Every figure of ``result`` as PNG bytes by file name, or the exception drawing it raised.
 
-    With a second core, every other figure is drawn in a forked copy of this process meanwhile.
+    With a second core, every other figure is drawn in a forked copy of this process meanwhile
+    (:class:`~coordchart.schedule.io.forked.Forked`); those the copy ends without are drawn here.
     """
+    from ...errors import PlanningError
+    from ..io.forked import Forked
+
     figures = result.figures(".", smooth)
-    if len(figures) < 2 or not hasattr(os, "fork") or available_cores() < 2:
-        return _drawn(figures)
     forked, here = figures[0::2], figures[1::2]
-    reader, writer = os.pipe()
-    child = os.fork()
-    if child == 0:
-        try:
-            # The copy answers through its pipe alone: holding the worker's stdin or stdout would keep the command
-            # waiting for an end of file as long as the copy lives.
-            quiet = os.open(os.devnull, os.O_RDWR)
-            os.dup2(quiet, 0)
-            os.dup2(quiet, 1)
-            os.close(reader)
-            with os.fdopen(writer, "wb") as sink:
-                pickle.dump(_drawn(forked), sink, protocol=pickle.HIGHEST_PROTOCOL)
-        finally:
-            os._exit(0)  # a forked copy leaves without the clean-up that belongs to its parent
-    os.close(writer)
+    copy = Forked.start(partial(_drawn, forked), "figures") if here and available_cores() >= 2 else None
+    if copy is None:
+        return _drawn(figures)
     pictures = _drawn(here)
-    with os.fdopen(reader, "rb") as source:
-        try:
-            pictures.update(pickle.load(source))
-        except Exception:  # the copy ended without its pictures: draw them here
-            pictures.update(_drawn(forked))
-    os.waitpid(child, 0)
+    try:
+        pictures.update(copy.result())
+    except PlanningError:
+        pictures.update(_drawn(forked))
     return pictures
 
 

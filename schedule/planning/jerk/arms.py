@@ -24,10 +24,10 @@ from ....chart.scenario import Scenario
 from ....chart.types import FloatArray
 from ....errors import PlanningError
 from ...checking.verify import MOTION_CHECK_RATE
+from ...io.forked import Forked
 from ...model.motion import IndependentMotion
 from ...timing.arms import arm_law
 from .curve import HERMITE, HermiteLaw, joint_path_derivatives
-from .forked import Forked
 from .segment import MAX_INTERVALS, MIN_INTERVALS, Geometry, Limits, SegmentNlp, ZSpline, scenario_limits
 
 #: Relative change of an arm's jerk-limited duration between two step counts that ends the refinement.

@@ -29,13 +29,13 @@ from ....chart.scenario import Scenario
 from ....chart.types import FloatArray
 from ....errors import PlanningError
 from ...checking.verify import MOTION_CHECK_RATE, MOTION_CHECK_SAMPLES, jerk_ratio
+from ...io.forked import run_beside
 from ...model.candidate import Candidate
 from ...model.motion import IndependentMotion, Motion
 from ...model.provenance import Provenance
 from ..baselines import BASELINES
 from .arms import ArmJerkLaw, JerkProfiles, OwnJerkLawsMotion, PendingJerkProfiles
 from .curve import RetimedMotion, SmoothCurve
-from .forked import run_beside
 from .segment import Limits, SegmentNlp, jerk_limits, scenario_limits
 
 #: The jerk-limited baselines: these rules of :data:`~coordchart.schedule.planning.baselines.BASELINES` with each

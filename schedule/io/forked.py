@@ -1,12 +1,12 @@
 """A task run in a forked child while this process works on, its result sent back through a pipe.
 
-The jerk-limited stage has independent solves of about a second each (each
-arm's own law, the smoothed plan): forked, they share the machine's cores
-with the rest of the solve instead of waiting for it, which on two cores
-takes the jerk stage from the sum of their times toward half of it. Where no
-process can be forked (no ``fork`` start
-method, or a daemonic process, as a pool's worker is) :meth:`Forked.start`
-gives ``None`` and the caller runs the task itself.
+Independent work of a fraction of a second or more (each arm's own
+jerk-limited law, the smoothed plan, every other figure of the figure
+worker) shares the machine's cores this way instead of waiting its turn,
+which on two cores takes two such tasks from the sum of their times toward
+half of it. Where no process can be forked (no ``fork`` start method, or a
+daemonic process, as a pool's worker is) :meth:`Forked.start` gives ``None``
+and the caller runs the task itself.
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Generic, TypeVar
 
-from ....errors import PlanningError
+from ...errors import PlanningError
 
 Outcome = TypeVar("Outcome")
 

@@ -6,8 +6,8 @@ import os
 
 import pytest
 from coordchart.errors import PlanningError
-from coordchart.schedule.planning.jerk import forked
-from coordchart.schedule.planning.jerk.forked import run_beside
+from coordchart.schedule.io import forked
+from coordchart.schedule.io.forked import run_beside
 
 
 def test_the_forked_task_runs_in_another_process_and_its_result_comes_back():
