@@ -12,6 +12,7 @@ exported trajectory is the plan stretched by less than one step.
 from __future__ import annotations
 
 from collections.abc import Callable
+from contextlib import nullcontext
 from functools import partial
 from typing import TYPE_CHECKING
 
@@ -141,82 +142,72 @@ def _planned(
 ) -> Result:
     """The pipeline behind :func:`solve`, its arguments checked."""
     jerk_limited = smooth or has_jerk_limit(scenario)
-    if not jerk_limited:
-        return _planned_with(scenario, dt, columns, nlp, handshake_plan, stages, effort, None)
+    # Each arm's own jerk-limited law needs nothing from the plan: both are solved (forked) meanwhile.
+    with _pending_jerk_laws(scenario) if jerk_limited else nullcontext() as own_jerk:
+        chart = stages.timed("chart", lambda: build_chart(scenario, columns=columns))
+        connectivity = stages.timed("chart", chart.connectivity)
+        if connectivity.blocked:
+            raise NoCoordinationError(connectivity.message)
+        profiles = stages.timed("time laws", lambda: arm_profiles(scenario))
+        chart_bound = stages.timed("bound", lambda: chart_lower_bound(scenario, chart, profiles.bounds))
+        pool = CandidatePool(scenario, dt, stages)
+        for name, rule in BASELINES.items():
+            pool.consider(
+                Provenance.start(name), attempt(stages, "baselines", partial(rule, scenario, chart, profiles))
+            )
+        routes = stages.timed("search", lambda: find_routes(scenario, chart, profiles.durations))
+        coarse = {r.label: partial(time_curve, scenario, r.curve, ROUTE_CONVERGENCE) for r in routes}
+        searched = SearchedRoutes(routes, {label: attempt(stages, "time laws", law) for label, law in coarse.items()})
+        threshold = (1.0 + NLP_WORTHWHILE) * chart_bound
+        if nlp == "auto":
+            searched.time_contenders(scenario, stages, pool, ceiling=threshold)  # a route may make the NLP needless
+        fastest = pool.best.planned_duration if pool.best else np.inf
+        worthwhile = nlp == "always" or (nlp == "auto" and fastest > threshold)
+        solutions: list[NlpSolution | ArmTimeLaws] = []
+        if worthwhile and (routes or pool.best is not None):
+            from ..planning.nlp.common import chart_distance
+
+            distance = stages.timed("nlp", lambda: chart_distance(chart))
+            solutions.extend(run_path_rate_nlps(scenario, chart, stages, pool, routes, searched.coarse, distance))
+            searched.time_contenders(scenario, stages, pool)  # one may be the time-domain NLP's start
+            if pool.best is not None:
+                solutions.extend(run_time_domain_nlp(scenario, chart, stages, pool, distance))
+            if pool.best is not None and effort == "max":
+                solutions.extend(
+                    run_time_domain_nlp(scenario, chart, stages, pool, distance, FINE_INTERVALS, FINE_CONVERGENCE)
+                )
+        searched.time_contenders(scenario, stages, pool)
+        if own_jerk is not None:
+            searched.time_all(scenario, stages, pool)
+        best = pool.best
+        if best is None:
+            raise PlanningError(
+                "no candidate schedule passed verification: " + "; ".join(f"{k}: {v}" for k, v in pool.rejected.items())
+            )
+        accepted = tuple(sorted(pool.accepted, key=lambda c: c.planned_duration))
+        jerk = _jerk_limited(scenario, chart, accepted, dt, stages, own_jerk) if own_jerk is not None else None
+        if handshake_plan:
+            best = stages.timed("handshakes", partial(_handshake_plan, scenario, chart, pool))
+        return Result(
+            scenario=scenario,
+            chart=chart,
+            best=jerk.candidate if jerk is not None and has_jerk_limit(scenario) else best,
+            robot_durations=profiles.durations,
+            chart_lower_bound=chart_bound,
+            candidates=accepted,
+            rejected=pool.rejected,
+            nlp=tuple(solutions),
+            stages=dict(stages.seconds),
+            dt=dt,
+            jerk=jerk,
+        )
+
+
+def _pending_jerk_laws(scenario: Scenario) -> PendingJerkProfiles:
+    """Both arms' own jerk-limited laws, started now (CasADi is imported only for a jerk-limited solve)."""
     from ..planning.jerk.arms import PendingJerkProfiles
 
-    # Each arm's own jerk-limited law needs nothing from the plan: both are solved (forked) meanwhile.
-    with PendingJerkProfiles.start(scenario) as own_jerk:
-        return _planned_with(scenario, dt, columns, nlp, handshake_plan, stages, effort, own_jerk)
-
-
-def _planned_with(
-    scenario: Scenario,
-    dt: float,
-    columns: int,
-    nlp: str,
-    handshake_plan: bool,
-    stages: Stages,
-    effort: str,
-    own_jerk: PendingJerkProfiles | None,
-) -> Result:
-    """:func:`_planned`, with the arms' own jerk-limited laws under way where the schedule is to be jerk-limited
-    (``own_jerk``; ``None`` otherwise)."""
-    chart = stages.timed("chart", lambda: build_chart(scenario, columns=columns))
-    connectivity = stages.timed("chart", chart.connectivity)
-    if connectivity.blocked:
-        raise NoCoordinationError(connectivity.message)
-    profiles = stages.timed("time laws", lambda: arm_profiles(scenario))
-    chart_bound = stages.timed("bound", lambda: chart_lower_bound(scenario, chart, profiles.bounds))
-    pool = CandidatePool(scenario, dt, stages)
-    for name, rule in BASELINES.items():
-        pool.consider(Provenance.start(name), attempt(stages, "baselines", partial(rule, scenario, chart, profiles)))
-    routes = stages.timed("search", lambda: find_routes(scenario, chart, profiles.durations))
-    coarse = {r.label: partial(time_curve, scenario, r.curve, ROUTE_CONVERGENCE) for r in routes}
-    searched = SearchedRoutes(routes, {label: attempt(stages, "time laws", law) for label, law in coarse.items()})
-    threshold = (1.0 + NLP_WORTHWHILE) * chart_bound
-    if nlp == "auto":
-        searched.time_contenders(scenario, stages, pool, ceiling=threshold)  # a route may make the NLP needless
-    fastest = pool.best.planned_duration if pool.best else np.inf
-    worthwhile = nlp == "always" or (nlp == "auto" and fastest > threshold)
-    solutions: list[NlpSolution | ArmTimeLaws] = []
-    if worthwhile and (routes or pool.best is not None):
-        from ..planning.nlp.common import chart_distance
-
-        distance = stages.timed("nlp", lambda: chart_distance(chart))
-        solutions.extend(run_path_rate_nlps(scenario, chart, stages, pool, routes, searched.coarse, distance))
-        searched.time_contenders(scenario, stages, pool)  # one may be the time-domain NLP's start
-        if pool.best is not None:
-            solutions.extend(run_time_domain_nlp(scenario, chart, stages, pool, distance))
-        if pool.best is not None and effort == "max":
-            solutions.extend(
-                run_time_domain_nlp(scenario, chart, stages, pool, distance, FINE_INTERVALS, FINE_CONVERGENCE)
-            )
-    searched.time_contenders(scenario, stages, pool)
-    if own_jerk is not None:
-        searched.time_all(scenario, stages, pool)
-    best = pool.best
-    if best is None:
-        raise PlanningError(
-            "no candidate schedule passed verification: " + "; ".join(f"{k}: {v}" for k, v in pool.rejected.items())
-        )
-    accepted = tuple(sorted(pool.accepted, key=lambda c: c.planned_duration))
-    jerk = _jerk_limited(scenario, chart, accepted, dt, stages, own_jerk) if own_jerk is not None else None
-    if handshake_plan:
-        best = stages.timed("handshakes", partial(_handshake_plan, scenario, chart, pool))
-    return Result(
-        scenario=scenario,
-        chart=chart,
-        best=jerk.candidate if jerk is not None and has_jerk_limit(scenario) else best,
-        robot_durations=profiles.durations,
-        chart_lower_bound=chart_bound,
-        candidates=accepted,
-        rejected=pool.rejected,
-        nlp=tuple(solutions),
-        stages=dict(stages.seconds),
-        dt=dt,
-        jerk=jerk,
-    )
+    return PendingJerkProfiles.start(scenario)
 
 
 def has_jerk_limit(scenario: Scenario) -> bool:

@@ -111,11 +111,12 @@ def unsafe_boxes(chart: CoordinationChart, laws: tuple[ArmLaw, ArmLaw]) -> Unsaf
         after = np.inf if k == k_next else arrive1[k_next]
         for lo, hi in intervals.reshape(-1, 2):
             rows.append((chart.s1[k], chart.s1[k_next], lo, hi, arrive1[k], after))
+    # Columns: the box's sides, robot 1's arrival at its first column and at the column after it.
     table = np.array(rows, dtype=float).reshape(-1, 6)
     # Robot 2's arrivals at every interval end at once: the delays are robot 1's times less them.
     low, high = _arrivals(laws[1], table[:, 2]), _arrivals(laws[1], table[:, 3])
-    table[:, 4], table[:, 5] = table[:, 4] - high, table[:, 5] - low
-    return UnsafeBoxes(*(table[:, column] for column in range(6)))
+    s1_low, s1_high, s2_low, s2_high, first, after = table.T
+    return UnsafeBoxes(s1_low, s1_high, s2_low, s2_high, first - high, after - low)
 
 
 def unsafe_delays(chart: CoordinationChart, laws: tuple[ArmLaw, ArmLaw]) -> list[tuple[float, float]]:

@@ -52,7 +52,7 @@ PIECE_INSET = 1e-9
 #: Niceness of the processes solving the arms' own laws beside the plan: the plan, which is needed first, keeps
 #: its core, and they share the other.
 BACKGROUND = 10
-#: Bisection steps of :meth:`ArmJerkLaw.time_at`.
+#: Bisection steps of :meth:`ArmJerkLaw.times_at`.
 TIME_BISECTIONS = 52
 
 
@@ -202,7 +202,7 @@ class _Piece:
         slowed a little, then doubled once."""
         rough = arm_law(scenario, arm, bounds, convergence=1e-2)
         wanted = np.clip(np.ceil(rough.duration / ARM_STEP), MIN_INTERVALS, MAX_INTERVALS)
-        steps = int(STEP_LADDER[min(int(np.searchsorted(STEP_LADDER, wanted)), len(STEP_LADDER) - 1)])
+        steps = int(STEP_LADDER[np.searchsorted(STEP_LADDER, wanted)])  # the ladder reaches MAX_INTERVALS
         guess = ZSpline.of_law(rough, SegmentNlp(geometry, *bounds, limits, steps, grading=ARM_GRADING).knots())
         coarse = cls(geometry, bounds, steps, *_feasible(geometry, *bounds, limits, steps, guess), np.inf)
         return coarse.doubled(limits)
@@ -302,12 +302,6 @@ class JerkProfiles:
         return self.laws[0].refinement, self.laws[1].refinement
 
 
-def jerk_profiles(scenario: Scenario) -> JerkProfiles:
-    """Both arms' own jerk-limited laws (:func:`arm_jerk_law`), each in a forked process where one can be."""
-    with PendingJerkProfiles.start(scenario) as pending:
-        return pending.result()
-
-
 @dataclass
 class PendingJerkProfiles:
     """Both arms' own jerk-limited laws being solved, each in a forked process, while this process plans.
@@ -368,7 +362,7 @@ class OwnJerkLawsMotion(IndependentMotion):
             # Each sample takes the geometry of the piece the arm is on at that time (a rest ends one and starts
             # the next): from the times it reaches each path joint.
             stops = np.unique(np.concatenate([[0.0, 1.0], robot.path.joints]))
-            reached = np.array([law.time_at(float(joint)) for joint in stops[1:-1]])
+            reached = law.times_at(stops[1:-1])
             piece = np.searchsorted(reached, times, side="right")
             for k, bounds in enumerate(itertools.pairwise(stops)):
                 on = piece == k

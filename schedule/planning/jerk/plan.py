@@ -148,7 +148,7 @@ def jerk_limited(
     chart: CoordinationChart,
     candidates: tuple[Candidate, ...],
     dt: float,
-    own: PendingJerkProfiles | None = None,
+    own: PendingJerkProfiles,
 ) -> JerkPlan:
     """The fastest verified jerk-limited schedule: a re-timed plan (see the module notes) or a jerk-limited baseline.
 
@@ -161,7 +161,7 @@ def jerk_limited(
     the same way, and the faster of the two is returned, so it is never slower
     than a verified jerk-limited baseline. The cost is reported against the
     fastest schedule without a jerk limit. ``own``: the arms' own laws, started
-    earlier (:class:`~.arms.PendingJerkProfiles`); without it they are started here.
+    beside the plan (:class:`~.arms.PendingJerkProfiles`; its owner ends them).
 
     Raises
     ------
@@ -170,17 +170,14 @@ def jerk_limited(
     """
     limits = scenario_limits(scenario)
 
-    pending = own if own is not None else PendingJerkProfiles.start(scenario)
-
     def own_and_baselines() -> tuple[JerkProfiles, dict[str, JerkPlan | None]]:
-        laws = pending.result()
+        laws = own.result()
         return laws, _jerk_baselines(scenario, chart, laws, limits, dt)
 
     # The smoothed plan needs neither the arms' own laws nor the baselines: it is made beside them.
-    with pending:
-        (smoothed, reasons), (laws, baselines) = run_beside(
-            partial(_smoothed, scenario, candidates, limits, dt), "the smoothed plan", own_and_baselines
-        )
+    (smoothed, reasons), (laws, baselines) = run_beside(
+        partial(_smoothed, scenario, candidates, limits, dt), "the smoothed plan", own_and_baselines
+    )
     plans = [plan for plan in (smoothed, *baselines.values()) if plan is not None]
     if not plans:
         raise PlanningError("no jerk-limited schedule passed verification: " + "; ".join(reasons))

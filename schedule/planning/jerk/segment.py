@@ -309,7 +309,7 @@ class ZSpline:
 
 
 @functools.lru_cache(maxsize=16)
-def _segment_solver(n: int, dof: int, shares: tuple[float, ...], warm: bool = False) -> ca.Function:
+def _segment_solver(n: int, dof: int, shares: tuple[float, ...], warm: bool) -> ca.Function:
     """The IPOPT solver of a segment on ``n`` steps of a ``dof``-joint path, built once per process
     (``warm``: with :data:`WARM_OPTIONS`, for a start near the optimum).
 
