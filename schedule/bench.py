@@ -24,7 +24,7 @@ from .execution.handshakes import handshakes
 from .execution.plan import handshake_plan
 from .execution.practice import practice
 from .execution.replay import Faults, replay
-from .io.files import drop_prepared_figures, prepare_figures
+from .io.files import drop_prepared_figures, prepare_figures, readied_ticks
 from .pipeline import EFFORTS
 from .pipeline.solve import solve
 from .report.drawing import draw_all
@@ -336,13 +336,15 @@ def _solve_cpu(scenario: Scenario) -> float:
 def _figure_seconds(result: Result, draw: Callable[[Result, bool], object] | None = None) -> float:
     """Wall time of drawing and encoding the command's two default figures of a result, s: one after the other
     here, or by ``draw`` (the worker's :func:`~coordchart.schedule.report.drawing.draw_all`) from figures made
-    beforehand, as the worker makes them while it waits for the result."""
+    beforehand with their ticks, as the worker makes them while it waits for the result."""
     if draw is None:
         wall = time.perf_counter()
         for _, write in result.figures("."):
             write(io.BytesIO())
         return time.perf_counter() - wall
-    prepare_figures([CHART_LAYOUT, JOINTS_LAYOUT])
+    prepare_figures([JOINTS_LAYOUT, CHART_LAYOUT])
+    for _ in readied_ticks():
+        pass
     wall = time.perf_counter()
     draw(result, False)
     wall = time.perf_counter() - wall

@@ -12,7 +12,7 @@ import json
 import os
 import shutil
 import tempfile
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any, Literal
@@ -296,6 +296,8 @@ class FigureLayout:
 DEFAULT_LAYOUT = FigureLayout()
 
 
+#: Major ticks :func:`readied_ticks` makes on each axis: more than any plot of the command's figures draws.
+TICKS_AHEAD = 10
 #: Figures made ahead of their drawing (:func:`prepare_figures`), each with its Axes, by layout.
 _PREPARED: dict[FigureLayout, tuple[Any, Any]] = {}
 
@@ -308,6 +310,21 @@ def prepare_figures(layouts: Iterable[FigureLayout]) -> None:
     """
     for layout in layouts:
         _PREPARED[layout] = _made_figure(layout, pyplot=False)
+
+
+def readied_ticks(count: int = TICKS_AHEAD) -> Iterator[None]:
+    """Make ``count`` major ticks on each axis of the prepared figures, yielding after each axis.
+
+    Drawing makes a plot's ticks as it needs them, each a few artists with
+    their properties copied from the axis's first, and they cost about as
+    much as drawing them: a drawing that needs no more than are made here
+    makes none. A caller with something else to do stops between axes.
+    """
+    for _, axes in list(_PREPARED.values()):
+        for ax in np.ravel(axes):
+            for axis in (ax.xaxis, ax.yaxis):
+                axis.get_major_ticks(count)
+                yield
 
 
 def drop_prepared_figures() -> None:

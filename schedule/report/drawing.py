@@ -19,6 +19,7 @@ from __future__ import annotations
 import io
 import os
 import pickle
+import select
 import subprocess
 import sys
 import threading
@@ -208,7 +209,8 @@ def _drawn(figures: list[tuple[Path, Writer]]) -> Pictures:
 
 def _warm_up() -> None:
     """Import what unpickling a result and drawing need, draw a small figure (fonts, tick and text caches), and
-    make the figures of a result's chart and joints."""
+    make the figures of a result's joints and chart (the joints first: theirs is the longer drawing, so their
+    ticks are made first, :func:`_serve`)."""
     from ..io.files import FigureLayout, new_figure, prepare_figures
     from .result import CHART_LAYOUT, JOINTS_LAYOUT  # and the classes a result holds (an NLP's come with it)
 
@@ -218,19 +220,35 @@ def _warm_up() -> None:
     ax.set_title("warm")
     ax.legend()
     figure.savefig(io.BytesIO(), format="png", dpi=30)
-    prepare_figures([CHART_LAYOUT, JOINTS_LAYOUT])
+    prepare_figures([JOINTS_LAYOUT, CHART_LAYOUT])
 
 
 def _serve(source: IO[bytes], sink: IO[bytes]) -> None:
     """Warm up, read one request from ``source`` and write its pictures to ``sink``.
 
-    ``sink`` is the worker's stdout: whatever Python code prints meanwhile goes to stderr instead.
+    Until the request comes, the prepared figures' ticks are made
+    (:func:`~coordchart.schedule.io.files.readied_ticks`), an axis at a time:
+    a request that comes first is served at once. ``sink`` is the worker's
+    stdout: whatever Python code prints meanwhile goes to stderr instead.
     """
+    from ..io.files import readied_ticks
+
     sys.stdout = sys.stderr
     _warm_up()
+    for _ in readied_ticks():
+        if _asked(source):
+            break
     result, smooth = pickle.load(source)
     pickle.dump(draw_all(result, smooth), sink, protocol=pickle.HIGHEST_PROTOCOL)
     sink.flush()
+
+
+def _asked(source: IO[bytes]) -> bool:
+    """Whether a request is waiting on ``source``, or it cannot tell (a stream that is no pipe)."""
+    try:
+        return bool(select.select([source], [], [], 0.0)[0])
+    except (OSError, ValueError):
+        return True
 
 
 if __name__ == "__main__":

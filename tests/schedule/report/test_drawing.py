@@ -73,6 +73,31 @@ def test_what_the_worker_prints_stays_off_its_answer(monkeypatch, capsys):
     assert "font cache" in capsys.readouterr().err
 
 
+def test_the_worker_makes_ticks_until_its_request_comes(monkeypatch):
+    """An axis's ticks at a time, asking between them: a request already waiting stops it after the first."""
+    made = []
+
+    def ticks():
+        for axis in range(6):
+            made.append(axis)
+            yield
+
+    monkeypatch.setattr(sys, "stdout", sys.stdout)
+    monkeypatch.setattr(drawing, "_warm_up", lambda: None)
+    monkeypatch.setattr(drawing, "draw_all", lambda result, smooth: {})
+    monkeypatch.setattr("coordchart.schedule.io.files.readied_ticks", ticks)
+    read, write = os.pipe()
+    with os.fdopen(read, "rb") as source:
+        assert not drawing._asked(source)  # nothing sent yet
+        with os.fdopen(write, "wb") as request:
+            request.write(pickle.dumps((None, False)))
+        assert drawing._asked(source)
+        drawing._serve(source, io.BytesIO())
+    assert made == [0]
+    drawing._serve(io.BytesIO(pickle.dumps((None, False))), io.BytesIO())  # no pipe: it cannot tell, so serves
+    assert made == [0, 0]
+
+
 def test_junk_on_the_workers_stdout_is_no_answer():
     assert drawing._pictures_in(3) is None
     assert drawing._pictures_in({"chart.png": "not bytes"}) is None

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 import itertools
 import json
 
@@ -130,6 +131,35 @@ def test_a_prepared_figure_is_the_next_of_its_layout_and_only_that_one():
         assert files.new_figure(CHART_LAYOUT)[0] is chart
     finally:
         files.drop_prepared_figures()
+
+
+def test_ticks_made_ahead_draw_the_bytes_of_a_figure_made_now():
+    """The worker makes its figures' ticks while it waits; a figure drawn from them is the one drawn afresh."""
+    import matplotlib
+    from coordchart.schedule.io import files
+    from coordchart.schedule.report.result import CHART_LAYOUT, JOINTS_LAYOUT
+
+    matplotlib.use("Agg")
+    result = solved("transit_b")
+    fresh, ahead = {}, {}
+    for path, write in result.figures("."):
+        fresh[path.name] = _png(write)
+        files.prepare_figures([JOINTS_LAYOUT, CHART_LAYOUT])
+        try:
+            axes = files._PREPARED[JOINTS_LAYOUT][1]
+            steps = sum(1 for _ in files.readied_ticks())
+            assert steps == 2 * (1 + axes.size)  # both axes of the chart and of every joints plot
+            assert all(len(ax.yaxis.majorTicks) == files.TICKS_AHEAD for ax in axes.flat)
+            ahead[path.name] = _png(write)
+        finally:
+            files.drop_prepared_figures()
+    assert ahead == fresh
+
+
+def _png(write) -> bytes:
+    buffer = io.BytesIO()
+    write(buffer)
+    return buffer.getvalue()
 
 
 def test_a_layout_given_lists_is_the_layout_of_tuples():
