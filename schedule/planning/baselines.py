@@ -32,6 +32,9 @@ DELAY_CHECK_RATE = 10000.0
 INTERLOCK_CONVERGENCE = 1e-3
 #: A least safe delay is bisected to this width, s.
 DELAY_TOLERANCE = 1e-6
+#: Samples on either side of where the last unsafe delay came closest that a delay is checked at first (0.5 ms at
+#: :data:`DELAY_CHECK_RATE`): the unsafe delays of a bisection meet the other arm at nearly the same time.
+NEAR_SAMPLES = 5
 
 
 class OwnLaws(Protocol):
@@ -46,9 +49,7 @@ class OwnLaws(Protocol):
 
 def least_slack(scenario: Scenario, motion: Motion, rate: float = CHECK_RATE) -> float:
     """Least slack (link gap minus clearance) over the motion, sampled at ``rate`` per second."""
-    times = np.linspace(0.0, motion.duration, max(int(motion.duration * rate), 2) + 1)
-    s = motion.progress(times)[0]
-    return float(scenario.slack(s[:, 0], s[:, 1]).min())
+    return _least_slack_at(scenario, motion, np.linspace(0.0, motion.duration, max(int(motion.duration * rate), 2) + 1))
 
 
 def _ordered(first: int, lead: ArmLaw, follow: ArmLaw) -> IndependentMotion:
@@ -148,8 +149,10 @@ def min_delay(scenario: Scenario, chart: CoordinationChart, profiles: OwnLaws, f
     The delay the chart screen calls safe is confirmed on the exact geometry,
     then the least exactly safe delay below it is bisected to
     :data:`DELAY_TOLERANCE`. Each exact check covers only the time window in
-    which the leading arm is inside the shared zone; the chosen motion is
-    verified whole later, like every candidate.
+    which the leading arm is inside the shared zone, and a delay is first
+    checked at the few of its samples around where the last unsafe one came
+    closest: an unsafe one is mostly found there, a safe one is checked whole.
+    The chosen motion is verified whole later, like every candidate.
     """
     lead, follow = profiles.laws[first], profiles.laws[1 - first]
     zones = shared_zones(chart)
@@ -161,15 +164,24 @@ def min_delay(scenario: Scenario, chart: CoordinationChart, profiles: OwnLaws, f
     def motion(delay: float) -> IndependentMotion:
         return _ordered(first, lead, follow.delayed(delay))
 
+    closest: list[float] = []  # when the last delay found unsafe came closest, s
+
     def clear(delay: float) -> bool:
         # The arms can meet only while both are in their zones.
         start, end = max(lead_window[0], follow_window[0] + delay), min(lead_window[1], follow_window[1] + delay)
         if end <= start:
             return True
         times = np.linspace(start, end, max(int((end - start) * DELAY_CHECK_RATE), 2) + 1)
-        s = motion(delay).progress(times)[0]
-        return bool(scenario.slack(s[:, 0], s[:, 1]).min() >= planning_standoff(scenario))
+        # A nearby delay is unsafe where that one was: its samples there, a few of the same samples, settle it.
+        if closest and _least_slack_at(scenario, motion(delay), _around(times, closest[0])) < standoff:
+            return False
+        slack = scenario.slack(*motion(delay).progress(times)[0].T)
+        if slack.min() >= standoff:
+            return True
+        closest[:] = [times[np.argmin(slack)]]
+        return False
 
+    standoff = planning_standoff(scenario)
     safe = screened_delay(chart, profiles.laws, first)
     if not np.isfinite(safe):
         return None
@@ -185,6 +197,19 @@ def min_delay(scenario: Scenario, chart: CoordinationChart, profiles: OwnLaws, f
     if unsafe == 0.0 and clear(0.0):
         return motion(0.0)
     return motion(_least(clear, unsafe, safe))
+
+
+def _around(times: FloatArray, at: float) -> FloatArray:
+    """The :data:`NEAR_SAMPLES` of ``times`` (sorted) on either side of ``at``."""
+    k = int(np.searchsorted(times, at))
+    return times[max(k - NEAR_SAMPLES, 0) : k + NEAR_SAMPLES]
+
+
+def _least_slack_at(scenario: Scenario, motion: Motion, times: FloatArray) -> float:
+    """Least slack of the motion at ``times`` (inf if there are none)."""
+    if not times.size:
+        return np.inf
+    return float(scenario.slack(*motion.progress(times)[0].T).min())
 
 
 def _least(holds: Callable[[float], bool], lo: float, hi: float, tolerance: float = DELAY_TOLERANCE) -> float:

@@ -108,6 +108,24 @@ def test_exact_minimum_delay_reaches_the_best_known(name):
     assert min(delays) <= BEST_KNOWN[name][0] * 1.001 + result.dt
 
 
+@pytest.mark.parametrize(("name", "first"), [("transit_a", 0), ("swap_b", 1)])
+def test_the_least_delay_is_the_one_whole_window_checks_find(name, first, monkeypatch):
+    """Checking an unsafe delay first where the last one came closest settles only unsafe ones: with no such
+    samples (every delay checked over its whole window) the bisection finds the same delay, to the bit."""
+    from coordchart.chart.coordination import build_chart
+    from coordchart.schedule.planning import baselines
+    from coordchart.schedule.timing.arms import arm_profiles
+
+    cell = scenario(name)
+    chart, profiles = build_chart(cell), arm_profiles(cell)
+    shortcut = baselines.min_delay(cell, chart, profiles, first)
+    monkeypatch.setattr(baselines, "NEAR_SAMPLES", 0)
+    whole = baselines.min_delay(cell, chart, profiles, first)
+    assert shortcut is not None and whole is not None
+    assert shortcut.duration == whole.duration
+    assert shortcut.laws[1 - first].start == whole.laws[1 - first].start > 0.0  # the follower waits
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["swap_b", "transit_a"])
 def test_one_plan_at_every_controller_rate(name):
