@@ -26,15 +26,9 @@ def point_segment_distance(p: FloatArray, a: FloatArray, b: FloatArray) -> Float
     ndarray, shape (...)
         Euclidean distance.
     """
-    abx, aby = b[..., 0] - a[..., 0], b[..., 1] - a[..., 1]
-    apx, apy = p[..., 0] - a[..., 0], p[..., 1] - a[..., 1]
-    denom = abx * abx + aby * aby
-    t = np.clip((apx * abx + apy * aby) / np.where(denom > 0.0, denom, 1.0), 0.0, 1.0)
-    return np.hypot(apx - t * abx, apy - t * aby)
-
-
-def _cross(u: FloatArray, v: FloatArray) -> FloatArray:
-    return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
+    return _point_to_segment(
+        (p[..., 0] - a[..., 0], p[..., 1] - a[..., 1]), (b[..., 0] - a[..., 0], b[..., 1] - a[..., 1])
+    )
 
 
 def segments_intersect(a: FloatArray, b: FloatArray, c: FloatArray, d: FloatArray) -> NDArray[np.bool_]:
@@ -51,15 +45,32 @@ def segments_intersect(a: FloatArray, b: FloatArray, c: FloatArray, d: FloatArra
     -------
     ndarray of bool, shape (...)
     """
-    d1, d2, d3, d4 = _orientations(a, b, c, d)
+    d1, d2, d3, d4 = _orientations(_differences(a, b, c, d))
     return (d1 * d2 < 0.0) & (d3 * d4 < 0.0)
 
 
-def _orientations(
-    a: FloatArray, b: FloatArray, c: FloatArray, d: FloatArray
-) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-    """Twice the signed areas of (a, b, c), (a, b, d), (c, d, a), (c, d, b), each shape (...)."""
-    return _cross(b - a, c - a), _cross(b - a, d - a), _cross(d - c, a - c), _cross(d - c, b - c)
+#: An ``(x, y)`` pair of component arrays.
+Components = tuple[FloatArray, FloatArray]
+
+
+def _differences(a: FloatArray, b: FloatArray, c: FloatArray, d: FloatArray) -> tuple[Components, ...]:
+    """``b - a``, ``d - c``, ``c - a``, ``d - a``, ``a - c``, ``b - c`` by components, each taken once for the
+    distances and the orientations alike."""
+    (ax, ay), (bx, by), (cx, cy), (dx, dy) = ((p[..., 0], p[..., 1]) for p in (a, b, c, d))
+    ab, cd = (bx - ax, by - ay), (dx - cx, dy - cy)
+    return ab, cd, (cx - ax, cy - ay), (dx - ax, dy - ay), (ax - cx, ay - cy), (bx - cx, by - cy)
+
+
+def _orientations(differences: tuple[Components, ...]) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Twice the signed areas of (a, b, c), (a, b, d), (c, d, a), (c, d, b), each shape (...), from
+    :func:`_differences`."""
+    ab, cd, ca, da, ac, bc = differences
+    return (
+        ab[0] * ca[1] - ab[1] * ca[0],
+        ab[0] * da[1] - ab[1] * da[0],
+        cd[0] * ac[1] - cd[1] * ac[0],
+        cd[0] * bc[1] - cd[1] * bc[0],
+    )
 
 
 def segment_segment_distance(a: FloatArray, b: FloatArray, c: FloatArray, d: FloatArray) -> FloatArray:
@@ -103,16 +114,27 @@ def signed_segment_distance(a: FloatArray, b: FloatArray, c: FloatArray, d: Floa
     ndarray, shape (...)
         Length unit.
     """
+    differences = _differences(a, b, c, d)
+    ab, cd, ca, da, ac, bc = differences
     dist = np.minimum(
-        np.minimum(point_segment_distance(a, c, d), point_segment_distance(b, c, d)),
-        np.minimum(point_segment_distance(c, a, b), point_segment_distance(d, a, b)),
+        np.minimum(_point_to_segment(ac, cd), _point_to_segment(bc, cd)),
+        np.minimum(_point_to_segment(ca, ab), _point_to_segment(da, ab)),
     )
-    d1, d2, d3, d4 = _orientations(a, b, c, d)
+    d1, d2, d3, d4 = _orientations(differences)
     crossing = (d1 * d2 < 0.0) & (d3 * d4 < 0.0)
     if not np.any(crossing):
         return dist
     # A proper crossing implies both segments have positive length, so the divisions are safe there.
-    len_ab = np.where(crossing, np.hypot(b[..., 0] - a[..., 0], b[..., 1] - a[..., 1]), 1.0)
-    len_cd = np.where(crossing, np.hypot(d[..., 0] - c[..., 0], d[..., 1] - c[..., 1]), 1.0)
+    len_ab = np.where(crossing, np.hypot(*ab), 1.0)
+    len_cd = np.where(crossing, np.hypot(*cd), 1.0)
     depth = np.minimum(np.minimum(np.abs(d1), np.abs(d2)) / len_ab, np.minimum(np.abs(d3), np.abs(d4)) / len_cd)
     return np.where(crossing, -depth, dist)
+
+
+def _point_to_segment(offset: Components, along: Components) -> FloatArray:
+    """:func:`point_segment_distance` from the point's offset from the segment's start and the segment's
+    direction (its end minus its start), each as ``(x, y)`` components."""
+    (apx, apy), (abx, aby) = offset, along
+    denom = abx * abx + aby * aby
+    t = np.clip((apx * abx + apy * aby) / np.where(denom > 0.0, denom, 1.0), 0.0, 1.0)
+    return np.hypot(apx - t * abx, apy - t * aby)

@@ -208,6 +208,23 @@ def test_signed_separation_is_the_distance_or_minus_the_depth_and_lipschitz(one,
     assert abs(moved - value) <= np.hypot(*move) + 1e-9
 
 
+@settings(max_examples=200, deadline=None)
+@given(segment, segment)
+def test_the_separation_of_disjoint_segments_is_their_least_sampled_distance(one, two):
+    """Against every pair of 201 points along each segment: never above the closest pair, and below it by no
+    more than the sampling can miss (half a sample step on each segment)."""
+    (a, b), (c, d) = one, two
+    value = float(signed_segment_distance(a, b, c, d))
+    if value < 0.0:
+        return  # crossing: minus the depth, checked above
+    shares = np.linspace(0.0, 1.0, 201)[:, None]
+    on_one, on_two = a + shares * (b - a), c + shares * (d - c)
+    sampled = np.hypot(*(on_one[:, None, :] - on_two[None, :, :]).transpose(2, 0, 1)).min()
+    step = (np.hypot(*(b - a)) + np.hypot(*(d - c))) / 200.0
+    assert value <= sampled + 1e-9
+    assert value >= sampled - step / 2.0 - 1e-9
+
+
 @pytest.mark.parametrize("end", ["start", "goal"])
 @pytest.mark.parametrize("apart", [0.0, 1e-9, 1e-4])
 def test_tips_touching_at_rest_are_no_coordination(tmp_path, capsys, end, apart):
