@@ -61,6 +61,10 @@ WARM_OPTIONS: dict[str, Any] = {
     "ipopt.warm_start_bound_push": 1e-6,
     "ipopt.warm_start_mult_bound_push": 1e-6,
 }
+#: IPOPT's convergence tolerance on a segment: its law's duration then moves by less than 1e-5 of itself against
+#: IPOPT's default (1e-8), far inside the refinement's share, in a fifth fewer iterations; what the law does between
+#: the sites is checked densely afterwards whatever the tolerance.
+NLP_TOLERANCE = 1e-7
 _NODES, _WEIGHTS = np.polynomial.legendre.leggauss(GAUSS_NODES)
 #: The rule's nodes and weights on [0, 1], built once (every step of every law uses them).
 _GAUSS = ((_NODES + 1.0) / 2.0, _WEIGHTS / 2.0)
@@ -341,6 +345,7 @@ def _segment_solver(n: int, dof: int, shares: tuple[float, ...], warm: bool) -> 
         "print_time": False,
         "ipopt.sb": "yes",
         "ipopt.max_iter": 1000,
+        "ipopt.tol": NLP_TOLERANCE,
         # The ramp start is far from the optimum: the adaptive barrier update needs half the iterations.
         "ipopt.mu_strategy": "adaptive",
         **functions,

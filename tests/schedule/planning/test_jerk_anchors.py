@@ -113,6 +113,9 @@ def test_a_step_ends_velocity_and_acceleration_rows_are_the_next_steps_start_row
     knots give the same law: those left out are copies. ``tightened``: the shares differ from step to step, as
     after a tightening round."""
     shares = np.where(np.arange(60) % 2 == 0, 0.6, 0.995) if tightened else 0.995
+    # Both solved to IPOPT's default tolerance: the two formulations, not the solver's stopping point, are compared.
+    monkeypatch.setattr(segment, "NLP_TOLERANCE", 1e-8)
+    segment._segment_solver.cache_clear()
     once = _transit_c_segment(1, 60, share=shares).solve()[0]
     kept = segment.kept_rows(60, 2, segment.SITE_SHARES)
 
