@@ -169,6 +169,8 @@ HERMITE_ORDERS = tuple(
     np.array([np.pad(np.polynomial.polynomial.polyder(row, order), (0, order)) if order else row for row in HERMITE])
     for order in range(4)
 )
+#: :data:`HERMITE_ORDERS` side by side, shape (6, 24): a step's data times it gives every order's coefficients.
+_HERMITE_ALL_ORDERS = np.hstack(HERMITE_ORDERS)
 
 
 @dataclass(frozen=True)
@@ -209,7 +211,10 @@ class HermiteLaw:
         zero = np.zeros_like(rise)
         data = np.stack([zero, h * self.v[k], h**2 * self.a[k], rise, h * self.v[k + 1], h**2 * self.a[k + 1]], axis=1)
         powers = tau[:, None] ** np.arange(DEGREE + 1)
-        out = [np.einsum("np,mp,nm->n", powers, HERMITE_ORDERS[order], data) / h**order for order in range(4)]
+        # Every order's polynomial coefficients of each step in one matrix product, then their values at tau.
+        coefficients = (data @ _HERMITE_ALL_ORDERS).reshape(len(times), 4, DEGREE + 1)
+        values = np.einsum("nop,np->no", coefficients, powers)
+        out = [values[:, order] / h**order for order in range(4)]
         out[0] = out[0] + self.u[k]
         before, after = times <= self.t[0], times >= self.t[-1]
         u = np.where(before, self.u[0], np.where(after, self.u[-1], out[0]))
