@@ -24,7 +24,7 @@ def unit(angle: ArrayLike) -> FloatArray:
     return np.stack([np.sin(angle), np.cos(angle)], axis=-1)
 
 
-def _quarter_turn(units: FloatArray) -> FloatArray:
+def quarter_turn(units: FloatArray) -> FloatArray:
     """Derivative of :func:`unit` with respect to the angle, from the unit vectors themselves, same shape."""
     return np.stack([units[..., 1], -units[..., 0]], axis=-1)
 
@@ -155,8 +155,8 @@ class Arm:
         """
         first, second = self.link_units(q) if units is None else units
         l1, l2 = self.links
-        d12 = l2 * _quarter_turn(second)
-        d1 = l1 * _quarter_turn(first) + d12
+        d12 = l2 * quarter_turn(second)
+        d1 = l1 * quarter_turn(first) + d12
         return np.stack([d1, d12], axis=-1)
 
     def link_segments(self, q: FloatArray) -> tuple[tuple[FloatArray, FloatArray], tuple[FloatArray, FloatArray]]:

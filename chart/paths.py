@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from .arm import Arm, wrap_angle
+from .arm import Arm, quarter_turn, wrap_angle
 from .types import ArrayLike, FloatArray
 
 #: Turning angles below this (rad) are no corner: the points are collinear.
@@ -180,6 +180,13 @@ class CartesianPath:
     def points(self, s: FloatArray) -> FloatArray:
         """Positions at ``s``, shape (n, 2)."""
         return self.evaluate(s)[0]
+
+    def curvature_at(self, s: FloatArray) -> FloatArray:
+        """Signed curvature of the piece at each ``s`` (the later piece at a joint, as :meth:`evaluate`), shape (n,),
+        1/length unit."""
+        s = np.clip(np.atleast_1d(np.asarray(s, dtype=float)), 0.0, 1.0)
+        index = np.clip(np.searchsorted(self._breaks, s * self.length, side="right") - 1, 0, len(self.pieces) - 1)
+        return self._table[2][index]
 
     def radius_range(self, centre: FloatArray) -> tuple[float, float]:
         """Exact least and greatest distance from ``centre`` to the path."""
@@ -366,6 +373,26 @@ class JointPath:
             ``d2q/ds2`` in rad. At a sharp corner the one-sided derivative
             after the corner is returned.
         """
+        q, dq, ddq, _ = self._derivatives(s, third=False)
+        return q, dq, ddq
+
+    def evaluate_with_third(self, s: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """:meth:`evaluate` and ``d3q/ds3`` (shape (n, 2), rad), exact: the jerk-limited laws' geometry.
+
+        The tip is ``l1 e(phi_1) + l2 e(phi_2)`` with ``phi_1 = q_1`` and
+        ``phi_2 = q_1 + q_2`` (plus constant headings), ``de/dphi = f`` and
+        ``df/dphi = -e``. Differentiating ``p'' = J q'' - l1 e1 phi_1'^2 - l2
+        e2 phi_2'^2`` once more gives ``J q''' = p''' + l1 (3 e1 phi_1'
+        phi_1'' + f1 phi_1'^3) + l2 (3 e2 phi_2' phi_2'' + f2 phi_2'^3)``, and
+        on a piece of constant curvature ``kappa`` the path's own third
+        derivative is ``-(kappa L)^2 p'``.
+        """
+        q, dq, ddq, dddq = self._derivatives(s, third=True)
+        assert dddq is not None
+        return q, dq, ddq, dddq
+
+    def _derivatives(self, s: FloatArray, third: bool) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray | None]:
+        """``q`` and its derivatives in ``s`` by the chain rule through the Jacobian (the third only if ``third``)."""
         s = np.clip(np.atleast_1d(np.asarray(s, dtype=float)), 0.0, 1.0)
         p, dp, ddp = self.path.evaluate(s)
         q = self._joints_at(s, p)
@@ -373,8 +400,16 @@ class JointPath:
         solve = _solver_2x2(self.arm.jacobian(q, units))
         dq = solve(dp)
         l1, l2 = self.arm.links
-        centripetal = -l1 * first * dq[:, :1] ** 2 - l2 * second * (dq[:, :1] + dq[:, 1:]) ** 2
-        return q, dq, solve(ddp - centripetal)
+        rate1, rate2 = dq[:, :1], dq[:, :1] + dq[:, 1:]
+        centripetal = -l1 * first * rate1**2 - l2 * second * rate2**2
+        ddq = solve(ddp - centripetal)
+        if not third:
+            return q, dq, ddq, None
+        dddp = -((self.path.curvature_at(s) * self.path.length) ** 2)[:, None] * dp
+        bend1, bend2 = ddq[:, :1], ddq[:, :1] + ddq[:, 1:]
+        links = l1 * (3.0 * first * rate1 * bend1 + quarter_turn(first) * rate1**3)
+        links = links + l2 * (3.0 * second * rate2 * bend2 + quarter_turn(second) * rate2**3)
+        return q, dq, ddq, solve(dddp + links)
 
     def positions(self, s: ArrayLike) -> FloatArray:
         """``q(s)``, shape (n, 2), rad (no derivatives: the chart's hot path)."""

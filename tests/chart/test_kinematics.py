@@ -79,6 +79,12 @@ def test_joint_path_derivatives_match_finite_differences(name):
     q_minus, dq_minus, _ = joint_path.evaluate(s - h)
     assert np.allclose((q_plus - q_minus) / (2 * h), dq, atol=1e-5)
     assert np.allclose((dq_plus - dq_minus) / (2 * h), ddq, rtol=1e-4, atol=1e-3)
+    # The exact third derivative against central differences of the exact second (error about h^2 q^(5) / 6).
+    again, first, second, third = joint_path.evaluate_with_third(s)
+    assert np.array_equal(first, dq)
+    assert np.array_equal(again, joint_path.evaluate(s)[0]) and np.array_equal(second, ddq)
+    third_difference = (joint_path.evaluate(s + h)[2] - joint_path.evaluate(s - h)[2]) / (2 * h)
+    assert np.allclose(third_difference, third, rtol=1e-6, atol=1e-7 * np.abs(third).max())
 
 
 def test_arc_passes_through_its_three_points():

@@ -27,7 +27,7 @@ from ...checking.verify import MOTION_CHECK_RATE
 from ...io.forked import Forked
 from ...model.motion import IndependentMotion
 from ...timing.arms import arm_law
-from .curve import HERMITE, HermiteLaw, joint_path_derivatives
+from .curve import HERMITE, HermiteLaw
 from .segment import MAX_INTERVALS, MIN_INTERVALS, Geometry, Limits, SegmentNlp, ZSpline, scenario_limits
 
 #: Relative change of an arm's jerk-limited duration between two step counts that ends the refinement.
@@ -179,7 +179,7 @@ def _arm_geometry(robot: JointPath, piece: tuple[float, float]) -> Geometry:
     lo, hi = piece
 
     def geometry(s: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
-        return joint_path_derivatives(robot, np.clip(s, lo + PIECE_INSET, hi - PIECE_INSET))[1:]
+        return robot.evaluate_with_third(np.clip(s, lo + PIECE_INSET, hi - PIECE_INSET))[1:]
 
     return geometry
 

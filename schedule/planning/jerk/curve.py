@@ -19,13 +19,10 @@ from math import comb
 
 import numpy as np
 
-from ....chart.paths import JointPath
 from ....chart.scenario import Scenario
 from ....chart.types import FloatArray
 from ...model.motion import Motion
 
-#: Step in ``s`` of the central difference giving ``d3q/ds3`` from the exact ``d2q/ds2``.
-DERIVATIVE_STEP = 1e-4
 #: Quintic B-spline degree (C4: the joint jerk is continuous, its derivative bounded).
 DEGREE = 5
 
@@ -112,29 +109,6 @@ class SmoothCurve:
         return hi
 
 
-def joint_path_derivatives(robot: JointPath, s: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-    """``q(s)`` and its first three derivatives in ``s`` (each shape (n, 2)).
-
-    The third is the central difference of the exact second (error about
-    ``h^2 q^(5) / 6``), one-sided where a piece joint or an end lies within the
-    stencil, so it never differences across a jump of curvature.
-    """
-    q, dq, ddq = robot.evaluate(s)
-    h = DERIVATIVE_STEP
-    breaks = np.concatenate([[0.0], robot.path.joints, [1.0]])
-    k = np.clip(np.searchsorted(breaks, s, side="right") - 1, 0, len(breaks) - 2)
-    lo, hi = breaks[k], breaks[k + 1]
-    forward, backward = s - h < lo, s + h > hi
-    centre = np.where(forward, s + h, np.where(backward, s - h, s))
-    # Nudged off the piece ends so the evaluation stays on this piece.
-    points = np.clip(centre[:, None] + h * np.array([-1.0, 0.0, 1.0]), lo[:, None] + 1e-12, hi[:, None] - 1e-12)
-    curvature = robot.evaluate(points.ravel())[2].reshape(len(s), 3, 2)
-    central = (curvature[:, 2] - curvature[:, 0]) / (2.0 * h)
-    slope2 = (curvature[:, 2] - 2.0 * curvature[:, 1] + curvature[:, 0]) / h**2
-    shift = (s - centre)[:, None]
-    return q, dq, ddq, central + slope2 * shift
-
-
 def combined_derivatives(
     scenario: Scenario, curve: SmoothCurve, u: FloatArray
 ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
@@ -142,7 +116,7 @@ def combined_derivatives(
     s, s1, s2, s3 = curve.derivatives(u)
     parts = []
     for i, robot in enumerate(scenario.robots):
-        q, dq, ddq, dddq = joint_path_derivatives(robot, s[:, i])
+        q, dq, ddq, dddq = robot.evaluate_with_third(s[:, i])
         a, b, c = s1[:, i : i + 1], s2[:, i : i + 1], s3[:, i : i + 1]
         parts.append((q, dq * a, ddq * a**2 + dq * b, dddq * a**3 + 3.0 * ddq * a * b + dq * c))
     return tuple(np.hstack([p[k] for p in parts]) for k in range(4))  # type: ignore[return-value]

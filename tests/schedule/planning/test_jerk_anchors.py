@@ -9,7 +9,6 @@ import pytest
 from coordchart.schedule import solve
 from coordchart.schedule.planning.jerk import segment
 from coordchart.schedule.planning.jerk.arms import ArmJerkLaw, _feasible, arm_jerk_law
-from coordchart.schedule.planning.jerk.curve import joint_path_derivatives
 from coordchart.schedule.planning.jerk.plan import JERK_BASELINES
 from coordchart.schedule.planning.jerk.segment import Limits, SegmentNlp, scenario_limits
 from coordchart.schedule.timing.arms import arm_law
@@ -58,7 +57,7 @@ def test_an_arms_jerk_limited_optimum_is_converged_to_a_tenth_of_a_per_cent():
     robot, limits = scenario("transit_c").robots[0], arm_limits("transit_c", 0)
 
     def geometry(s):
-        return joint_path_derivatives(robot, s)[1:]
+        return robot.evaluate_with_third(s)[1:]
 
     assert robot.path.joints.size == 0
     finer, _ = _feasible(geometry, 0.0, 1.0, limits, 528)
@@ -102,7 +101,7 @@ def _transit_c_segment(arm: int, steps: int, **options) -> SegmentNlp:
     robot = scenario("transit_c").robots[arm]
 
     def geometry(s):
-        return joint_path_derivatives(robot, s)[1:]
+        return robot.evaluate_with_third(s)[1:]
 
     return SegmentNlp(geometry, 0.0, 1.0, arm_limits("transit_c", arm), steps, **options)
 
