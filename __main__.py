@@ -1,8 +1,6 @@
 """``python -m coordchart``: the command line."""
 
-import sys
-
-from .schedule.cli.main import main
+from .schedule.cli import command
 
 if __name__ == "__main__":
-    sys.exit(main())
+    command()

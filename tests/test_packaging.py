@@ -53,7 +53,7 @@ def test_the_wheel_installs_nothing_but_coordchart(wheel: Path):
     ):
         assert expected in names
     entry_points = zipfile.ZipFile(wheel).read(f"coordchart-{coordchart.__version__}.dist-info/entry_points.txt")
-    assert b"coordchart = coordchart.schedule.cli.main:main" in entry_points
+    assert b"coordchart = coordchart.schedule.cli:command" in entry_points
 
 
 @pytest.mark.slow

@@ -120,3 +120,41 @@ def test_solve_announces_each_stage_once_as_it_begins():
     solve(scenario("transit_b"), progress=seen.append)
     assert seen[0] == "chart" and "time laws" in seen and "verification" in seen
     assert all(a != b for a, b in itertools.pairwise(seen))  # a stage is told again only after another
+
+
+def test_the_executable_ends_with_the_commands_status_and_every_line_it_printed(tmp_path):
+    """``python -m coordchart`` (as the ``coordchart`` script) ends the process as soon as the command returns:
+    what the command printed to a pipe is all there, and its exit status is the command's."""
+    run = [sys.executable, "-m", "coordchart"]
+    valid = subprocess.run([*run, "check", str(bundled_scenario_path("transit_b"))], capture_output=True, text=True)
+    assert (valid.returncode, valid.stdout) == (0, "ok: transit_b is a valid scenario\n")
+    missing = subprocess.run([*run, "check", str(tmp_path / "none.toml")], capture_output=True, text=True)
+    assert missing.returncode == 2 and "none.toml" in missing.stderr
+    solved = subprocess.run(
+        [*run, "solve", str(bundled_scenario_path("transit_b")), "--out", str(tmp_path / "out"), "--no-figures"],
+        capture_output=True,
+        text=True,
+    )
+    assert solved.returncode == 0 and solved.stdout.startswith("transit_b: 0.9820 s")
+    assert solved.stdout.splitlines()[-1].startswith("wrote ") and (tmp_path / "out" / "summary.json").is_file()
+
+
+@pytest.mark.parametrize(("name", "quick"), [("check", True), ("solve", True), ("study", False)])
+def test_only_a_study_ends_its_process_the_usual_way(monkeypatch, name, quick):
+    import coordchart.schedule.cli as executable
+
+    ended = []
+    monkeypatch.setattr(sys, "argv", ["coordchart", name])
+    monkeypatch.setattr(cli, "main", lambda: 3)
+    monkeypatch.setattr(executable.os, "_exit", lambda status: ended.append(("at once", status)))
+
+    def usual(status):
+        ended.append(("usual", status))
+        raise SystemExit(status)
+
+    monkeypatch.setattr(sys, "exit", usual)
+    try:
+        executable.command()
+    except SystemExit as exit_:
+        assert exit_.code == 3 and not quick
+    assert ended == [("at once" if quick else "usual", 3)]
