@@ -11,6 +11,10 @@ MYPY_FILES := __init__.py errors.py version.py lazy.py chart schedule
 # The package's own modules, compiled to bytecode at install as a wheel's would be: an editable install is not,
 # and where Python writes no bytecode (PYTHONDONTWRITEBYTECODE) every command would compile them again.
 PACKAGE := __init__.py __main__.py errors.py version.py lazy.py chart schedule
+# The figure worker runs without docstrings (python -OO) where its imports have that bytecode: it is written once
+# here, by a warm-up in an interpreter that may write it (coordchart.schedule.report.drawing).
+WORKER_BYTECODE := env -u PYTHONDONTWRITEBYTECODE MPLBACKEND=Agg $(BIN)/python -OO -c \
+	"from coordchart.schedule.report.drawing import write_optimized_bytecode; write_optimized_bytecode()"
 
 .PHONY: demo test test-fast lint docs bench bench-study pictures clean
 
@@ -21,11 +25,13 @@ $(BIN)/python:
 $(STAMP): pyproject.toml | $(BIN)/python
 	$(BIN)/python -m pip install --quiet --quiet -e .
 	$(BIN)/python -m compileall -q $(PACKAGE) >/dev/null
+	$(WORKER_BYTECODE)
 	touch $@
 
 $(TEST_STAMP): pyproject.toml | $(BIN)/python
 	$(BIN)/python -m pip install --quiet --quiet -e ".[test,docs]"
 	$(BIN)/python -m compileall -q $(PACKAGE) >/dev/null
+	$(WORKER_BYTECODE)
 	$(BIN)/python -m ipykernel install --sys-prefix --name python3 >/dev/null
 	touch $(STAMP) $@
 

@@ -16,6 +16,7 @@ as it was raised there.
 
 from __future__ import annotations
 
+import importlib.util
 import io
 import os
 import pickle
@@ -71,7 +72,7 @@ class FigureWorker:
         if available_cores() < 2:
             return None
         # -P: the working folder is not on the worker's path, so no file there can shadow a module it imports.
-        command = [python, "-P", "-m", __name__]
+        command = [python, "-P", *(["-OO"] if optimized_bytecode_ready() else []), "-m", __name__]
         environment = {**os.environ, **WORKER_ENVIRONMENT}
         try:
             process = subprocess.Popen(
@@ -160,6 +161,39 @@ def available_cores() -> int:
     if hasattr(os, "sched_getaffinity"):
         return len(os.sched_getaffinity(0))
     return os.cpu_count() or 1
+
+
+def optimized_bytecode_ready() -> bool:
+    """Whether the worker's imports have bytecode without docstrings (``-OO``): the standard library's, matplotlib's
+    and this module's, which :func:`write_optimized_bytecode` writes at install.
+
+    Without docstrings matplotlib does not fill in its artists' property lists at import, about a tenth of a
+    second; where that bytecode is missing (and is not written, or cannot be), a worker run with ``-OO`` would
+    compile its imports from source every time instead, so it runs without.
+    """
+    matplotlib = importlib.util.find_spec("matplotlib")
+    if matplotlib is None or matplotlib.origin is None:
+        return False
+    sources = (
+        Path(os.__file__).with_name("inspect.py"),
+        Path(matplotlib.origin).with_name("figure.py"),
+        Path(__file__),
+    )
+    return all(Path(importlib.util.cache_from_source(str(source), optimization=2)).is_file() for source in sources)
+
+
+def write_optimized_bytecode() -> None:
+    """Import and warm up what the worker does, in an interpreter run with ``-OO`` that writes bytecode: the
+    bytecode :func:`optimized_bytecode_ready` looks for, where it is missing (``make`` runs it at install).
+
+    Raises
+    ------
+    RuntimeError
+        The interpreter is not run with ``-OO``, or writes no bytecode.
+    """
+    if sys.flags.optimize < 2 or sys.dont_write_bytecode:
+        raise RuntimeError("run it in python -OO, with PYTHONDONTWRITEBYTECODE unset")
+    _warm_up()
 
 
 def _pictures_in(answer: object) -> Pictures | None:

@@ -6,6 +6,7 @@ import io
 import os
 import pickle
 import sys
+from pathlib import Path
 
 import pytest
 from coordchart.schedule.report import drawing
@@ -96,6 +97,25 @@ def test_the_worker_makes_ticks_until_its_request_comes(monkeypatch):
     assert made == [0]
     drawing._serve(io.BytesIO(pickle.dumps((None, False))), io.BytesIO())  # no pipe: it cannot tell, so serves
     assert made == [0, 0]
+
+
+def test_the_worker_runs_without_docstrings_only_where_that_bytecode_is_there(monkeypatch, tmp_path):
+    """``-OO`` only where the standard library's, matplotlib's and the worker's own bytecode at that level exists;
+    else every worker would compile its imports from source."""
+    written = set()
+
+    def cached(source, optimization):
+        assert optimization == 2
+        return str(tmp_path / (Path(source).name + ".opt-2.pyc"))
+
+    monkeypatch.setattr(drawing.importlib.util, "cache_from_source", cached)
+    for name in ("inspect.py", "figure.py", "drawing.py"):
+        assert not drawing.optimized_bytecode_ready(), written
+        (tmp_path / f"{name}.opt-2.pyc").write_bytes(b"")
+        written.add(name)
+    assert drawing.optimized_bytecode_ready()
+    with pytest.raises(RuntimeError, match="-OO"):
+        drawing.write_optimized_bytecode()  # this interpreter keeps its docstrings
 
 
 def test_junk_on_the_workers_stdout_is_no_answer():
