@@ -46,11 +46,16 @@ def segments_intersect(a: FloatArray, b: FloatArray, c: FloatArray, d: FloatArra
     ndarray of bool, shape (...)
     """
     d1, d2, d3, d4 = _orientations(_differences(a, b, c, d))
-    return (d1 * d2 < 0.0) & (d3 * d4 < 0.0)
+    return _opposite(d1, d2) & _opposite(d3, d4)
 
 
 #: An ``(x, y)`` pair of component arrays.
 Components = tuple[FloatArray, FloatArray]
+
+
+def _opposite(u: FloatArray, v: FloatArray) -> NDArray[np.bool_]:
+    """Where ``u`` and ``v`` have opposite signs, neither zero (by their signs: their product may underflow)."""
+    return np.sign(u) * np.sign(v) < 0.0
 
 
 def _differences(a: FloatArray, b: FloatArray, c: FloatArray, d: FloatArray) -> tuple[Components, ...]:
@@ -121,7 +126,7 @@ def signed_segment_distance(a: FloatArray, b: FloatArray, c: FloatArray, d: Floa
         np.minimum(_point_to_segment(ca, ab), _point_to_segment(da, ab)),
     )
     d1, d2, d3, d4 = _orientations(differences)
-    crossing = (d1 * d2 < 0.0) & (d3 * d4 < 0.0)
+    crossing = _opposite(d1, d2) & _opposite(d3, d4)
     if not np.any(crossing):
         return dist
     # A proper crossing implies both segments have positive length, so the divisions are safe there.

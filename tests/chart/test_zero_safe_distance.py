@@ -17,7 +17,7 @@ from coordchart.chart.geometry import point_segment_distance, signed_segment_dis
 from coordchart.errors import ScenarioError
 from coordchart.schedule.checking.verify import link_surface_distance
 from coordchart.schedule.cli.main import main
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from support.cells import INDEPENDENT_CHECK, ROOT, scenario_data, toml_text
 
@@ -195,6 +195,8 @@ segment = st.tuples(coordinate, coordinate, coordinate, coordinate).map(lambda v
 
 @settings(max_examples=200, deadline=None)
 @given(segment, segment, st.tuples(coordinate, coordinate))
+# A crossing whose orientations' product underflows to zero: it is still a crossing.
+@example(np.array([[0.0, 0.0], [0.0, 2.74e-113]]), np.array([[7.91e-103, 0.0], [-1.0, 2.74e-113]]), (0.0, 0.0))
 def test_signed_separation_is_the_distance_or_minus_the_depth_and_lipschitz(one, two, shift):
     (a, b), (c, d) = one, two
     value = float(signed_segment_distance(a, b, c, d))
