@@ -16,6 +16,7 @@ as it was raised there.
 
 from __future__ import annotations
 
+import importlib
 import importlib.util
 import io
 import os
@@ -183,8 +184,9 @@ def optimized_bytecode_ready() -> bool:
 
 
 def write_optimized_bytecode() -> None:
-    """Import and warm up what the worker does, in an interpreter run with ``-OO`` that writes bytecode: the
-    bytecode :func:`optimized_bytecode_ready` looks for, where it is missing (``make`` runs it at install).
+    """Import and warm up what the worker does, and import what unpickling any result may, in an interpreter
+    run with ``-OO`` that writes bytecode: the bytecode :func:`optimized_bytecode_ready` looks for, where it is
+    missing (``make`` runs it at install).
 
     Raises
     ------
@@ -194,6 +196,11 @@ def write_optimized_bytecode() -> None:
     if sys.flags.optimize < 2 or sys.dont_write_bytecode:
         raise RuntimeError("run it in python -OO, with PYTHONDONTWRITEBYTECODE unset")
     _warm_up()
+    # And what unpickling a result may import: an NLP's solution or a jerk-limited plan brings CasADi.
+    importlib.import_module("coordchart.schedule.planning.nlp.path_rate")
+    importlib.import_module("coordchart.schedule.planning.nlp.time_domain")
+    importlib.import_module("coordchart.schedule.planning.jerk.plan")
+    importlib.import_module("coordchart.schedule.io.forked")
 
 
 def _pictures_in(answer: object) -> Pictures | None:
