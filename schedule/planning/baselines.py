@@ -164,6 +164,7 @@ def min_delay(scenario: Scenario, chart: CoordinationChart, profiles: OwnLaws, f
     def motion(delay: float) -> IndependentMotion:
         return _ordered(first, lead, follow.delayed(delay))
 
+    standoff = planning_standoff(scenario)
     closest: list[float] = []  # when the last delay found unsafe came closest, s
 
     def clear(delay: float) -> bool:
@@ -172,7 +173,7 @@ def min_delay(scenario: Scenario, chart: CoordinationChart, profiles: OwnLaws, f
         if end <= start:
             return True
         times = np.linspace(start, end, max(int((end - start) * DELAY_CHECK_RATE), 2) + 1)
-        # A nearby delay is unsafe where that one was: its samples there, a few of the same samples, settle it.
+        # A nearby delay is unsafe where the last unsafe one was: a few of its own samples there settle it.
         if closest and _least_slack_at(scenario, motion(delay), _around(times, closest[0])) < standoff:
             return False
         slack = scenario.slack(*motion(delay).progress(times)[0].T)
@@ -181,7 +182,6 @@ def min_delay(scenario: Scenario, chart: CoordinationChart, profiles: OwnLaws, f
         closest[:] = [times[np.argmin(slack)]]
         return False
 
-    standoff = planning_standoff(scenario)
     safe = screened_delay(chart, profiles.laws, first)
     if not np.isfinite(safe):
         return None
