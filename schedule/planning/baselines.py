@@ -173,10 +173,11 @@ def min_delay(scenario: Scenario, chart: CoordinationChart, profiles: OwnLaws, f
         if end <= start:
             return True
         times = np.linspace(start, end, max(int((end - start) * DELAY_CHECK_RATE), 2) + 1)
+        delayed = motion(delay)
         # A nearby delay is unsafe where the last unsafe one was: a few of its own samples there settle it.
-        if closest and _least_slack_at(scenario, motion(delay), _around(times, closest[0])) < standoff:
+        if closest and _least_slack_at(scenario, delayed, _around(times, closest[0])) < standoff:
             return False
-        slack = scenario.slack(*motion(delay).progress(times)[0].T)
+        slack = scenario.slack(*delayed.progress(times)[0].T)
         if slack.min() >= standoff:
             return True
         closest[:] = [times[np.argmin(slack)]]

@@ -16,7 +16,6 @@ as it was raised there.
 
 from __future__ import annotations
 
-import importlib
 import importlib.util
 import io
 import os
@@ -196,11 +195,10 @@ def write_optimized_bytecode() -> None:
     if sys.flags.optimize < 2 or sys.dont_write_bytecode:
         raise RuntimeError("run it in python -OO, with PYTHONDONTWRITEBYTECODE unset")
     _warm_up()
-    # And what unpickling a result may import: an NLP's solution or a jerk-limited plan brings CasADi.
-    importlib.import_module("coordchart.schedule.planning.nlp.path_rate")
-    importlib.import_module("coordchart.schedule.planning.nlp.time_domain")
-    importlib.import_module("coordchart.schedule.planning.jerk.plan")
-    importlib.import_module("coordchart.schedule.io.forked")
+    # And what drawing and unpickling a result may import: an NLP's solution or a jerk-limited plan brings CasADi.
+    from ..io import forked  # noqa: F401
+    from ..planning.jerk import plan  # noqa: F401
+    from ..planning.nlp import path_rate, time_domain  # noqa: F401
 
 
 def _pictures_in(answer: object) -> Pictures | None:

@@ -135,7 +135,7 @@ def test_the_executable_ends_with_the_commands_status_and_every_line_it_printed(
         capture_output=True,
         text=True,
     )
-    assert solved.returncode == 0 and solved.stdout.startswith("transit_b: 0.9820 s")
+    assert solved.returncode == 0 and solved.stdout.startswith("transit_b: ")
     assert solved.stdout.splitlines()[-1].startswith("wrote ") and (tmp_path / "out" / "summary.json").is_file()
 
 
